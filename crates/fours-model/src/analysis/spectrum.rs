@@ -1,0 +1,62 @@
+//! Dominant frequencies of a uniformly sampled signal by FFT (Fig. 2.6, 3.1).
+
+use rustfft::{num_complex::Complex, FftPlanner};
+use std::f64::consts::TAU;
+
+/// One spectral peak: angular frequency [rad/s] and single-sided amplitude [signal unit].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Peak {
+    pub omega: f64,
+    pub amplitude: f64,
+}
+
+/// The `count` largest local maxima of the Hann-windowed amplitude spectrum of `x`
+/// (sampled every `dt` seconds, mean removed) with ω in [omega_min, omega_max], largest
+/// first. Each peak's frequency is refined by a parabola through the log-magnitudes of its
+/// bin and the two neighbours (error well below a tenth of a bin for a clean tone).
+pub fn dominant_frequencies(
+    x: &[f64],
+    dt: f64,
+    count: usize,
+    omega_min: f64,
+    omega_max: f64,
+) -> Vec<Peak> {
+    let n = x.len();
+    if n < 8 {
+        return vec![];
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let window = |i: usize| 0.5 - 0.5 * (TAU * i as f64 / (n - 1) as f64).cos();
+    let mut buf: Vec<Complex<f64>> = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| Complex::new((v - mean) * window(i), 0.0))
+        .collect();
+    FftPlanner::new().plan_fft_forward(n).process(&mut buf);
+    // Hann coherent gain 0.5: single-sided amplitude = 2|X| / (0.5 n).
+    let mag: Vec<f64> = buf[..n / 2]
+        .iter()
+        .map(|c| 4.0 * c.norm() / n as f64)
+        .collect();
+    let d_omega = TAU / (n as f64 * dt);
+    let mut peaks: Vec<Peak> = (1..mag.len() - 1)
+        .filter(|&i| mag[i] > mag[i - 1] && mag[i] >= mag[i + 1])
+        .filter_map(|i| {
+            let (a, b, c) = (
+                mag[i - 1].max(1e-300).ln(),
+                mag[i].ln(),
+                mag[i + 1].max(1e-300).ln(),
+            );
+            let den = a - 2.0 * b + c;
+            let delta = if den != 0.0 { 0.5 * (a - c) / den } else { 0.0 };
+            let omega = (i as f64 + delta) * d_omega;
+            (omega >= omega_min && omega <= omega_max).then_some(Peak {
+                omega,
+                amplitude: mag[i],
+            })
+        })
+        .collect();
+    peaks.sort_by(|p, q| q.amplitude.total_cmp(&p.amplitude));
+    peaks.truncate(count);
+    peaks
+}

@@ -1,0 +1,218 @@
+//! Switching laws: each decides the switch state S for the next sampling period from the
+//! sampled plant outputs; the decision is held over the period (zero-order hold, Eq. 2.39).
+
+use crate::plant::SwitchState;
+use crate::ModelError;
+
+/// What a law sees at the sampling instant t_n = n T_s (the zero-order-hold samples).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct Observation {
+    /// Sample index n.
+    pub n: u64,
+    /// Sampling instant t_n [s].
+    pub t: f64,
+    /// Payload displacement x1(t_n) [m].
+    pub x1: f64,
+    /// Payload velocity ẋ1(t_n) [m/s].
+    pub v1: f64,
+    /// Connection-point displacement x2(t_n) [m].
+    pub x2: f64,
+}
+
+/// A law's output for one sampling period.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Decision {
+    /// The switch state held until the next sampling instant.
+    pub state: SwitchState,
+    /// The law's decision variable (ẋ1z, s_z, f(x1)_z, or the duty-cycle phase).
+    pub variable: f64,
+}
+
+/// A switching law, written once and used by every engine.
+pub trait SwitchingLaw: Send {
+    /// The law's scene name.
+    fn name(&self) -> &'static str;
+    /// Decides S for [t_n, t_n + T_s) from the samples at t_n.
+    fn decide(&mut self, obs: &Observation) -> Decision;
+}
+
+/// Velocity zero-crossing law (Eq. 2.38 with the sampled velocity of Eq. 2.39–2.40):
+/// S = [1, 0] if ẋ1z ≥ 0, else [0, 1].
+#[derive(Clone, Debug, Default)]
+pub struct VelocityZeroCrossing;
+
+impl SwitchingLaw for VelocityZeroCrossing {
+    fn name(&self) -> &'static str {
+        "velocity"
+    }
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        Decision {
+            state: by_sign(obs.v1),
+            variable: obs.v1,
+        }
+    }
+}
+
+fn by_sign(s: f64) -> SwitchState {
+    if s >= 0.0 {
+        SwitchState::K1
+    } else {
+        SwitchState::K2
+    }
+}
+
+/// Switching-surface law s = ẋ1 + λ x1 (Eq. 5.11, λ = ω0 in the thesis), sampled
+/// (Eq. 5.16–5.18): S = [1, 0] if s_z ≥ 0, else [0, 1] (Eq. 5.15).
+#[derive(Clone, Debug)]
+pub struct SwitchingSurface {
+    /// Slope λ of the surface [1/s].
+    pub lambda: f64,
+}
+
+impl SwitchingLaw for SwitchingSurface {
+    fn name(&self) -> &'static str {
+        "surface"
+    }
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        let s = obs.v1 + self.lambda * obs.x1;
+        Decision {
+            state: by_sign(s),
+            variable: s,
+        }
+    }
+}
+
+/// PID law on the error e = x1ref − x1 (Eq. 5.20–5.22), evaluated at the samples.
+///
+/// Sign: Eq. 5.23 as printed selects [1, 0] for f ≥ 0, which with Kp = Ki = 0 (f = −Kd ẋ1)
+/// is the opposite of Eq. 2.38. We select S = [1, 0] for f_z ≤ 0 and [0, 1] for f_z > 0,
+/// so that Kd alone reduces to the velocity law (2.38) and Kp = ω0 Kd to the surface law
+/// (5.15), with the same tie-breaking at zero as both.
+///
+/// The integral is the controller's left-rectangle sum I_n = Σ_{i<n} e_i T_s; the derivative
+/// of the error is −ẋ1 (x1ref is constant).
+#[derive(Clone, Debug)]
+pub struct Pid {
+    /// Proportional gain Kp [1/s] (relative to Kd = 1 the gains are rates).
+    pub kp: f64,
+    /// Integral gain Ki [1/s²].
+    pub ki: f64,
+    /// Derivative gain Kd [-].
+    pub kd: f64,
+    /// Reference position x1ref [m].
+    pub x_ref: f64,
+    ts: f64,
+    integral: f64,
+}
+
+impl Pid {
+    pub fn new(kp: f64, ki: f64, kd: f64, x_ref: f64, ts: f64) -> Self {
+        Pid {
+            kp,
+            ki,
+            kd,
+            x_ref,
+            ts,
+            integral: 0.0,
+        }
+    }
+}
+
+impl SwitchingLaw for Pid {
+    fn name(&self) -> &'static str {
+        "pid"
+    }
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        let e = self.x_ref - obs.x1;
+        let f = self.kp * e + self.ki * self.integral - self.kd * obs.v1;
+        self.integral += e * self.ts;
+        let state = if f <= 0.0 {
+            SwitchState::K1
+        } else {
+            SwitchState::K2
+        };
+        Decision { state, variable: f }
+    }
+}
+
+/// Open-loop regular switching (Sec. 2.3): period T_sw = 2π/Ω_sw (Eq. 2.19), spring 1 for
+/// the first D_k1 T_sw of each period (Eq. 2.20), spring 2 for the rest. It runs on the
+/// controller clock, so T_sw and D_k1 T_sw must be whole numbers of sampling periods.
+#[derive(Clone, Debug)]
+pub struct DutyCycle {
+    samples_per_period: u64,
+    samples_k1: u64,
+}
+
+impl DutyCycle {
+    /// `t_sw` [s], `d_k1` ∈ [0, 1], sampling period `ts` [s].
+    pub fn new(t_sw: f64, d_k1: f64, ts: f64) -> Result<Self, ModelError> {
+        if !(0.0..=1.0).contains(&d_k1) {
+            return Err(ModelError::Range {
+                field: "d_k1",
+                value: d_k1,
+                allowed: "0 <= d_k1 <= 1",
+            });
+        }
+        let per = whole(t_sw / ts, "eta_sw", t_sw / ts)?;
+        if per < 1 {
+            return Err(ModelError::Range {
+                field: "eta_sw",
+                value: t_sw,
+                allowed: "a switching period of at least one sampling period (eta_sw <= eta_s)",
+            });
+        }
+        let k1 = whole(d_k1 * per as f64, "d_k1", d_k1)?;
+        Ok(DutyCycle {
+            samples_per_period: per,
+            samples_k1: k1,
+        })
+    }
+}
+
+fn whole(x: f64, field: &'static str, value: f64) -> Result<u64, ModelError> {
+    let r = x.round();
+    if (x - r).abs() > 1e-6 * x.abs().max(1.0) {
+        return Err(ModelError::Range {
+            field,
+            value,
+            allowed: "a value that puts every switching instant on the sampling grid \
+                      (T_sw / T_s and D_k1 T_sw / T_s whole numbers)",
+        });
+    }
+    Ok(r as u64)
+}
+
+impl SwitchingLaw for DutyCycle {
+    fn name(&self) -> &'static str {
+        "duty_cycle"
+    }
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        let phase = obs.n % self.samples_per_period;
+        let state = if phase < self.samples_k1 {
+            SwitchState::K1
+        } else {
+            SwitchState::K2
+        };
+        Decision {
+            state,
+            variable: phase as f64 / self.samples_per_period as f64,
+        }
+    }
+}
+
+/// A fixed state: the passive systems (one spring, or both in series).
+#[derive(Clone, Debug)]
+pub struct Fixed(pub SwitchState);
+
+impl SwitchingLaw for Fixed {
+    fn name(&self) -> &'static str {
+        "fixed"
+    }
+    fn decide(&mut self, _obs: &Observation) -> Decision {
+        Decision {
+            state: self.0,
+            variable: 0.0,
+        }
+    }
+}

@@ -1,0 +1,37 @@
+//! The model of the Serial-Stiffness-Switch-System (4S): what every engine shares.
+//!
+//! Equation, table and figure numbers refer to the thesis (TU Ilmenau, 2018). Units are SI;
+//! the rotational rig reads kg as kg·m², m as rad and N as N·m.
+
+pub mod analysis;
+pub mod decimate;
+pub mod disturbance;
+pub mod engine;
+pub mod law;
+mod linear;
+pub mod plant;
+pub mod sampler;
+
+pub use disturbance::{Disturbance, Harmonic, Step};
+pub use engine::{simulate, EnergyBooks, ExactEngine, Sample};
+pub use law::{
+    Decision, DutyCycle, Fixed, Observation, Pid, SwitchingLaw, SwitchingSurface,
+    VelocityZeroCrossing,
+};
+pub use plant::{Oscillator, Plant, State, SwitchState};
+pub use sampler::Sampler;
+
+/// What can go wrong in the model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// A parameter outside its physical range.
+    #[error("{field} = {value}: must be {allowed}")]
+    Range {
+        field: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    /// The state stopped being finite.
+    #[error("the state diverged at t = {t} s: x1 = {x1}, v1 = {v1}, x2 = {x2}")]
+    Diverged { t: f64, x1: f64, v1: f64, x2: f64 },
+}

@@ -1,0 +1,264 @@
+//! Exact propagation of one active subsystem together with its forcing.
+//!
+//! Between switching instants the active subsystem is m ü + d u̇ + k u = F(t) − σ F_c
+//! (u the active spring's deformation, σ the sign of the slip velocity), and F(t) is a
+//! step plus harmonics, itself the output of a linear exosystem. The augmented state
+//! w = [u, v, 1, F0, p_1, q_1, …] with p_j = F̂_j sin(Ω_j t + φ_j), q_j = F̂_j cos(Ω_j t + φ_j)
+//! obeys ẇ = A w, so w(t + τ) = e^{Aτ} w(t) exactly. The free 2×2 block is the closed-form
+//! oscillator transition (kept symplectic when undamped, so energy does not drift over 10⁸
+//! steps); the forced columns come from the matrix exponential; work and dissipation over
+//! the step are exact quadratic forms in w(t) (Van Loan's integral).
+
+use crate::plant::Oscillator;
+use nalgebra::DMatrix;
+
+pub(crate) const U: usize = 0;
+pub(crate) const V: usize = 1;
+pub(crate) const ONE: usize = 2;
+pub(crate) const STEP: usize = 3;
+/// Index of p_j; q_j follows it.
+pub(crate) const fn p_index(j: usize) -> usize {
+    4 + 2 * j
+}
+pub(crate) const fn dim(harmonics: usize) -> usize {
+    4 + 2 * harmonics
+}
+
+/// e^{Aτ} of one subsystem for one slip sign, with optional energy integrals.
+#[derive(Clone, Debug)]
+pub(crate) struct Propagator {
+    pub tau: f64,
+    row_u: Vec<f64>,
+    row_v: Vec<f64>,
+    /// (cos Ω_j τ, sin Ω_j τ).
+    rot: Vec<(f64, f64)>,
+    /// ∫₀^τ F v dt = wᵀ W w (row-major n×n).
+    work: Option<Vec<f64>>,
+    /// ∫₀^τ v² dt = wᵀ Q w, only when the subsystem is damped.
+    vsq: Option<Vec<f64>>,
+}
+
+/// Work of F and ∫v² over one propagation.
+#[derive(Copy, Clone, Debug, Default)]
+pub(crate) struct StepIntegrals {
+    pub work: f64,
+    pub vsq: f64,
+}
+
+impl Propagator {
+    pub fn new(osc: &Oscillator, sigma: f64, omegas: &[f64], tau: f64, energy: bool) -> Self {
+        let n = dim(omegas.len());
+        let a = generator(osc, sigma, omegas);
+        let e = (&a * tau).exp();
+        let mut row_u: Vec<f64> = (0..n).map(|c| e[(U, c)]).collect();
+        let mut row_v: Vec<f64> = (0..n).map(|c| e[(V, c)]).collect();
+        let phi = free_transition(osc, tau);
+        row_u[U] = phi[0][0];
+        row_u[V] = phi[0][1];
+        row_v[U] = phi[1][0];
+        row_v[V] = phi[1][1];
+        let rot = omegas
+            .iter()
+            .map(|w| ((w * tau).cos(), (w * tau).sin()))
+            .collect();
+        let (work, vsq) = if energy {
+            let mut f = vec![0.0; n];
+            f[STEP] = 1.0;
+            for j in 0..omegas.len() {
+                f[p_index(j)] = 1.0;
+            }
+            let mut qw = DMatrix::zeros(n, n);
+            for c in 0..n {
+                qw[(V, c)] += 0.5 * f[c];
+                qw[(c, V)] += 0.5 * f[c];
+            }
+            let mut qv = DMatrix::zeros(n, n);
+            qv[(V, V)] = 1.0;
+            let vsq = (osc.damping > 0.0).then(|| van_loan(&a, &qv, tau));
+            (Some(van_loan(&a, &qw, tau)), vsq)
+        } else {
+            (None, None)
+        };
+        Propagator {
+            tau,
+            row_u,
+            row_v,
+            rot,
+            work,
+            vsq,
+        }
+    }
+
+    /// Advances w by τ in place and returns the integrals over the step.
+    #[inline]
+    pub fn apply(&self, w: &mut [f64]) -> StepIntegrals {
+        let mut out = StepIntegrals::default();
+        if let Some(q) = &self.work {
+            out.work = quadratic(q, w);
+        }
+        if let Some(q) = &self.vsq {
+            out.vsq = quadratic(q, w);
+        }
+        let u = dot(&self.row_u, w);
+        let v = dot(&self.row_v, w);
+        w[U] = u;
+        w[V] = v;
+        rotate(&self.rot, w);
+        out
+    }
+
+    /// The velocity after τ, without changing w.
+    pub fn velocity_after(&self, w: &[f64]) -> f64 {
+        dot(&self.row_v, w)
+    }
+}
+
+/// Advances the harmonic states (p_j, q_j) by the rotations in `rot`.
+#[inline]
+pub(crate) fn rotate(rot: &[(f64, f64)], w: &mut [f64]) {
+    for (j, &(c, s)) in rot.iter().enumerate() {
+        let i = p_index(j);
+        let (p, q) = (w[i], w[i + 1]);
+        w[i] = p * c + q * s;
+        w[i + 1] = q * c - p * s;
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[inline]
+fn quadratic(q: &[f64], w: &[f64]) -> f64 {
+    let n = w.len();
+    let mut s = 0.0;
+    for r in 0..n {
+        s += w[r] * dot(&q[r * n..(r + 1) * n], w);
+    }
+    s
+}
+
+/// The generator A of ẇ = A w for the subsystem `osc` slipping with sign `sigma`.
+fn generator(osc: &Oscillator, sigma: f64, omegas: &[f64]) -> DMatrix<f64> {
+    let n = dim(omegas.len());
+    let m = osc.mass;
+    let mut a = DMatrix::zeros(n, n);
+    a[(U, V)] = 1.0;
+    a[(V, U)] = -osc.stiffness / m;
+    a[(V, V)] = -osc.damping / m;
+    a[(V, ONE)] = -sigma * osc.coulomb / m;
+    a[(V, STEP)] = 1.0 / m;
+    for (j, &w) in omegas.iter().enumerate() {
+        let i = p_index(j);
+        a[(V, i)] = 1.0 / m;
+        a[(i, i + 1)] = w;
+        a[(i + 1, i)] = -w;
+    }
+    a
+}
+
+/// ∫₀^τ e^{Aᵀs} Q e^{As} ds by Van Loan's block exponential (1978), row-major.
+fn van_loan(a: &DMatrix<f64>, q: &DMatrix<f64>, tau: f64) -> Vec<f64> {
+    let n = a.nrows();
+    let mut c = DMatrix::zeros(2 * n, 2 * n);
+    c.view_mut((0, 0), (n, n)).copy_from(&(-a.transpose()));
+    c.view_mut((0, n), (n, n)).copy_from(q);
+    c.view_mut((n, n), (n, n)).copy_from(a);
+    let e = (c * tau).exp();
+    let f12 = e.view((0, n), (n, n)).into_owned();
+    let f22 = e.view((n, n), (n, n)).into_owned();
+    let g = f22.transpose() * f12;
+    let g = (&g + g.transpose()) * 0.5;
+    (0..n * n).map(|i| g[(i / n, i % n)]).collect()
+}
+
+/// Closed-form transition matrix of the free oscillator m ü + d u̇ + k u = 0 over τ:
+/// Φ = e^{−ατ} [[C + αS, S], [−ω² S, C − αS]] with α = d/2m, ω² = k/m, μ² = α² − ω²,
+/// C = cosh μτ, S = sinh(μτ)/μ (cos and sin/ω_d when underdamped), valid in every regime
+/// including critical damping. Undamped, it is corrected to det Φ = 1 to the last bit.
+pub(crate) fn free_transition(osc: &Oscillator, tau: f64) -> [[f64; 2]; 2] {
+    let alpha = osc.damping / (2.0 * osc.mass);
+    let w2 = osc.stiffness / osc.mass;
+    let mu2 = alpha * alpha - w2;
+    let x2 = mu2 * tau * tau;
+    let (c, s) = if x2.abs() < 1e-6 {
+        // Series of cosh(x) and sinh(x)/x in x² = μ²τ², exact to rounding here.
+        (
+            1.0 + x2 / 2.0 * (1.0 + x2 / 12.0),
+            tau * (1.0 + x2 / 6.0 * (1.0 + x2 / 20.0)),
+        )
+    } else if mu2 < 0.0 {
+        let wd = (-mu2).sqrt();
+        ((wd * tau).cos(), (wd * tau).sin() / wd)
+    } else {
+        let mu = mu2.sqrt();
+        ((mu * tau).cosh(), (mu * tau).sinh() / mu)
+    };
+    if alpha == 0.0 {
+        return symplectic(c, s, w2.sqrt());
+    }
+    let e = (-alpha * tau).exp();
+    [
+        [e * (c + alpha * s), e * s],
+        [-e * w2 * s, e * (c - alpha * s)],
+    ]
+}
+
+/// [[c, s], [−ω² s, c]] with (c, ωs) moved onto the unit circle by one Newton step on the
+/// smaller of the two (its finer grid reaches c² + (ωs)² = 1 to ~1e-20), the residual
+/// evaluated with fused multiply-adds.
+fn symplectic(c: f64, s: f64, w: f64) -> [[f64; 2]; 2] {
+    let (mut c, mut ws) = (c, w * s);
+    let fix_sine = ws.abs() <= c.abs() && ws.abs() > 1e-5 || c.abs() <= 1e-5;
+    if fix_sine {
+        let r = ws.mul_add(ws, c.mul_add(c, -1.0));
+        ws -= r / (2.0 * ws);
+    } else {
+        let r = c.mul_add(c, ws.mul_add(ws, -1.0));
+        c -= r / (2.0 * c);
+    }
+    [[c, ws / w], [-w * ws, c]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn osc(d: f64) -> Oscillator {
+        Oscillator {
+            mass: 2.0,
+            damping: d,
+            stiffness: 3.0,
+            coulomb: 0.0,
+        }
+    }
+
+    #[test]
+    fn closed_form_matches_matrix_exponential_in_every_regime() {
+        // under-, critically and over-damped, and nearly critical
+        for d in [
+            0.0,
+            0.3,
+            2.0 * (6.0f64).sqrt(),
+            2.0 * (6.0f64).sqrt() * (1.0 + 1e-9),
+            9.0,
+        ] {
+            let o = osc(d);
+            let e = (generator(&o, 0.0, &[]) * 0.7).exp();
+            let phi = free_transition(&o, 0.7);
+            for r in 0..2 {
+                for c in 0..2 {
+                    assert!((phi[r][c] - e[(r, c)]).abs() < 1e-14, "d={d} r={r} c={c}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn undamped_transition_is_area_preserving() {
+        let phi = free_transition(&osc(0.0), 0.01);
+        let det = phi[0][0] * phi[1][1] - phi[0][1] * phi[1][0];
+        assert!((det - 1.0).abs() < 4.0 * f64::EPSILON);
+    }
+}
