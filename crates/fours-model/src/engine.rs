@@ -258,6 +258,8 @@ impl ExactEngine {
         let mut v = self.w[V];
         let ke = |m: f64, v: f64| 0.5 * m * v * v;
         match (from, to) {
+            // A massless connection point carries no momentum.
+            _ if p.m2 == 0.0 && to != SwitchState::Both => {}
             // Clutch 1 engages the shaft at rest: plastic impact (Eq. 4.11 inertia).
             (SwitchState::K1, SwitchState::K2) => {
                 let v_new = p.m1 * v / (p.m1 + p.m2);

@@ -1,0 +1,19 @@
+//! The `fours` simulator: scenes, runs and their outputs. The binary is a thin CLI over this.
+
+pub mod runner;
+pub mod scene;
+
+use std::path::PathBuf;
+
+/// The scenes folder: `scenes/` under the current directory, else the one in this checkout.
+pub fn scenes_dir() -> PathBuf {
+    let here = PathBuf::from("scenes");
+    if here.is_dir() {
+        here
+    } else {
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes"))
+    }
+}
+
+/// The scene `cargo run --release` runs when given no arguments.
+pub const DEFAULT_SCENE: &str = "thesis/table-2.3-closed-loop.toml";

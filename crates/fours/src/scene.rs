@@ -1,0 +1,670 @@
+//! Scene files: one TOML file per experiment, parsed, overridden with `--set` and validated.
+//!
+//! Every key's unit and allowed range are in its doc comment and checked by
+//! [`Scene::validate`]; an error names the file, the line, the key and the range.
+
+use serde::Deserialize;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A whole scene.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// One line saying what the scene reproduces (shown by `fours list`).
+    pub description: String,
+    pub plant: PlantSection,
+    #[serde(default)]
+    pub initial: Initial,
+    pub sampling: Sampling,
+    pub law: LawSection,
+    #[serde(default)]
+    pub disturbance: DisturbanceSection,
+    pub run: RunSection,
+    #[serde(default)]
+    pub record: RecordSection,
+}
+
+/// `[plant] kind`: which engine runs the scene.
+#[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// The lumped model run by the exact engine: the ideal 4S of chapter 2 and the reduced
+    /// rig of chapter 4 (connection-point inertia, damping and friction per subsystem).
+    Ideal,
+}
+
+/// Parameters of the lumped plant; rotational scenes read kg as kg·m², m as rad, N as N·m.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSection {
+    pub kind: PlantKind,
+    /// Payload mass m1 or plate inertia J1 [kg | kg·m²], > 0.
+    pub m1: f64,
+    /// Connection-point mass m2 or shaft inertia J2 [kg | kg·m²], ≥ 0 (default 0).
+    #[serde(default)]
+    pub m2: f64,
+    /// Stiffness of spring 1 [N/m | N·m/rad], > 0.
+    pub k1: f64,
+    /// Stiffness of spring 2 [N/m | N·m/rad], > 0 (default k1).
+    pub k2: Option<f64>,
+    /// Damping ratio D1 of subsystem 1 (Sec. 4.4.1) [-], 0 ≤ D1 < 10 (default 0).
+    #[serde(default)]
+    pub damping_ratio1: f64,
+    /// Damping ratio D2 of subsystem 2 [-], 0 ≤ D2 < 10 (default 0).
+    #[serde(default)]
+    pub damping_ratio2: f64,
+    /// Coulomb friction of subsystem 1 [N | N·m], ≥ 0 (default 0).
+    #[serde(default)]
+    pub coulomb1: f64,
+    /// Coulomb friction of subsystem 2 [N | N·m], ≥ 0 (default 0).
+    #[serde(default)]
+    pub coulomb2: f64,
+    /// Rotational rig (angles in rad) rather than translational (default false).
+    #[serde(default)]
+    pub rotational: bool,
+}
+
+/// `[initial]`: the state at t = 0.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// x1(0) [m | rad], finite.
+    #[serde(default)]
+    pub x1: f64,
+    /// ẋ1(0) [m/s | rad/s], finite.
+    #[serde(default)]
+    pub v1: f64,
+    /// x2(0) = u2(0), the pre-storage [m | rad], finite.
+    #[serde(default)]
+    pub x2: f64,
+}
+
+/// `[sampling]`: the controller clock.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sampling {
+    /// η_s = ω_s/ω0 (Eq. 2.51) [-], 2 ≤ η_s ≤ 10⁷.
+    pub eta_s: f64,
+}
+
+/// `[law] kind`: the switching law.
+#[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum LawKind {
+    /// Velocity zero crossing (Eq. 2.38). No keys.
+    Velocity,
+    /// Switching surface s = ẋ1 + λ x1 (Eq. 5.11, 5.15). Keys: lambda.
+    Surface,
+    /// PID law (Eq. 5.20–5.23). Keys: kp, ki, kd, x_ref.
+    Pid,
+    /// Open-loop regular switching (Eq. 2.19–2.20). Keys: eta_sw, d_k1.
+    DutyCycle,
+    /// A fixed switch state. Keys: state.
+    Fixed,
+}
+
+/// `[law]`: the kind and its keys; keys of other kinds are rejected.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawSection {
+    pub kind: LawKind,
+    /// Surface slope λ [1/s], finite (default ω0).
+    pub lambda: Option<f64>,
+    /// PID Kp [1/s], finite (default 0).
+    pub kp: Option<f64>,
+    /// PID Ki [1/s²], finite (default 0).
+    pub ki: Option<f64>,
+    /// PID Kd [-], finite (default 0).
+    pub kd: Option<f64>,
+    /// PID reference x1ref [m | rad], finite (default 0).
+    pub x_ref: Option<f64>,
+    /// η_sw = Ω_sw/ω0 (Eq. 2.22) [-], 0 < η_sw ≤ η_s, T_sw a whole number of T_s. Required.
+    pub eta_sw: Option<f64>,
+    /// D_k1 (Eq. 2.20) [-], 0 ≤ D_k1 ≤ 1, D_k1 T_sw a whole number of T_s. Required.
+    pub d_k1: Option<f64>,
+    /// The fixed state: "k1" (S = [1,0]), "k2" (S = [0,1]) or "series" (S = [1,1]). Required.
+    pub state: Option<FixedState>,
+}
+
+#[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum FixedState {
+    K1,
+    K2,
+    Series,
+}
+
+/// `[disturbance] kind`.
+#[derive(Copy, Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceKind {
+    /// No disturbance. No keys.
+    #[default]
+    None,
+    /// A step of `amplitude` from `t_on`. Keys: amplitude, t_on.
+    Step,
+    /// F̂ sin(Ω t + φ) (Eq. 2.18). Keys: amplitude, eta_d or omega, phase.
+    Harmonic,
+    /// A sum of harmonics. Keys: components (an array of tables with the harmonic's keys).
+    Harmonics,
+}
+
+/// `[disturbance]`: F(t) or M_d(t), the kind and its keys.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSection {
+    #[serde(default)]
+    pub kind: DisturbanceKind,
+    /// Step level F0 or harmonic amplitude F̂ [N | N·m], finite. Required.
+    pub amplitude: Option<f64>,
+    /// Step switch-on time [s], ≥ 0 (default 0).
+    pub t_on: Option<f64>,
+    /// η_d = Ω/ω0 (Eq. 2.22) [-], ≥ 0; give either eta_d or omega.
+    pub eta_d: Option<f64>,
+    /// Ω [rad/s], ≥ 0; give either eta_d or omega.
+    pub omega: Option<f64>,
+    /// φ [rad], finite (default 0).
+    pub phase: Option<f64>,
+    /// The harmonics of kind = "harmonics".
+    pub components: Option<Vec<HarmonicSpec>>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HarmonicSpec {
+    /// F̂ [N | N·m], finite.
+    pub amplitude: f64,
+    /// η_d = Ω/ω0 (Eq. 2.22) [-], ≥ 0; give either eta_d or omega.
+    pub eta_d: Option<f64>,
+    /// Ω [rad/s], ≥ 0; give either eta_d or omega.
+    pub omega: Option<f64>,
+    /// φ [rad], finite (default 0).
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// `[run]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSection {
+    /// Simulated duration [s], 0 < t_end, at most 10¹¹ sampling periods.
+    pub t_end: f64,
+}
+
+/// `[record]`: what the outputs keep.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordSection {
+    /// Rows per simulated second [1/s], ≥ 0; 0 keeps every sample. Rows come from buckets
+    /// that keep each bucket's extremes of x1, so chattering is not aliased away.
+    #[serde(default = "default_rate")]
+    pub rate: f64,
+}
+
+fn default_rate() -> f64 {
+    200.0
+}
+
+impl Default for RecordSection {
+    fn default() -> Self {
+        RecordSection {
+            rate: default_rate(),
+        }
+    }
+}
+
+/// A scene error: where, what, and what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub file: PathBuf,
+    /// 1-based line, when the key is in the file.
+    pub line: Option<usize>,
+    /// Dotted key, e.g. `plant.m1`, when one key is at fault.
+    pub key: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(k) = &self.key {
+            write!(f, "{k}: ")?;
+        }
+        write!(f, "{}", self.message)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// A parsed scene with the text it was parsed from (overrides applied).
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    pub path: PathBuf,
+    /// The TOML as run, with every `--set` applied.
+    pub text: String,
+    pub scene: Scene,
+}
+
+impl LoadedScene {
+    /// The scene's name: its file stem.
+    pub fn name(&self) -> String {
+        self.path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    }
+}
+
+/// Reads, overrides (`key=value`, dotted keys, TOML values) and validates a scene.
+pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedScene, SceneError> {
+    let err = |line, key: Option<String>, message: String| SceneError {
+        file: path.to_path_buf(),
+        line,
+        key,
+        message,
+    };
+    let raw = std::fs::read_to_string(path)
+        .map_err(|e| err(None, None, format!("cannot read the scene: {e}")))?;
+    let text = apply_overrides(&raw, overrides).map_err(|(k, m)| err(None, Some(k), m))?;
+    let scene: Scene = toml::from_str(&text).map_err(|e| {
+        let line = e.span().map(|s| line_of_offset(&text, s.start));
+        err(line, None, e.message().trim().to_string())
+    })?;
+    scene.validate().map_err(|v| {
+        let line = line_of_key(&text, &v.key);
+        let from_set = overrides
+            .iter()
+            .any(|o| o.split('=').next().map(str::trim) == Some(v.key.as_str()));
+        let message = if from_set {
+            format!("{} (set by --set)", v.message)
+        } else {
+            v.message
+        };
+        err(line, Some(v.key), message)
+    })?;
+    Ok(LoadedScene {
+        path: path.to_path_buf(),
+        text,
+        scene,
+    })
+}
+
+fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String, (String, String)> {
+    if overrides.is_empty() {
+        return Ok(raw.to_string());
+    }
+    let mut doc: toml_edit::DocumentMut = raw
+        .parse()
+        .map_err(|e: toml_edit::TomlError| (String::new(), e.to_string()))?;
+    for o in overrides {
+        let (key, value) = o.split_once('=').ok_or_else(|| {
+            (
+                o.clone(),
+                "an override is written key=value, e.g. --set sampling.eta_s=500".into(),
+            )
+        })?;
+        let key = key.trim();
+        let value: toml_edit::Value = value
+            .trim()
+            .parse()
+            .unwrap_or_else(|_| toml_edit::Value::from(value.trim()));
+        let parts: Vec<&str> = key.split('.').collect();
+        let mut table = doc.as_table_mut() as &mut dyn toml_edit::TableLike;
+        for p in &parts[..parts.len() - 1] {
+            let entry = table.entry(p).or_insert(toml_edit::table());
+            table = entry
+                .as_table_like_mut()
+                .ok_or_else(|| (key.to_string(), format!("`{p}` is not a table")))?;
+        }
+        let last = parts[parts.len() - 1];
+        match table.get_mut(last) {
+            Some(item) => *item = toml_edit::Item::Value(value.decorated(" ", "")),
+            None => {
+                table.insert(last, toml_edit::Item::Value(value));
+            }
+        }
+    }
+    Ok(doc.to_string())
+}
+
+fn line_of_offset(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+/// The line of a dotted key (`plant.m1`, `disturbance.components.1.eta_d`) in the text.
+fn line_of_key(text: &str, key: &str) -> Option<usize> {
+    enum Node<'a> {
+        Item(&'a toml_edit::Item),
+        Table(&'a dyn toml_edit::TableLike),
+    }
+    let doc = toml_edit::Document::parse(text).ok()?;
+    let mut node = Node::Item(doc.as_item());
+    let mut span = None;
+    for part in key.split('.') {
+        let table = match node {
+            Node::Table(t) => t,
+            Node::Item(item) => match (part.parse::<usize>(), item) {
+                (Ok(i), toml_edit::Item::ArrayOfTables(a)) => {
+                    let t = a.get(i)?;
+                    span = t.span().or(span);
+                    node = Node::Table(t);
+                    continue;
+                }
+                (Ok(i), _) => {
+                    let v = item.as_array()?.get(i)?;
+                    span = v.span().or(span);
+                    node = Node::Table(v.as_inline_table()?);
+                    continue;
+                }
+                _ => item.as_table_like()?,
+            },
+        };
+        let (k, v) = table.get_key_value(part)?;
+        span = k.span().or(span);
+        node = Node::Item(v);
+    }
+    span.map(|s| line_of_offset(text, s.start))
+}
+
+/// One failed check: the dotted key and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    pub key: String,
+    pub message: String,
+}
+
+struct Checker(Vec<Violation>);
+
+impl Checker {
+    fn check(&mut self, key: &str, v: f64, ok: bool, allowed: &str) {
+        if !(v.is_finite() && ok) {
+            self.0.push(Violation {
+                key: key.into(),
+                message: format!("{v} is out of range: allowed {allowed}"),
+            });
+        }
+    }
+    fn positive(&mut self, key: &str, v: f64) {
+        self.check(key, v, v > 0.0, "a finite number > 0");
+    }
+    fn non_negative(&mut self, key: &str, v: f64) {
+        self.check(key, v, v >= 0.0, "a finite number >= 0");
+    }
+    fn finite(&mut self, key: &str, v: f64) {
+        self.check(key, v, true, "a finite number");
+    }
+    fn fail(&mut self, key: &str, message: String) {
+        self.0.push(Violation {
+            key: key.into(),
+            message,
+        });
+    }
+    fn required<T>(&mut self, key: &str, v: Option<T>) -> Option<T> {
+        if v.is_none() {
+            self.fail(key, "is required for this kind".into());
+        }
+        v
+    }
+    /// Rejects keys that belong to another kind of the section.
+    fn only_keys(&mut self, section: &str, kind: &str, keys: &[(&str, bool)], own: &[&str]) {
+        for (k, present) in keys {
+            if *present && !own.contains(k) {
+                let allowed = if own.is_empty() {
+                    "none".to_string()
+                } else {
+                    own.join(", ")
+                };
+                self.fail(
+                    &format!("{section}.{k}"),
+                    format!("is not a key of {section} kind {kind} (its keys: {allowed})"),
+                );
+            }
+        }
+    }
+}
+
+/// Most sampling periods one run may take (10¹¹, about an hour and a half at 20 M/s).
+const MAX_SAMPLES: f64 = 1e11;
+
+impl Scene {
+    /// Checks every value against its range and every key against its section's kind;
+    /// the first violation is returned.
+    pub fn validate(&self) -> Result<(), Violation> {
+        let mut c = Checker(vec![]);
+        let p = &self.plant;
+        c.positive("plant.m1", p.m1);
+        c.non_negative("plant.m2", p.m2);
+        c.positive("plant.k1", p.k1);
+        if let Some(k2) = p.k2 {
+            c.positive("plant.k2", k2);
+        }
+        c.check(
+            "plant.damping_ratio1",
+            p.damping_ratio1,
+            (0.0..10.0).contains(&p.damping_ratio1),
+            "0 <= D1 < 10",
+        );
+        c.check(
+            "plant.damping_ratio2",
+            p.damping_ratio2,
+            (0.0..10.0).contains(&p.damping_ratio2),
+            "0 <= D2 < 10",
+        );
+        c.non_negative("plant.coulomb1", p.coulomb1);
+        c.non_negative("plant.coulomb2", p.coulomb2);
+        c.finite("initial.x1", self.initial.x1);
+        c.finite("initial.v1", self.initial.v1);
+        c.finite("initial.x2", self.initial.x2);
+        let eta_s = self.sampling.eta_s;
+        c.check(
+            "sampling.eta_s",
+            eta_s,
+            (2.0..=1e7).contains(&eta_s),
+            "2 <= eta_s <= 1e7",
+        );
+        c.positive("run.t_end", self.run.t_end);
+        c.non_negative("record.rate", self.record.rate);
+        self.validate_law(&mut c);
+        self.validate_disturbance(&mut c);
+        if c.0.is_empty() {
+            let omega0 = (p.k1 / p.m1).sqrt();
+            let samples = self.run.t_end * eta_s * omega0 / std::f64::consts::TAU;
+            if samples > MAX_SAMPLES {
+                c.fail(
+                    "run.t_end",
+                    format!(
+                        "{} needs {samples:.3e} sampling periods: allowed at most {MAX_SAMPLES:e}",
+                        self.run.t_end
+                    ),
+                );
+            }
+        }
+        c.0.into_iter().next().map_or(Ok(()), Err)
+    }
+
+    fn validate_law(&self, c: &mut Checker) {
+        let l = &self.law;
+        let keys: [(&str, bool); 8] = [
+            ("lambda", l.lambda.is_some()),
+            ("kp", l.kp.is_some()),
+            ("ki", l.ki.is_some()),
+            ("kd", l.kd.is_some()),
+            ("x_ref", l.x_ref.is_some()),
+            ("eta_sw", l.eta_sw.is_some()),
+            ("d_k1", l.d_k1.is_some()),
+            ("state", l.state.is_some()),
+        ];
+        let own: &[&str] = match l.kind {
+            LawKind::Velocity => &[],
+            LawKind::Surface => &["lambda"],
+            LawKind::Pid => &["kp", "ki", "kd", "x_ref"],
+            LawKind::DutyCycle => &["eta_sw", "d_k1"],
+            LawKind::Fixed => &["state"],
+        };
+        c.only_keys("law", &format!("{:?}", l.kind), &keys, own);
+        for (key, v) in [
+            ("lambda", l.lambda),
+            ("kp", l.kp),
+            ("ki", l.ki),
+            ("kd", l.kd),
+            ("x_ref", l.x_ref),
+        ] {
+            if let Some(v) = v {
+                c.finite(&format!("law.{key}"), v);
+            }
+        }
+        match l.kind {
+            LawKind::DutyCycle => {
+                let eta_s = self.sampling.eta_s;
+                let (Some(eta_sw), Some(d_k1)) = (
+                    c.required("law.eta_sw", l.eta_sw),
+                    c.required("law.d_k1", l.d_k1),
+                ) else {
+                    return;
+                };
+                c.check(
+                    "law.eta_sw",
+                    eta_sw,
+                    eta_sw > 0.0 && eta_sw <= eta_s,
+                    "0 < eta_sw <= sampling.eta_s",
+                );
+                c.check(
+                    "law.d_k1",
+                    d_k1,
+                    (0.0..=1.0).contains(&d_k1),
+                    "0 <= d_k1 <= 1",
+                );
+                if !c.0.is_empty() {
+                    return;
+                }
+                let per = eta_s / eta_sw;
+                if (per - per.round()).abs() > 1e-6 * per {
+                    c.fail("law.eta_sw", format!("{eta_sw} puts switching instants off the sampling grid: sampling.eta_s / eta_sw = {per} must be a whole number"));
+                } else {
+                    let k1 = d_k1 * per.round();
+                    if (k1 - k1.round()).abs() > 1e-6 * per {
+                        c.fail("law.d_k1", format!("{d_k1} puts switching instants off the sampling grid: d_k1 * eta_s / eta_sw = {k1} must be a whole number"));
+                    }
+                }
+            }
+            LawKind::Fixed => {
+                c.required("law.state", l.state);
+            }
+            _ => {}
+        }
+    }
+
+    fn validate_disturbance(&self, c: &mut Checker) {
+        let d = &self.disturbance;
+        let keys: [(&str, bool); 6] = [
+            ("amplitude", d.amplitude.is_some()),
+            ("t_on", d.t_on.is_some()),
+            ("eta_d", d.eta_d.is_some()),
+            ("omega", d.omega.is_some()),
+            ("phase", d.phase.is_some()),
+            ("components", d.components.is_some()),
+        ];
+        let own: &[&str] = match d.kind {
+            DisturbanceKind::None => &[],
+            DisturbanceKind::Step => &["amplitude", "t_on"],
+            DisturbanceKind::Harmonic => &["amplitude", "eta_d", "omega", "phase"],
+            DisturbanceKind::Harmonics => &["components"],
+        };
+        c.only_keys("disturbance", &format!("{:?}", d.kind), &keys, own);
+        match d.kind {
+            DisturbanceKind::None => {}
+            DisturbanceKind::Step => {
+                if let Some(a) = c.required("disturbance.amplitude", d.amplitude) {
+                    c.finite("disturbance.amplitude", a);
+                }
+                c.non_negative("disturbance.t_on", d.t_on.unwrap_or(0.0));
+            }
+            DisturbanceKind::Harmonic => {
+                let h = HarmonicSpec {
+                    amplitude: d.amplitude.unwrap_or(f64::NAN),
+                    eta_d: d.eta_d,
+                    omega: d.omega,
+                    phase: d.phase.unwrap_or(0.0),
+                };
+                c.required("disturbance.amplitude", d.amplitude);
+                check_harmonic(c, "disturbance", &h);
+            }
+            DisturbanceKind::Harmonics => {
+                let Some(components) = c.required("disturbance.components", d.components.as_ref())
+                else {
+                    return;
+                };
+                if components.is_empty() {
+                    c.fail(
+                        "disturbance.components",
+                        "give at least one component".into(),
+                    );
+                }
+                for (i, h) in components.iter().enumerate() {
+                    check_harmonic(c, &format!("disturbance.components.{i}"), h);
+                }
+            }
+        }
+    }
+
+    /// The harmonics of the disturbance (empty for none and step).
+    pub fn harmonics(&self) -> Vec<HarmonicSpec> {
+        let d = &self.disturbance;
+        match d.kind {
+            DisturbanceKind::Harmonic => vec![HarmonicSpec {
+                amplitude: d.amplitude.unwrap_or(0.0),
+                eta_d: d.eta_d,
+                omega: d.omega,
+                phase: d.phase.unwrap_or(0.0),
+            }],
+            DisturbanceKind::Harmonics => d.components.clone().unwrap_or_default(),
+            _ => vec![],
+        }
+    }
+}
+
+fn check_harmonic(c: &mut Checker, prefix: &str, h: &HarmonicSpec) {
+    c.finite(&format!("{prefix}.amplitude"), h.amplitude);
+    c.finite(&format!("{prefix}.phase"), h.phase);
+    match (h.eta_d, h.omega) {
+        (Some(e), None) => c.non_negative(&format!("{prefix}.eta_d"), e),
+        (None, Some(w)) => c.non_negative(&format!("{prefix}.omega"), w),
+        _ => c.fail(
+            &format!("{prefix}.eta_d"),
+            "give exactly one of eta_d and omega".into(),
+        ),
+    }
+}
+
+/// Every `.toml` under `dir`, sorted, with its description (or the parse error).
+pub fn list(dir: &Path) -> Vec<(PathBuf, Result<String, SceneError>)> {
+    let mut files = vec![];
+    collect(dir, &mut files);
+    files.sort();
+    files
+        .into_iter()
+        .map(|f| {
+            let d = load(&f, &[]).map(|s| s.scene.description);
+            (f, d)
+        })
+        .collect()
+}
+
+fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            collect(&p, out);
+        } else if p.extension().is_some_and(|x| x == "toml") {
+            out.push(p);
+        }
+    }
+}

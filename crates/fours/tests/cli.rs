@@ -1,0 +1,319 @@
+//! The CLI as a user meets it: the README's commands, the CSV, and errors on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fours(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+const GOOD: &str = r#"description = "a small scene"
+
+[plant]
+kind = "ideal"
+m1 = 1.0
+k1 = 1.0
+
+[sampling]
+eta_s = 1000
+
+[law]
+kind = "velocity"
+
+[disturbance]
+kind = "harmonic"
+amplitude = 1.0
+eta_d = 10
+
+[run]
+t_end = 2.0
+"#;
+
+fn scene_file(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs a bad scene with --csv and checks the error names file, line and key, the exit
+/// code is 2 and no output file was left behind.
+fn rejects(text: &str, set: &[&str], expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scene_file(dir.path(), text);
+    let csv = dir.path().join("out.csv");
+    let mut args = vec![
+        "run",
+        path.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let o = fours(&args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(path.to_str().unwrap()),
+        "names the file: {err}"
+    );
+    for e in expect {
+        assert!(err.contains(e), "expected {e:?} in {err}");
+    }
+    assert!(!csv.exists(), "no output for bad input");
+}
+
+#[test]
+fn default_command_runs_table_2_3() {
+    let o = fours(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("Table 2.3"), "{out}");
+    assert!(
+        out.contains("15915 samples"),
+        "100 s at T_s = 2π/1000 s: {out}"
+    );
+}
+
+#[test]
+fn every_shipped_scene_is_valid() {
+    let o = fours(&["list"]);
+    assert!(o.status.success(), "{}", stdout(&o));
+    let out = stdout(&o);
+    for name in [
+        "table-2.2-open-loop-d0.3",
+        "table-2.3-closed-loop",
+        "fig-3.5-x2-minus-96.951",
+        "fig-3.6-x2-minus-32.1524",
+        "fig-3.7-extended",
+        "table-5.1-velocity-law",
+        "table-5.1-surface-law",
+        "pid-table-5.1",
+        "table-4.2-free-decay",
+        "sec-4.4.1-identification",
+        "fig-4.20-reduced-rig",
+    ] {
+        assert!(out.contains(name), "{name} missing from:\n{out}");
+    }
+    assert!(!out.contains("INVALID"), "{out}");
+}
+
+#[test]
+fn csv_has_one_row_per_sample_in_si_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scene_file(dir.path(), GOOD);
+    let csv = dir.path().join("run.csv");
+    let o = fours(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "record.rate=0",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,x1,v1,x2,u1,u2,s1,s2"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    // 2 s at T_s = 2π/1000 s: 318 whole periods, 319 instants.
+    assert_eq!(rows.len(), 319);
+    let ts = std::f64::consts::TAU / 1000.0;
+    for (n, r) in rows.iter().enumerate() {
+        assert!((r[0] - n as f64 * ts).abs() < 1e-12);
+        assert!((r[1] - (r[4] + r[5])).abs() < 1e-12, "x1 = u1 + u2");
+        assert_eq!(r[3], r[5], "x2 = u2");
+        assert_eq!(r[6] + r[7], 1.0, "one spring active under the velocity law");
+        assert_eq!(r[6] == 1.0, r[2] >= 0.0, "S = [1,0] iff v1 >= 0 (Eq. 2.38)");
+    }
+}
+
+#[test]
+fn decimated_csv_keeps_the_envelope() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scene_file(dir.path(), GOOD);
+    let (full, dec) = (dir.path().join("full.csv"), dir.path().join("dec.csv"));
+    let p = path.to_str().unwrap();
+    assert!(fours(&[
+        "run",
+        p,
+        "--set",
+        "record.rate=0",
+        "--csv",
+        full.to_str().unwrap()
+    ])
+    .status
+    .success());
+    assert!(fours(&[
+        "run",
+        p,
+        "--set",
+        "record.rate=20",
+        "--csv",
+        dec.to_str().unwrap()
+    ])
+    .status
+    .success());
+    let read = |f: &Path| -> Vec<f64> {
+        std::fs::read_to_string(f)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect()
+    };
+    let (a, b) = (read(&full), read(&dec));
+    assert!(b.len() < a.len() / 5);
+    let max = |v: &[f64]| v.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert_eq!(max(&a), max(&b));
+    assert_eq!(min(&a), min(&b));
+}
+
+#[test]
+fn check_accepts_and_set_overrides() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scene_file(dir.path(), GOOD);
+    let o = fours(&[
+        "check",
+        path.to_str().unwrap(),
+        "--set",
+        "sampling.eta_s=500",
+        "--set",
+        "law.kind=\"surface\"",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn unknown_field_names_line_and_field() {
+    rejects(
+        &GOOD.replace("k1 = 1.0", "k1 = 1.0\nmass = 3"),
+        &[],
+        &[":7:", "unknown field `mass`"],
+    );
+}
+
+#[test]
+fn wrong_type_names_line() {
+    rejects(
+        &GOOD.replace("m1 = 1.0", "m1 = \"heavy\""),
+        &[],
+        &[":5:", "invalid type"],
+    );
+}
+
+#[test]
+fn non_positive_mass_and_stiffness_name_the_range() {
+    rejects(
+        &GOOD.replace("m1 = 1.0", "m1 = -1.0"),
+        &[],
+        &[":5:", "plant.m1", "> 0"],
+    );
+    rejects(
+        &GOOD.replace("k1 = 1.0", "k1 = 0.0"),
+        &[],
+        &[":6:", "plant.k1", "> 0"],
+    );
+}
+
+#[test]
+fn eta_s_below_two_is_rejected() {
+    rejects(
+        GOOD,
+        &["sampling.eta_s=1.5"],
+        &[":9:", "sampling.eta_s", "2 <= eta_s", "--set"],
+    );
+}
+
+#[test]
+fn t_end_must_be_positive() {
+    rejects(
+        &GOOD.replace("t_end = 2.0", "t_end = 0.0"),
+        &[],
+        &[":20:", "run.t_end"],
+    );
+}
+
+#[test]
+fn nan_and_infinity_are_rejected() {
+    rejects(
+        &GOOD.replace("amplitude = 1.0", "amplitude = nan"),
+        &[],
+        &[":16:", "disturbance.amplitude", "finite"],
+    );
+    rejects(
+        &GOOD.replace("m1 = 1.0", "m1 = inf"),
+        &[],
+        &["plant.m1", "finite"],
+    );
+}
+
+#[test]
+fn unknown_law_lists_the_laws() {
+    rejects(
+        &GOOD.replace("kind = \"velocity\"", "kind = \"bangbang\""),
+        &[],
+        &["velocity", "surface", "pid", "duty_cycle", "fixed"],
+    );
+}
+
+#[test]
+fn missing_scene_file_is_an_input_error() {
+    let o = fours(&["run", "scenes/no-such-scene.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no-such-scene.toml"));
+}
+
+#[test]
+fn duty_cycle_off_the_sampling_grid_is_rejected() {
+    let text = GOOD.replace(
+        "kind = \"velocity\"",
+        "kind = \"duty_cycle\"\neta_sw = 300\nd_k1 = 0.5",
+    );
+    rejects(&text, &[], &["law.eta_sw", "whole number"]);
+}
+
+#[test]
+fn divergence_names_time_and_state_and_keeps_the_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = GOOD
+        .replace("k1 = 1.0", "k1 = 1e30")
+        .replace("t_end = 2.0", "t_end = 1e-12")
+        + "\n[initial]\nx1 = 1e300\n";
+    let path = scene_file(dir.path(), &text);
+    let csv = dir.path().join("out.csv");
+    let o = fours(&[
+        "run",
+        path.to_str().unwrap(),
+        "--set",
+        "record.rate=0",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("diverged at t =") && err.contains("x1 ="),
+        "{err}"
+    );
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert!(
+        rows >= 2,
+        "the header and the samples before divergence stay"
+    );
+}
