@@ -1,5 +1,6 @@
 //! The `fours` simulator: scenes, runs and their outputs. The binary is a thin CLI over this.
 
+pub mod plot;
 pub mod runner;
 pub mod scene;
 
@@ -14,6 +15,9 @@ pub fn scenes_dir() -> PathBuf {
         PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes"))
     }
 }
+
+/// The git revision this binary was built from (set by build.rs; "unknown" outside a checkout).
+pub const GIT_REVISION: &str = env!("FOURS_GIT_REVISION");
 
 /// The scene `cargo run --release` runs when given no arguments.
 pub const DEFAULT_SCENE: &str = "thesis/table-2.3-closed-loop.toml";

@@ -1,9 +1,9 @@
-//! `fours`: run, check and list 4S scenes.
+//! `fours`: run, check, list and plot 4S scenes.
 
 use clap::{Parser, Subcommand};
 use fours::runner::{self, RunOptions};
 use fours::scene;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -29,6 +29,30 @@ enum Command {
         /// Write the samples as CSV (columns t,x1,v1,x2,u1,u2,s1,s2, SI units).
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// Draw the figures (PNG and SVG) beside the CSV; without --csv the CSV goes to
+        /// <out>/<scene name>.csv (recordings/ by default).
+        #[arg(long)]
+        plot: bool,
+        /// The folder for the recordings <scene>.rrd and <scene>.mcap.
+        #[arg(long, default_value = "recordings")]
+        out: PathBuf,
+        /// Write no recordings.
+        #[arg(long)]
+        no_record: bool,
+    },
+    /// Draw a run's CSV as PNG and SVG figures: <stem>-signals and <stem>-phase.
+    Plot {
+        /// The CSV written by `run --csv`.
+        csv: PathBuf,
+        /// The folder for the figures (default: the CSV's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// The figures' title (default: the CSV's file name).
+        #[arg(long)]
+        title: Option<String>,
+        /// Label the axes in rad and rad/s (a scene with `rotational = true`).
+        #[arg(long)]
+        rotational: bool,
     },
     /// Validate a scene without running it.
     Check {
@@ -54,9 +78,36 @@ fn main() -> ExitCode {
         scene: fours::scenes_dir().join(fours::DEFAULT_SCENE),
         set: vec![],
         csv: None,
+        plot: false,
+        out: PathBuf::from("recordings"),
+        no_record: false,
     });
     match command {
-        Command::Run { scene, set, csv } => run(&scene, &set, csv),
+        Command::Run {
+            scene,
+            set,
+            csv,
+            plot,
+            out,
+            no_record,
+        } => run(&scene, &set, csv, plot, (!no_record).then_some(out)),
+        Command::Plot {
+            csv,
+            out,
+            title,
+            rotational,
+        } => {
+            let out = out.unwrap_or_else(|| folder_of(&csv));
+            let title = title.unwrap_or_else(|| {
+                csv.file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            });
+            match plot(&csv, &out, &title, rotational) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(code) => code,
+            }
+        }
         Command::Check { scene, set } => match scene::load(&scene, &set) {
             Ok(s) => {
                 println!("ok: {}: {}", scene.display(), s.scene.description);
@@ -95,21 +146,64 @@ fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
     ExitCode::from(code)
 }
 
-fn run(path: &std::path::Path, set: &[String], csv: Option<PathBuf>) -> ExitCode {
+/// The folder a file is in (empty, i.e. the current one, for a bare file name).
+fn folder_of(file: &Path) -> PathBuf {
+    file.parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// Draws the figures and lists them; bad input or an unwritable folder exits with 2.
+fn plot(csv: &Path, out: &Path, title: &str, rotational: bool) -> Result<(), ExitCode> {
+    match fours::plot::plot_csv(csv, out, title, rotational) {
+        Ok(files) => {
+            for f in files {
+                println!("figure     {}", f.display());
+            }
+            Ok(())
+        }
+        Err(e) => Err(fail(EXIT_INPUT, &e)),
+    }
+}
+
+fn run(
+    path: &Path,
+    set: &[String],
+    csv: Option<PathBuf>,
+    with_plot: bool,
+    record_dir: Option<PathBuf>,
+) -> ExitCode {
     let loaded = match scene::load(path, set) {
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    // --plot needs a CSV: without --csv it goes beside the recordings (recordings/ by default).
+    let csv = match csv {
+        None if with_plot => Some(
+            record_dir
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("recordings"))
+                .join(format!("{}.csv", loaded.name())),
+        ),
+        csv => csv,
     };
     let _ = ctrlc::set_handler(|| {
         runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)
     });
     let opts = RunOptions {
-        csv,
+        csv: csv.clone(),
+        record_dir,
         progress: true,
     };
     match runner::run(&loaded, &opts) {
         Ok(summary) => {
             let _ = runner::print_summary(&mut std::io::stdout().lock(), &loaded, &summary);
+            // A diverged or interrupted run is plotted too: the figure shows how it ended.
+            if let (true, Some(csv)) = (with_plot, &csv) {
+                let s = &loaded.scene;
+                let rotational = s.plant.rotational;
+                if let Err(code) = plot(csv, &folder_of(csv), &s.description, rotational) {
+                    return code;
+                }
+            }
             match &summary.diverged {
                 Some(e) => fail(
                     EXIT_RUN,
@@ -121,9 +215,9 @@ fn run(path: &std::path::Path, set: &[String], csv: Option<PathBuf>) -> ExitCode
                 None => ExitCode::SUCCESS,
             }
         }
-        Err(runner::RunError::Output { path, source }) => fail(
+        Err(runner::RunError::Output { path, message }) => fail(
             EXIT_INPUT,
-            &format!("cannot write {}: {source}", path.display()),
+            &format!("cannot write {}: {message}", path.display()),
         ),
         Err(e) => fail(EXIT_INPUT, &format!("{}: {e}", path.display())),
     }

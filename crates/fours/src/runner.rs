@@ -3,13 +3,17 @@
 
 use crate::scene::{DisturbanceKind, FixedState, LawKind, LoadedScene, Scene};
 use fours_model::analysis::metrics::{SwitchCounter, WindowExtremes};
+use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{
     simulate, Disturbance, DutyCycle, ExactEngine, Fixed, Harmonic, ModelError, Pid, Plant, Sample,
     Sampler, State, Step, SwitchState, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
+use fours_record::{
+    Body, Event, Frame, Layout, Level, RecordError, Recorders, RunInfo, Signal, View,
+};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -102,6 +106,8 @@ impl Model {
 pub struct RunOptions {
     /// Write the CSV here.
     pub csv: Option<PathBuf>,
+    /// Write `<scene>.rrd` and `<scene>.mcap` into this folder.
+    pub record_dir: Option<PathBuf>,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
 }
@@ -111,11 +117,18 @@ pub struct RunOptions {
 pub enum RunError {
     #[error("{0}")]
     Model(#[from] ModelError),
-    #[error("{path}: {source}")]
-    Output {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    #[error("{path}: {message}")]
+    Output { path: PathBuf, message: String },
+}
+
+impl From<RecordError> for RunError {
+    fn from(e: RecordError) -> Self {
+        match e {
+            RecordError::Open { path, message } | RecordError::Write { path, message } => {
+                RunError::Output { path, message }
+            }
+        }
+    }
 }
 
 /// The figures a run ends with.
@@ -130,6 +143,7 @@ pub struct Summary {
     /// Peak |x1| over the last tenth of the run [m].
     pub late_peak_x1: f64,
     pub rows_written: u64,
+    pub recordings: Vec<PathBuf>,
     pub wall_seconds: f64,
     pub interrupted: bool,
     /// Set when the state diverged: the rest of the summary is up to that point.
@@ -141,48 +155,272 @@ pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 const CSV_HEADER: [&str; 8] = ["t", "x1", "v1", "x2", "u1", "u2", "s1", "s2"];
 
-/// Opens the CSV for writing before the run starts, so an unwritable path fails first.
-fn open_csv(path: &Path) -> Result<csv::Writer<std::fs::File>, RunError> {
-    let out = |source| RunError::Output {
-        path: path.to_path_buf(),
-        source,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(out)?;
-    }
-    let file = std::fs::File::create(path).map_err(out)?;
-    let mut w = csv::Writer::from_writer(file);
-    w.write_record(CSV_HEADER).map_err(|e| out(e.into()))?;
-    Ok(w)
-}
+/// Switch events logged one by one; past this a run logs that it stopped logging them.
+const MAX_SWITCH_EVENTS: u64 = 10_000;
 
-/// One CSV row: a sample and the switch state decided at it.
+/// One kept sample: the state and the law's decision at it.
 #[derive(Clone, Copy)]
 struct Row {
     s: Sample,
     state: SwitchState,
+    decision: f64,
 }
 
-fn write_row(w: &mut csv::Writer<std::fs::File>, r: &Row) -> csv::Result<()> {
-    let [s1, s2] = r.state.bits();
+/// The recorded signals of a lumped-model run, in the order of [`values`].
+fn layout(rotational: bool) -> Layout {
+    let (len, vel, force, power) = if rotational {
+        ("rad", "rad/s", "N·m", "W")
+    } else {
+        ("m", "m/s", "N", "W")
+    };
+    let sig = |group, name, unit| Signal { group, name, unit };
+    Layout {
+        signals: vec![
+            sig("displacement", "x1", len),
+            sig("displacement", "x2", len),
+            sig("displacement", "u1", len),
+            sig("displacement", "u2", len),
+            sig("velocity", "v1", vel),
+            sig("switch", "s1", "-"),
+            sig("switch", "s2", "-"),
+            sig("switch", "decision", "-"),
+            sig("force", "disturbance", force),
+            sig("force", "process", force),
+            sig("force", "spring", force),
+            sig("force", "resultant", force),
+            sig("energy", "kinetic", "J"),
+            sig("energy", "spring1", "J"),
+            sig("energy", "spring2", "J"),
+            sig("energy", "work_disturbance", "J"),
+            sig("energy", "dissipated", "J"),
+            sig("power", "P_k", power),
+            sig("power", "P_F", power),
+            sig("power", "P_res", power),
+            sig("power_mean", "P_k", power),
+            sig("power_mean", "P_F", power),
+            sig("power_mean", "P_res", power),
+        ],
+        bodies: vec![
+            Body {
+                name: "connection_point",
+                half_size: [0.05, 0.2, 0.2],
+                color: [120, 120, 120],
+            },
+            Body {
+                name: "payload",
+                half_size: [0.2, 0.3, 0.3],
+                color: [40, 110, 200],
+            },
+        ],
+        views: vec![
+            View {
+                title: "Displacement and spring deformations",
+                groups: vec!["displacement"],
+            },
+            View {
+                title: "Velocity",
+                groups: vec!["velocity"],
+            },
+            View {
+                title: "Switch state",
+                groups: vec!["switch"],
+            },
+            View {
+                title: "Forces",
+                groups: vec!["force"],
+            },
+            View {
+                title: "Powers and their moving averages",
+                groups: vec!["power", "power_mean"],
+            },
+            View {
+                title: "Energies",
+                groups: vec!["energy"],
+            },
+        ],
+        phase_plane: Some((0, 4)),
+    }
+}
+
+fn values(r: &Row, k_active: f64, mean: Option<MeanPowers>) -> [f64; 23] {
     let s = &r.s;
-    w.write_record([
-        format!("{}", s.t),
-        format!("{}", s.state.x1),
-        format!("{}", s.state.v1),
-        format!("{}", s.state.x2),
-        format!("{}", s.u1),
-        format!("{}", s.u2),
-        s1.to_string(),
-        s2.to_string(),
-    ])
+    let [s1, s2] = r.state.bits();
+    let process = k_active * s.state.x1 - s.spring_force; // F_p = k x1 − F_k (Eq. 2.17)
+    let nan = f64::NAN;
+    let m = mean.unwrap_or(MeanPowers {
+        springs: nan,
+        disturbance: nan,
+        resultant: nan,
+    });
+    let b = &s.books;
+    [
+        s.state.x1,
+        s.state.x2,
+        s.u1,
+        s.u2,
+        s.state.v1,
+        s1 as f64,
+        s2 as f64,
+        r.decision,
+        s.force,
+        process,
+        s.spring_force,
+        s.force - s.spring_force,
+        s.kinetic,
+        s.spring1,
+        s.spring2,
+        b.work_disturbance,
+        b.viscous + b.coulomb + b.clutch,
+        s.power_springs(),
+        s.power_disturbance(),
+        s.power_resultant(),
+        m.springs,
+        m.disturbance,
+        m.resultant,
+    ]
+}
+
+/// Everything a run writes: the CSV, the recordings, and their first error.
+struct Outputs {
+    csv: Option<(PathBuf, csv::Writer<std::fs::File>)>,
+    recorders: Option<Recorders>,
+    powers: PowerAverages,
+    plant: Plant,
+    rows: u64,
+    switch_events: u64,
+    error: Option<RunError>,
+}
+
+impl Outputs {
+    /// Opens every output before the run starts, so an unwritable path fails first.
+    fn open(loaded: &LoadedScene, opts: &RunOptions, plant: &Plant) -> Result<Self, RunError> {
+        let csv = match &opts.csv {
+            None => None,
+            Some(path) => {
+                let out = |e: &dyn std::fmt::Display| RunError::Output {
+                    path: path.clone(),
+                    message: e.to_string(),
+                };
+                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir).map_err(|e| out(&e))?;
+                }
+                let file = std::fs::File::create(path).map_err(|e| out(&e))?;
+                let mut w = csv::Writer::from_writer(file);
+                w.write_record(CSV_HEADER).map_err(|e| out(&e))?;
+                Some((path.clone(), w))
+            }
+        };
+        let recorders = match &opts.record_dir {
+            None => None,
+            Some(dir) => {
+                let info = RunInfo {
+                    scene_name: loaded.name(),
+                    description: loaded.scene.description.clone(),
+                    scene_toml: loaded.text.clone(),
+                    program: format!("fours {}", env!("CARGO_PKG_VERSION")),
+                    git_revision: crate::GIT_REVISION.to_string(),
+                };
+                Some(Recorders::create(
+                    dir,
+                    &info,
+                    &layout(loaded.scene.plant.rotational),
+                )?)
+            }
+        };
+        Ok(Outputs {
+            csv,
+            recorders,
+            powers: PowerAverages::new(std::f64::consts::TAU / plant.omega0()),
+            plant: plant.clone(),
+            rows: 0,
+            switch_events: 0,
+            error: None,
+        })
+    }
+
+    fn row(&mut self, r: &Row) {
+        if self.error.is_some() {
+            return;
+        }
+        self.rows += 1;
+        if let Some((path, w)) = &mut self.csv {
+            let [s1, s2] = r.state.bits();
+            let s = &r.s;
+            let rec = [s.t, s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2].map(|v| v.to_string());
+            if let Err(e) = w.write_record(
+                rec.iter()
+                    .map(String::as_str)
+                    .chain([s1.to_string().as_str(), s2.to_string().as_str()]),
+            ) {
+                self.error = Some(RunError::Output {
+                    path: path.clone(),
+                    message: e.to_string(),
+                });
+            }
+        }
+        let mean = self.powers.push(&r.s);
+        if let Some(rec) = &mut self.recorders {
+            let k = self.plant.subsystem(r.state).stiffness;
+            let v = values(r, k, mean);
+            let bodies = [r.s.state.x2, r.s.state.x1];
+            if let Err(e) = rec.frame(&Frame {
+                n: r.s.n,
+                t: r.s.t,
+                values: &v,
+                bodies: &bodies,
+            }) {
+                self.error = Some(e.into());
+            }
+        }
+    }
+
+    fn event(&mut self, n: u64, t: f64, level: Level, text: String) {
+        if let (Some(rec), None) = (&mut self.recorders, &self.error) {
+            if let Err(e) = rec.event(&Event { n, t, level, text }) {
+                self.error = Some(e.into());
+            }
+        }
+    }
+
+    fn switch(&mut self, n: u64, t: f64, state: SwitchState) {
+        self.switch_events += 1;
+        if self.switch_events <= MAX_SWITCH_EVENTS {
+            let [s1, s2] = state.bits();
+            self.event(n, t, Level::Info, format!("switch to S = [{s1}, {s2}]"));
+        } else if self.switch_events == MAX_SWITCH_EVENTS + 1 {
+            self.event(
+                n,
+                t,
+                Level::Warning,
+                format!(
+                    "more than {MAX_SWITCH_EVENTS} switches: the rest are not logged one by one"
+                ),
+            );
+        }
+    }
+
+    fn finish(self) -> Result<Vec<PathBuf>, RunError> {
+        if let Some(e) = self.error {
+            return Err(e);
+        }
+        if let Some((path, mut w)) = self.csv {
+            w.flush().map_err(|e| RunError::Output {
+                path,
+                message: e.to_string(),
+            })?;
+        }
+        match self.recorders {
+            Some(r) => Ok(r.finish()?),
+            None => Ok(vec![]),
+        }
+    }
 }
 
 /// Runs the scene; the outputs are complete and flushed whether it ends, diverges or is
 /// interrupted.
 pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
     let mut model = Model::from_scene(&loaded.scene)?;
-    let mut csv = opts.csv.as_deref().map(open_csv).transpose()?;
+    let mut out = Outputs::open(loaded, opts, &model.plant)?;
     let ts = model.sampler.ts;
     let mut engine = ExactEngine::new(
         model.plant.clone(),
@@ -192,7 +430,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         true,
     )?;
     let total = model.samples;
-    let bar = if opts.progress && total > 2_000_000 {
+    let bar = (opts.progress && total > 2_000_000).then(|| {
         let b = indicatif::ProgressBar::new(total);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -200,37 +438,39 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
             )
             .expect("a valid template"),
         );
-        Some(b)
-    } else {
-        None
-    };
-    let every = MinMaxDecimator::<Row>::every_for_rate(loaded.scene.record.rate, ts);
+        b
+    });
+    let record = &loaded.scene.record;
+    let mut every = MinMaxDecimator::<Row>::every_for_rate(record.rate, ts);
+    if record.max_rows > 0 {
+        every = every.max((2 * (total + 1)).div_ceil(record.max_rows));
+    }
     let mut decimator = MinMaxDecimator::new(every);
+    let writes = out.csv.is_some() || out.recorders.is_some();
     let mut switches = SwitchCounter::default();
     let late_from = model.sampler.instant(total) * 0.9;
     let mut late = WindowExtremes::new(late_from, f64::INFINITY);
-    let mut rows = 0u64;
-    let mut write_err: Option<csv::Error> = None;
     let mut interrupted = false;
+    let mut previous: Option<SwitchState> = None;
     let start = Instant::now();
     let result = simulate(&mut engine, model.law.as_mut(), total, |s, d| {
         switches.push(d.state);
         late.push(s.t, s.state.x1);
-        if let Some(w) = csv.as_mut() {
+        if writes {
+            if previous != Some(d.state) {
+                if previous.is_some() {
+                    out.switch(s.n, s.t, d.state);
+                }
+                previous = Some(d.state);
+            }
             decimator.push(
                 s.state.x1,
                 &Row {
                     s: *s,
                     state: d.state,
+                    decision: d.variable,
                 },
-                |r| {
-                    if write_err.is_none() {
-                        if let Err(e) = write_row(w, r) {
-                            write_err = Some(e);
-                        }
-                        rows += 1;
-                    }
-                },
+                |r| out.row(r),
             );
         }
         if s.n & 0xFFFF == 0 {
@@ -242,31 +482,21 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
                 return false;
             }
         }
-        write_err.is_none()
+        out.error.is_none()
     });
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    if let Some(w) = csv.as_mut() {
-        decimator.flush(|r| {
-            if write_err.is_none() {
-                if let Err(e) = write_row(w, r) {
-                    write_err = Some(e);
-                }
-                rows += 1;
-            }
-        });
-        let path = opts.csv.clone().unwrap_or_default();
-        if let Some(e) = write_err {
-            return Err(RunError::Output {
-                path,
-                source: e.into(),
-            });
-        }
-        w.flush()
-            .map_err(|source| RunError::Output { path, source })?;
-    }
+    decimator.flush(|r| out.row(r));
     let last = engine.sample();
+    if let Err(e) = &result {
+        out.event(last.n, last.t, Level::Error, e.to_string());
+    }
+    if interrupted {
+        out.event(last.n, last.t, Level::Warning, "interrupted".into());
+    }
+    let rows = out.rows;
+    let recordings = out.finish()?;
     Ok(Summary {
         samples_run: last.n,
         ts,
@@ -275,7 +505,8 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         switches: switches.switches,
         switch_fraction: switches.fraction(),
         late_peak_x1: late.peak(),
-        rows_written: rows,
+        rows_written: if opts.csv.is_some() { rows } else { 0 },
+        recordings,
         wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
         diverged: result.err(),
@@ -340,6 +571,9 @@ pub fn print_summary(
     )?;
     if s.rows_written > 0 {
         writeln!(out, "csv        {} rows", s.rows_written)?;
+    }
+    for r in &s.recordings {
+        writeln!(out, "recording  {}", r.display())?;
     }
     if s.interrupted {
         writeln!(

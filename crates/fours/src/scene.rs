@@ -200,6 +200,14 @@ pub struct RecordSection {
     /// that keep each bucket's extremes of x1, so chattering is not aliased away.
     #[serde(default = "default_rate")]
     pub rate: f64,
+    /// Most rows a run keeps, ≥ 0 (default 200 000; 0: no limit). Longer runs get larger
+    /// buckets, so a 10⁶ s run stays small.
+    #[serde(default = "default_max_rows")]
+    pub max_rows: u64,
+}
+
+fn default_max_rows() -> u64 {
+    200_000
 }
 
 fn default_rate() -> f64 {
@@ -210,6 +218,7 @@ impl Default for RecordSection {
     fn default() -> Self {
         RecordSection {
             rate: default_rate(),
+            max_rows: default_max_rows(),
         }
     }
 }

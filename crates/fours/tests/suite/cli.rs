@@ -3,7 +3,12 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// Runs the CLI from the repository root; runs record nothing unless a test asks.
 fn fours(args: &[&str]) -> Output {
+    let mut args = args.to_vec();
+    if args.first() == Some(&"run") && !args.contains(&"--out") && !args.contains(&"--plot") {
+        args.push("--no-record");
+    }
     Command::new(env!("CARGO_BIN_EXE_fours"))
         .args(args)
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -315,5 +320,133 @@ fn divergence_names_time_and_state_and_keeps_the_output() {
     assert!(
         rows >= 2,
         "the header and the samples before divergence stay"
+    );
+}
+
+/// Runs the binary in `dir`, so default output folders (recordings/) land there.
+fn fours_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Width and height from a PNG's IHDR chunk, after checking the signature.
+fn png_size(path: &Path) -> (u32, u32) {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is a PNG", path.display());
+    assert_eq!(&b[12..16], b"IHDR");
+    let be = |i: usize| u32::from_be_bytes(b[i..i + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+fn svg_text(path: &Path) -> String {
+    let s = std::fs::read_to_string(path).unwrap();
+    assert!(s.trim_start().starts_with("<svg"), "{}", path.display());
+    assert!(s.trim_end().ends_with("</svg>"), "{}", path.display());
+    s
+}
+
+#[test]
+fn run_with_plot_writes_the_csv_and_figures_into_recordings() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = scene_file(dir.path(), GOOD);
+    let o = fours_in(dir.path(), &["run", path.to_str().unwrap(), "--plot"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rec = dir.path().join("recordings");
+    assert!(rec.join("scene.csv").is_file());
+    for f in ["scene-signals.png", "scene-phase.png"] {
+        let (w, h) = png_size(&rec.join(f));
+        assert!(w >= 800 && h >= 600, "{f}: {w}x{h}");
+    }
+    let signals = svg_text(&rec.join("scene-signals.svg"));
+    for label in ["x₁, u₁, u₂ [m]", "v₁ [m/s]", "s₁", "t [s]", "a small scene"] {
+        assert!(signals.contains(label), "{label:?} in the signals figure");
+    }
+    let phase = svg_text(&rec.join("scene-phase.svg"));
+    for label in ["x₁ [m]", "v₁ [m/s]"] {
+        assert!(phase.contains(label), "{label:?} in the phase plane");
+    }
+    assert!(stdout(&o).contains("scene-phase.svg"), "lists the figures");
+}
+
+#[test]
+fn plot_draws_a_csv_into_the_out_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = GOOD.replace("k1 = 1.0", "k1 = 1.0\nrotational = true");
+    let path = scene_file(dir.path(), &text);
+    let csv = dir.path().join("run.csv");
+    let o = fours_in(
+        dir.path(),
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("figs");
+    let o = fours_in(
+        dir.path(),
+        &[
+            "plot",
+            csv.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--rotational",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&out.join("run-signals.png")), (1200, 1000));
+    assert_eq!(png_size(&out.join("run-phase.png")), (900, 800));
+    let signals = svg_text(&out.join("run-signals.svg"));
+    assert!(signals.contains("θ₁, u₁, u₂ [rad]") && signals.contains("[rad/s]"));
+    assert!(
+        signals.contains("run.csv"),
+        "the default title is the file name"
+    );
+    assert!(svg_text(&out.join("run-phase.svg")).contains("θ₁ [rad]"));
+}
+
+#[test]
+fn plot_rejects_a_missing_file_and_a_foreign_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("none.csv");
+    let o = fours_in(dir.path(), &["plot", missing.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(missing.to_str().unwrap()),
+        "{}",
+        stderr(&o)
+    );
+
+    let foreign = dir.path().join("other.csv");
+    std::fs::write(&foreign, "a,b\n1,2\n").unwrap();
+    let o = fours_in(dir.path(), &["plot", foreign.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(foreign.to_str().unwrap()) && err.contains("missing column"),
+        "{err}"
+    );
+
+    let garbled = dir.path().join("garbled.csv");
+    std::fs::write(
+        &garbled,
+        "t,x1,v1,x2,u1,u2,s1,s2\n0,0,0,0,0,0,1,0\n1,oops,0,0,0,0,1,0\n",
+    )
+    .unwrap();
+    let o = fours_in(dir.path(), &["plot", garbled.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("garbled.csv:3") && err.contains("oops"),
+        "{err}"
+    );
+    assert!(
+        !dir.path().join("garbled-signals.png").exists(),
+        "no figure for bad input"
     );
 }

@@ -1,0 +1,205 @@
+//! The Rerun `.rrd` recorder: timelines `sim_time` (s) and `sample` (index), one entity per
+//! signal under `/signals/<group>/<name>`, events under `/events`, bodies under `/rig`, the
+//! scene under `/scene`, and a blueprint of time-series views.
+
+use crate::{scene_markdown, Event, Frame, Layout, Level, RecordError, RunInfo, FLUSH_EVERY};
+use rerun::blueprint::{
+    Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Spatial3DView,
+    TextDocumentView, TextLogView, TimeSeriesView, Vertical,
+};
+use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
+use std::path::{Path, PathBuf};
+
+/// Name of the simulation-time timeline [s].
+pub const SIM_TIME: &str = "sim_time";
+/// Name of the controller's sample-index timeline.
+pub const SAMPLE: &str = "sample";
+
+pub struct RerunRecorder {
+    path: PathBuf,
+    rec: RecordingStream,
+    layout: Layout,
+    n: Vec<i64>,
+    t: Vec<f64>,
+    values: Vec<Vec<f64>>,
+    bodies: Vec<Vec<[f32; 3]>>,
+}
+
+impl RerunRecorder {
+    pub fn create(path: &Path, info: &RunInfo, layout: &Layout) -> Result<Self, RecordError> {
+        // Fail on an unwritable path now, not in the sink's thread later.
+        std::fs::File::create(path).map_err(|e| RecordError::open(path, e))?;
+        let rec = RecordingStreamBuilder::new("fours")
+            .recording_name(info.scene_name.clone())
+            .save(path)
+            .map_err(|e| RecordError::open(path, e))?;
+        let w = |e: rerun::RecordingStreamError| RecordError::write(path, e);
+        rec.log_static(
+            "scene",
+            &rerun::TextDocument::new(scene_markdown(info))
+                .with_media_type(rerun::MediaType::markdown()),
+        )
+        .map_err(w)?;
+        for s in &layout.signals {
+            rec.log_static(
+                entity(s.group, s.name),
+                &rerun::SeriesLines::new().with_names([format!("{} [{}]", s.name, s.unit)]),
+            )
+            .map_err(w)?;
+        }
+        for b in &layout.bodies {
+            rec.log_static(
+                format!("rig/{}", b.name),
+                &rerun::Boxes3D::from_half_sizes([b.half_size])
+                    .with_colors([rerun::Color::from_rgb(b.color[0], b.color[1], b.color[2])]),
+            )
+            .map_err(w)?;
+        }
+        blueprint(layout)
+            .send(
+                &rec,
+                BlueprintActivation {
+                    make_active: true,
+                    make_default: true,
+                },
+            )
+            .map_err(w)?;
+        Ok(RerunRecorder {
+            path: path.to_path_buf(),
+            rec,
+            layout: layout.clone(),
+            n: Vec::with_capacity(FLUSH_EVERY),
+            t: Vec::with_capacity(FLUSH_EVERY),
+            values: vec![Vec::with_capacity(FLUSH_EVERY); layout.signals.len()],
+            bodies: vec![Vec::with_capacity(FLUSH_EVERY); layout.bodies.len()],
+        })
+    }
+
+    pub fn frame(&mut self, f: &Frame) -> Result<(), RecordError> {
+        self.n.push(f.n as i64);
+        self.t.push(f.t);
+        for (col, v) in self.values.iter_mut().zip(f.values) {
+            col.push(*v);
+        }
+        for (col, x) in self.bodies.iter_mut().zip(f.bodies) {
+            col.push([*x as f32, 0.0, 0.0]);
+        }
+        if self.n.len() >= FLUSH_EVERY {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    pub fn event(&mut self, e: &Event) -> Result<(), RecordError> {
+        self.rec.set_time_sequence(SAMPLE, e.n as i64);
+        self.rec.set_duration_secs(SIM_TIME, e.t);
+        let level = match e.level {
+            Level::Info => rerun::TextLogLevel::INFO,
+            Level::Warning => rerun::TextLogLevel::WARN,
+            Level::Error => rerun::TextLogLevel::ERROR,
+        };
+        self.rec
+            .log(
+                "events",
+                &rerun::TextLog::new(e.text.clone()).with_level(level),
+            )
+            .map_err(|err| RecordError::write(&self.path, err))
+    }
+
+    /// Sends the buffered frames as columns and flushes them to disk.
+    fn flush(&mut self) -> Result<(), RecordError> {
+        if self.n.is_empty() {
+            return Ok(());
+        }
+        let w = |e: rerun::RecordingStreamError| RecordError::write(&self.path, e);
+        let times = || {
+            [
+                TimeColumn::new_sequence(SAMPLE, self.n.iter().copied()),
+                TimeColumn::new_duration_secs(SIM_TIME, self.t.iter().copied()),
+            ]
+        };
+        for (s, col) in self.layout.signals.iter().zip(&self.values) {
+            let columns = rerun::Scalars::new(col.iter().copied())
+                .columns_of_unit_batches()
+                .map_err(|e| RecordError::write(&self.path, e))?;
+            self.rec
+                .send_columns(entity(s.group, s.name), times(), columns)
+                .map_err(w)?;
+        }
+        for (b, col) in self.layout.bodies.iter().zip(&self.bodies) {
+            let columns = rerun::Transform3D::update_fields()
+                .with_many_translation(col.iter().copied())
+                .columns_of_unit_batches()
+                .map_err(|e| RecordError::write(&self.path, e))?;
+            self.rec
+                .send_columns(format!("rig/{}", b.name), times(), columns)
+                .map_err(w)?;
+        }
+        if let Some((x, y)) = self.layout.phase_plane {
+            let pts: Vec<[f32; 2]> = self.values[x]
+                .iter()
+                .zip(&self.values[y])
+                .map(|(a, b)| [*a as f32, *b as f32])
+                .collect();
+            let columns = rerun::Points2D::update_fields()
+                .with_positions(pts.iter().map(|p| rerun::Position2D::new(p[0], p[1])))
+                .columns_of_unit_batches()
+                .map_err(|e| RecordError::write(&self.path, e))?;
+            self.rec
+                .send_columns("phase", times(), columns)
+                .map_err(w)?;
+        }
+        self.n.clear();
+        self.t.clear();
+        self.values.iter_mut().for_each(Vec::clear);
+        self.bodies.iter_mut().for_each(Vec::clear);
+        self.rec
+            .flush_blocking()
+            .map_err(|e| RecordError::write(&self.path, e))
+    }
+
+    pub fn finish(mut self) -> Result<PathBuf, RecordError> {
+        self.flush()?;
+        self.rec
+            .flush_blocking()
+            .map_err(|e| RecordError::write(&self.path, e))?;
+        drop(self.rec);
+        Ok(self.path)
+    }
+}
+
+fn entity(group: &str, name: &str) -> String {
+    format!("signals/{group}/{name}")
+}
+
+/// Time-series views stacked like the thesis's figures, beside the phase plane, the rig,
+/// the events and the scene.
+fn blueprint(layout: &Layout) -> Blueprint {
+    let plots: Vec<ContainerLike> = layout
+        .views
+        .iter()
+        .map(|v| {
+            TimeSeriesView::new(v.title)
+                .with_origin("/signals")
+                .with_contents(v.groups.iter().map(|g| format!("/signals/{g}/**")))
+                .into()
+        })
+        .collect();
+    let mut side: Vec<ContainerLike> = vec![];
+    if layout.phase_plane.is_some() {
+        side.push(
+            Spatial2DView::new("Phase plane")
+                .with_origin("/phase")
+                .into(),
+        );
+    }
+    if !layout.bodies.is_empty() {
+        side.push(Spatial3DView::new("Rig").with_origin("/rig").into());
+    }
+    side.push(TextLogView::new("Events").with_origin("/events").into());
+    side.push(TextDocumentView::new("Scene").with_origin("/scene").into());
+    Blueprint::new(Horizontal::new([
+        Vertical::new(plots).into(),
+        Vertical::new(side).into(),
+    ]))
+}

@@ -1,0 +1,826 @@
+//! The headless bevy schedule: one `app.update()` is one physics step dt, with the named
+//! sets in fixed order sense → control → actuate → physics → record, single-threaded.
+
+use std::sync::Mutex;
+
+use bevy::app::{App, Plugin};
+use bevy::ecs::prelude::*;
+use bevy::ecs::schedule::{
+    IntoScheduleConfigs, Schedule, ScheduleLabel, SingleThreadedExecutor, SystemSet,
+};
+use fours_model::{Decision, Observation, SwitchState, SwitchingLaw};
+
+use crate::config::{ClutchModel, MotorModel, RigConfig, SpiralSpringConfig};
+use crate::elements::clutch::ClutchPair;
+use crate::elements::encoder::{quantise, VelocityEstimator};
+use crate::elements::motor::DcMotor;
+use crate::elements::spring;
+use crate::physics::{Dof, RigWorld};
+
+/// The schedule run by `app.update()`.
+#[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
+pub struct RigStep;
+
+/// The named stages, chained in this order.
+#[derive(SystemSet, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    Sense,
+    Control,
+    Actuate,
+    Physics,
+    Record,
+}
+
+/// Something the run reports.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RigEvent {
+    /// The law changed S at a sampling instant.
+    Command { t: f64, state: SwitchState },
+    /// Clutch `clutch` (1: shaft–plate, 2: shaft–base) holds the relative rotation (seated and
+    /// stuck) `delay` [s] after the command that asked for it.
+    Locked { t: f64, clutch: u8, delay: f64 },
+    /// A locked clutch started slipping (Eq. 4.15 violated: the torque through it exceeded
+    /// its clamping torque); `torque` = |M_k1| + |M_k2| [N·m], `capacity` = M_c [N·m].
+    SlipStart {
+        t: f64,
+        clutch: u8,
+        torque: f64,
+        capacity: f64,
+    },
+    /// The slipping clutch stuck again.
+    SlipEnd { t: f64, clutch: u8 },
+    /// |M_k| of spring `spring` exceeded M_kmax (Eq. 4.23).
+    SpringOverload { t: f64, spring: u8, torque: f64 },
+}
+
+/// Energy books since t = 0 [J].
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct RigBooks {
+    /// Work of the motor torque on the plate ∫ M_d θ̇1 dt.
+    pub motor_work: f64,
+    /// Kinetic energy ½ J1 θ̇1² + ½ J2 θ̇2² now.
+    pub kinetic: f64,
+    /// Spring potential energy now.
+    pub springs: f64,
+    /// Mechanical energy at t = 0.
+    pub initial: f64,
+    /// Viscous bearing losses ∫ d q̇² dt.
+    pub viscous: f64,
+    /// Coulomb bearing losses ∫ M_fc |q̇| dt.
+    pub coulomb: f64,
+    /// Clutch slip losses ∫ M_c |q̇| dt.
+    pub slip: f64,
+}
+
+impl RigBooks {
+    /// initial + motor work − (kinetic + springs + losses) [J]: zero for closed books.
+    pub fn residual(&self) -> f64 {
+        self.initial + self.motor_work
+            - (self.kinetic + self.springs + self.viscous + self.coulomb + self.slip)
+    }
+}
+
+/// Every signal at one sampling instant t_n.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigSample {
+    pub n: u64,
+    pub t: f64,
+    /// Plate angle θ1 and speed θ̇1, shaft angle θ2 and speed θ̇2 [rad, rad/s].
+    pub theta1: f64,
+    pub omega1: f64,
+    pub theta2: f64,
+    pub omega2: f64,
+    /// u1 = θ1 − θ2, u2 = θ2 [rad] (Eq. 4.2).
+    pub u1: f64,
+    pub u2: f64,
+    /// Commanded switch bits [s1, s2] in force before t_n.
+    pub s: [u8; 2],
+    /// Coil currents i_em1, i_em2 [A] (0 for ideal clutches).
+    pub coil_currents: [f64; 2],
+    /// Ring position from plate 1 [m] (ideal clutches: 0 or the gap).
+    pub ring_x: f64,
+    /// Clamping capacity of clutch 1 and 2 [N·m].
+    pub clutch_capacity: [f64; 2],
+    /// Spring torques M_k1, M_k2 [N·m] (Eq. 4.3).
+    pub spring_torques: [f64; 2],
+    /// Motor torque M_d [N·m] and current [A].
+    pub motor_torque: f64,
+    pub motor_current: f64,
+    pub books: RigBooks,
+}
+
+#[derive(Resource)]
+pub struct Scene(pub RigConfig);
+
+#[derive(Resource)]
+pub struct Physics(pub RigWorld);
+
+/// Step k (t = k dt) and the sampling grid.
+#[derive(Resource, Default)]
+pub struct Clock {
+    pub k: u64,
+}
+
+#[derive(Resource)]
+pub struct Law(pub Mutex<Box<dyn SwitchingLaw>>);
+
+/// What the controller sampled at the last sampling instant.
+#[derive(Resource, Default)]
+pub struct Measured(pub Observation);
+
+/// The law's output held over the sampling period.
+#[derive(Resource)]
+pub struct Command {
+    pub decision: Decision,
+    pub since: f64,
+}
+
+/// Torques and clamp bounds the actuators produced for this step.
+#[derive(Resource, Default)]
+pub struct Actuation {
+    pub motor_torque: f64,
+    pub motor_current: f64,
+    /// Clamping capacity of clutch 1 (plate DoF) and clutch 2 (shaft DoF) [N·m].
+    pub capacity: [f64; 2],
+}
+
+#[derive(Resource, Default)]
+pub struct Books(pub RigBooks);
+
+#[derive(Resource, Default)]
+pub struct Outbox {
+    pub samples: Vec<RigSample>,
+    pub events: Vec<RigEvent>,
+}
+
+/// Element: spiral spring on one DoF.
+#[derive(Component)]
+pub struct SpiralSpring {
+    pub index: u8,
+    pub dof: Dof,
+    pub cfg: SpiralSpringConfig,
+    pub overloaded: bool,
+}
+
+/// Element: bearing friction on one DoF.
+#[derive(Component)]
+pub struct Bearing {
+    pub dof: Dof,
+    pub viscous: f64,
+    pub coulomb: f64,
+}
+
+/// Element: the clutch pair (ideal or electromagnetic) and its lock/slip tracking.
+#[derive(Component)]
+pub struct Clutches {
+    pub model: ClutchModel,
+    pub pair: Option<ClutchPair>,
+    /// Per clutch: locked (seated and stuck), slipping.
+    pub locked: [bool; 2],
+    pub slipping: [bool; 2],
+}
+
+/// Element: the DC motor (None: ideal torque source).
+#[derive(Component)]
+pub struct Motor(pub Option<(crate::elements::motor::DcMotorConfig, DcMotor)>);
+
+/// Element: the encoders with the controller's velocity estimator.
+#[derive(Component)]
+pub struct Encoders {
+    pub cfg: Option<crate::config::EncoderConfig>,
+    pub plate: VelocityEstimator,
+}
+
+fn dt(scene: &RigConfig) -> f64 {
+    scene.dt()
+}
+
+fn at_sample(clock: &Clock, scene: &RigConfig) -> bool {
+    clock.k % scene.steps_per_sample as u64 == 0
+}
+
+/// Which clutch the state asks for: S = [1, 0] clamps the shaft to the base (clutch 2),
+/// S = [0, 1] to the plate (clutch 1); S = [1, 1] releases both (Sec. 4.2.2).
+fn powered(state: SwitchState) -> [bool; 2] {
+    match state {
+        SwitchState::K1 => [false, true],
+        SwitchState::K2 => [true, false],
+        SwitchState::Both => [false, false],
+    }
+}
+
+// ---------------------------------------------------------------- sense
+
+fn sense(
+    scene: Res<Scene>,
+    clock: Res<Clock>,
+    phys: Res<Physics>,
+    applied: Res<Applied>,
+    mut enc: Query<&mut Encoders>,
+    mut measured: ResMut<Measured>,
+) {
+    let s = &scene.0;
+    if !at_sample(&clock, s) {
+        return;
+    }
+    let (th1, w1, th2, _) = phys.0.angles();
+    // The ideal sensor's velocity at t_n: rapier's semi-implicit Euler velocity after a step
+    // belongs to the middle of that step, so it is extrapolated by half a step,
+    // v(t_n) ≈ 1.5 v_k − 0.5 v_(k−1) (second order; exact at t = 0).
+    let w1 = if clock.k == 0 {
+        w1
+    } else {
+        1.5 * w1 - 0.5 * applied.omega1_0
+    };
+    let n = clock.k / s.steps_per_sample as u64;
+    let t = n as f64 * s.ts;
+    for mut e in &mut enc {
+        let obs = match e.cfg {
+            None => Observation {
+                n,
+                t,
+                x1: th1,
+                v1: w1,
+                x2: th2,
+            },
+            Some(c) => {
+                let q1 = quantise(th1, c.counts_plate);
+                let v1 = e.plate.update(q1, s.ts);
+                Observation {
+                    n,
+                    t,
+                    x1: q1,
+                    v1,
+                    x2: quantise(th2, c.counts_shaft),
+                }
+            }
+        };
+        measured.0 = obs;
+    }
+}
+
+pub struct SensePlugin;
+impl Plugin for SensePlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Measured>()
+            .add_systems(RigStep, sense.in_set(Stage::Sense));
+    }
+}
+
+// ---------------------------------------------------------------- control
+
+fn control(
+    scene: Res<Scene>,
+    clock: Res<Clock>,
+    law: Res<Law>,
+    measured: Res<Measured>,
+    mut cmd: ResMut<Command>,
+    mut out: ResMut<Outbox>,
+) {
+    if !at_sample(&clock, &scene.0) {
+        return;
+    }
+    let d = law.0.lock().expect("law").decide(&measured.0);
+    if d.state != cmd.decision.state || clock.k == 0 {
+        cmd.since = measured.0.t;
+        out.events.push(RigEvent::Command {
+            t: measured.0.t,
+            state: d.state,
+        });
+    }
+    cmd.decision = d;
+}
+
+pub struct ControlPlugin;
+impl Plugin for ControlPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(RigStep, control.in_set(Stage::Control));
+    }
+}
+
+// ---------------------------------------------------------------- actuate
+
+fn actuate_clutches(
+    scene: Res<Scene>,
+    cmd: Res<Command>,
+    mut q: Query<&mut Clutches>,
+    mut act: ResMut<Actuation>,
+) {
+    let h = dt(&scene.0);
+    let want = powered(cmd.decision.state);
+    for mut c in &mut q {
+        let c = &mut *c;
+        act.capacity = match (&c.model, c.pair.as_mut()) {
+            (ClutchModel::Ideal { capacity }, _) => want.map(|p| if p { *capacity } else { 0.0 }),
+            (ClutchModel::Electromagnetic(cfg), Some(pair)) => pair.advance(cfg, want, h),
+            _ => [0.0; 2],
+        };
+    }
+}
+
+fn actuate_motor(
+    scene: Res<Scene>,
+    clock: Res<Clock>,
+    phys: Res<Physics>,
+    mut q: Query<&mut Motor>,
+    mut act: ResMut<Actuation>,
+) {
+    let s = &scene.0;
+    let h = s.dt();
+    let t0 = clock.k as f64 * h;
+    for mut m in &mut q {
+        match m.0.as_mut() {
+            // Ideal: the mean of M_d over the step (midpoint).
+            None => {
+                act.motor_torque = s.disturbance.force(t0 + 0.5 * h);
+                act.motor_current = 0.0;
+            }
+            Some((cfg, motor)) => {
+                let (_, w1, _, _) = phys.0.angles();
+                act.motor_torque = motor.advance(cfg, t0, h, w1, |t| s.disturbance.force(t));
+                act.motor_current = motor.current;
+            }
+        }
+    }
+}
+
+pub struct ClutchPlugin;
+impl Plugin for ClutchPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(RigStep, actuate_clutches.in_set(Stage::Actuate));
+    }
+}
+
+pub struct MotorPlugin;
+impl Plugin for MotorPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_systems(RigStep, actuate_motor.in_set(Stage::Actuate));
+    }
+}
+
+// ---------------------------------------------------------------- physics
+
+/// Per-step record of what the physics stage applied, for the books.
+#[derive(Resource, Default)]
+pub struct Applied {
+    /// Dry-friction bound per DoF [shaft, plate] and its clutch share.
+    pub bound: [f64; 2],
+    pub clutch: [f64; 2],
+    pub damping: [f64; 2],
+    /// q before the step [shaft, plate].
+    pub q0: [f64; 2],
+    pub theta1_0: f64,
+    /// θ̇1 before the step.
+    pub omega1_0: f64,
+}
+
+fn idx(d: Dof) -> usize {
+    match d {
+        Dof::Shaft => 0,
+        Dof::Plate => 1,
+    }
+}
+
+fn apply_loads(
+    scene: Res<Scene>,
+    clock: Res<Clock>,
+    mut phys: ResMut<Physics>,
+    act: Res<Actuation>,
+    mut springs: Query<&mut SpiralSpring>,
+    bearings: Query<&Bearing>,
+    mut applied: ResMut<Applied>,
+    mut out: ResMut<Outbox>,
+) {
+    let w = &mut phys.0;
+    let t = clock.k as f64 * scene.0.dt();
+    // Spring torques: M_k on the DoF acts −M_k on the child flange, +M_k on the parent.
+    let (mut plate, mut shaft) = (act.motor_torque, 0.0);
+    for mut sp in &mut springs {
+        let (q, _) = w.dof(sp.dof);
+        let m = spring::torque(&sp.cfg, q);
+        if m.abs() > sp.cfg.m_kmax {
+            if !sp.overloaded {
+                out.events.push(RigEvent::SpringOverload {
+                    t,
+                    spring: sp.index,
+                    torque: m,
+                });
+            }
+            sp.overloaded = true;
+        } else {
+            sp.overloaded = false;
+        }
+        match sp.dof {
+            Dof::Plate => {
+                plate -= m;
+                shaft += m;
+            }
+            Dof::Shaft => shaft -= m,
+        }
+    }
+    w.set_torques(plate, shaft);
+    // Clutch 1 clamps the plate DoF, clutch 2 the shaft DoF.
+    applied.clutch = [act.capacity[1], act.capacity[0]];
+    applied.bound = applied.clutch;
+    applied.damping = [0.0; 2];
+    for b in &bearings {
+        applied.bound[idx(b.dof)] += b.coulomb;
+        applied.damping[idx(b.dof)] += b.viscous;
+    }
+    for d in [Dof::Shaft, Dof::Plate] {
+        w.set_friction(d, applied.bound[idx(d)]);
+        w.set_damping(d, applied.damping[idx(d)]);
+        applied.q0[idx(d)] = w.dof(d).0;
+    }
+    let (th1, w1, _, _) = w.angles();
+    applied.theta1_0 = th1;
+    applied.omega1_0 = w1;
+}
+
+fn step_physics(mut phys: ResMut<Physics>) {
+    phys.0.step();
+}
+
+/// Energy books and the clutches' lock/slip state after the step.
+fn account(
+    scene: Res<Scene>,
+    clock: Res<Clock>,
+    phys: Res<Physics>,
+    act: Res<Actuation>,
+    applied: Res<Applied>,
+    cmd: Res<Command>,
+    springs: Query<&SpiralSpring>,
+    mut clutches: Query<&mut Clutches>,
+    mut books: ResMut<Books>,
+    mut out: ResMut<Outbox>,
+) {
+    let s = &scene.0;
+    let h = s.dt();
+    let w = &phys.0;
+    let t = (clock.k + 1) as f64 * h;
+    let b = &mut books.0;
+    let (th1, w1, _, w2) = w.angles();
+    b.motor_work += act.motor_torque * (th1 - applied.theta1_0);
+    let mut mk = [0.0; 2];
+    let mut pot = 0.0;
+    for sp in &springs {
+        let (q, _) = w.dof(sp.dof);
+        pot += spring::energy(&sp.cfg, q);
+        mk[(sp.index - 1) as usize] = spring::torque(&sp.cfg, q);
+    }
+    b.springs = pot;
+    b.kinetic = 0.5 * s.j1 * w1 * w1 + 0.5 * s.j2 * w2 * w2;
+    let mut rel = [0.0; 2];
+    for d in [Dof::Shaft, Dof::Plate] {
+        let i = idx(d);
+        let (q, qd) = w.dof(d);
+        rel[i] = qd;
+        b.viscous += applied.damping[i] * qd * qd * h;
+        let slide = (q - applied.q0[i]).abs();
+        let bound = applied.bound[i];
+        // Sliding friction works at its bound; a stuck DoF (|q̇| below the stick threshold)
+        // only creeps through the solver's compliance and transmits less than the bound, so
+        // its creep is not booked as friction work.
+        if bound > 0.0 && bound.is_finite() && qd.abs() >= 1e-6 {
+            b.slip += applied.clutch[i] * slide;
+            b.coulomb += (bound - applied.clutch[i]) * slide;
+        }
+    }
+    // Clutch j (1: plate DoF, 2: shaft DoF): locked once its ring is seated by command and the
+    // DoF has stuck; slipping when a locked clutch's DoF moves again.
+    const STICK: f64 = 1e-6;
+    const SLIP: f64 = 1e-4;
+    let want = powered(cmd.decision.state);
+    for mut c in &mut clutches {
+        for j in 0..2 {
+            let dof_i = if j == 0 { 1 } else { 0 };
+            let cap = act.capacity[j];
+            let v = rel[dof_i].abs();
+            if !want[j] || cap <= 0.0 {
+                c.locked[j] = false;
+                c.slipping[j] = false;
+                continue;
+            }
+            if !c.locked[j] {
+                if v < STICK {
+                    c.locked[j] = true;
+                    out.events.push(RigEvent::Locked {
+                        t,
+                        clutch: (j + 1) as u8,
+                        delay: t - cmd.since,
+                    });
+                }
+            } else if !c.slipping[j] && v > SLIP {
+                c.slipping[j] = true;
+                out.events.push(RigEvent::SlipStart {
+                    t,
+                    clutch: (j + 1) as u8,
+                    torque: mk[0].abs() + mk[1].abs(),
+                    capacity: cap,
+                });
+            } else if c.slipping[j] && v < STICK {
+                c.slipping[j] = false;
+                out.events.push(RigEvent::SlipEnd {
+                    t,
+                    clutch: (j + 1) as u8,
+                });
+            }
+        }
+    }
+}
+
+pub struct PhysicsPlugin;
+impl Plugin for PhysicsPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Applied>().add_systems(
+            RigStep,
+            (apply_loads, step_physics, account)
+                .chain()
+                .in_set(Stage::Physics),
+        );
+    }
+}
+
+pub struct SpringPlugin;
+impl Plugin for SpringPlugin {
+    fn build(&self, app: &mut App) {
+        let cfg = app.world().resource::<Scene>().0.springs.clone();
+        app.world_mut().spawn(SpiralSpring {
+            index: 1,
+            dof: Dof::Plate,
+            cfg: cfg[0].clone(),
+            overloaded: false,
+        });
+        app.world_mut().spawn(SpiralSpring {
+            index: 2,
+            dof: Dof::Shaft,
+            cfg: cfg[1].clone(),
+            overloaded: false,
+        });
+    }
+}
+
+pub struct BearingPlugin;
+impl Plugin for BearingPlugin {
+    fn build(&self, app: &mut App) {
+        let b = app.world().resource::<Scene>().0.bearings;
+        app.world_mut().spawn(Bearing {
+            dof: Dof::Plate,
+            viscous: b[0].viscous,
+            coulomb: b[0].coulomb,
+        });
+        app.world_mut().spawn(Bearing {
+            dof: Dof::Shaft,
+            viscous: b[1].viscous,
+            coulomb: b[1].coulomb,
+        });
+    }
+}
+
+// ---------------------------------------------------------------- record
+
+fn record(
+    scene: Res<Scene>,
+    mut clock: ResMut<Clock>,
+    phys: Res<Physics>,
+    act: Res<Actuation>,
+    cmd: Res<Command>,
+    springs: Query<&SpiralSpring>,
+    clutches: Query<&Clutches>,
+    books: Res<Books>,
+    mut out: ResMut<Outbox>,
+) {
+    clock.k += 1;
+    let s = &scene.0;
+    if !at_sample(&clock, s) {
+        return;
+    }
+    let n = clock.k / s.steps_per_sample as u64;
+    let sample = snapshot(
+        s,
+        n,
+        &phys.0,
+        &act,
+        cmd.decision.state,
+        &springs,
+        &clutches,
+        books.0,
+    );
+    out.samples.push(sample);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn snapshot(
+    s: &RigConfig,
+    n: u64,
+    w: &RigWorld,
+    act: &Actuation,
+    state: SwitchState,
+    springs: &Query<&SpiralSpring>,
+    clutches: &Query<&Clutches>,
+    books: RigBooks,
+) -> RigSample {
+    let (th1, w1, th2, w2) = w.angles();
+    let mut mk = [0.0; 2];
+    for sp in springs {
+        mk[(sp.index - 1) as usize] = spring::torque(&sp.cfg, w.dof(sp.dof).0);
+    }
+    let (mut currents, mut ring_x) = ([0.0; 2], 0.0);
+    for c in clutches {
+        match (&c.model, &c.pair) {
+            (_, Some(p)) => {
+                currents = [p.coils[0].current, p.coils[1].current];
+                ring_x = p.x;
+            }
+            _ => ring_x = if powered(state)[0] { 0.0 } else { 1.0 },
+        }
+    }
+    RigSample {
+        n,
+        t: n as f64 * s.ts,
+        theta1: th1,
+        omega1: w1,
+        theta2: th2,
+        omega2: w2,
+        u1: th1 - th2,
+        u2: th2,
+        s: state.bits(),
+        coil_currents: currents,
+        ring_x,
+        clutch_capacity: act.capacity,
+        spring_torques: mk,
+        motor_torque: act.motor_torque,
+        motor_current: act.motor_current,
+        books,
+    }
+}
+
+pub struct RecordPlugin;
+impl Plugin for RecordPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Outbox>()
+            .init_resource::<Books>()
+            .add_systems(RigStep, record.in_set(Stage::Record));
+    }
+}
+
+/// What can go wrong building a rig.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RigError {
+    #[error("{0}")]
+    Config(String),
+    #[error(transparent)]
+    Model(#[from] fours_model::ModelError),
+}
+
+fn validate(c: &RigConfig) -> Result<(), RigError> {
+    let bad = |m: &str| Err(RigError::Config(m.to_string()));
+    if !(c.j1 > 0.0 && c.j2 > 0.0) {
+        return bad("j1 and j2 must be > 0");
+    }
+    if !(c.ts > 0.0) || c.steps_per_sample == 0 {
+        return bad("ts must be > 0 and steps_per_sample >= 1");
+    }
+    if c.springs.iter().any(|s| !(s.k > 0.0)) {
+        return bad("spring stiffness must be > 0");
+    }
+    c.disturbance.validate()?;
+    Ok(())
+}
+
+/// Builds the headless app for a scene and a law: the rapier world with the initial state,
+/// the element entities and the plugins in order.
+pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, RigError> {
+    validate(&config)?;
+    let mut rig = RigWorld::new(config.j1, config.j2, config.dt(), config.solver_iterations);
+    let init = config.initial;
+    rig.set_state(Dof::Shaft, init.x2, 0.0);
+    rig.set_state(Dof::Plate, init.x1 - init.x2, init.v1);
+    let pair = match &config.clutch {
+        ClutchModel::Electromagnetic(c) => Some(ClutchPair::seated(c, 1)),
+        ClutchModel::Ideal { .. } => None,
+    };
+    let motor = match &config.motor {
+        MotorModel::Ideal => None,
+        MotorModel::CurrentLoop(c) => Some((c.clone(), DcMotor::default())),
+    };
+    let mut app = App::empty();
+    let mut schedule = Schedule::new(RigStep);
+    schedule.set_executor(SingleThreadedExecutor::new());
+    app.add_schedule(schedule);
+    app.main_mut().update_schedule = Some(RigStep.intern());
+    app.configure_sets(
+        RigStep,
+        (
+            Stage::Sense,
+            Stage::Control,
+            Stage::Actuate,
+            Stage::Physics,
+            Stage::Record,
+        )
+            .chain(),
+    );
+    let books = {
+        let mut b = RigBooks::default();
+        let e0 = 0.5 * config.j1 * init.v1 * init.v1
+            + spring::energy(&config.springs[0], init.x1 - init.x2)
+            + spring::energy(&config.springs[1], init.x2);
+        b.initial = e0;
+        b.kinetic = 0.5 * config.j1 * init.v1 * init.v1;
+        b.springs = e0 - b.kinetic;
+        b
+    };
+    app.world_mut().spawn(Clutches {
+        model: config.clutch.clone(),
+        pair,
+        locked: [false; 2],
+        slipping: [false; 2],
+    });
+    app.world_mut().spawn(Motor(motor));
+    app.world_mut().spawn(Encoders {
+        cfg: config.encoders,
+        plate: VelocityEstimator::default(),
+    });
+    app.insert_resource(Scene(config))
+        .insert_resource(Physics(rig))
+        .insert_resource(Clock::default())
+        .insert_resource(Law(Mutex::new(law)))
+        .insert_resource(Command {
+            decision: Decision {
+                state: SwitchState::K1,
+                variable: 0.0,
+            },
+            since: 0.0,
+        })
+        .insert_resource(Actuation::default())
+        .insert_resource(Books(books))
+        .add_plugins((
+            SensePlugin,
+            ControlPlugin,
+            ClutchPlugin,
+            MotorPlugin,
+            SpringPlugin,
+            BearingPlugin,
+            PhysicsPlugin,
+            RecordPlugin,
+        ));
+    Ok(app)
+}
+
+/// Runs a scene for `config.duration` under `law`, streaming one [`RigSample`] per sampling
+/// instant (t_0 = 0 included) and every [`RigEvent`] as it happens (events of a step are
+/// delivered before that step's sample). Returns the final energy books.
+pub fn run_rig(
+    config: RigConfig,
+    law: Box<dyn SwitchingLaw>,
+    mut on_sample: impl FnMut(&RigSample),
+    mut on_event: impl FnMut(&RigEvent),
+) -> Result<RigBooks, RigError> {
+    let steps = (config.duration / config.dt() * (1.0 + 1e-12)).floor() as u64;
+    let mut app = build_app(config, law)?;
+    // The sample at t = 0 (before the first decision is applied).
+    {
+        let world = app.world_mut();
+        let mut sys = IntoSystem::into_system(initial_sample);
+        sys.initialize(world);
+        let _ = sys.run((), world);
+    }
+    for _ in 0..steps {
+        app.update();
+        let mut out = app.world_mut().resource_mut::<Outbox>();
+        let (samples, events) = (
+            std::mem::take(&mut out.samples),
+            std::mem::take(&mut out.events),
+        );
+        for e in &events {
+            on_event(e);
+        }
+        for s in &samples {
+            on_sample(s);
+        }
+    }
+    Ok(app.world().resource::<Books>().0)
+}
+
+fn initial_sample(
+    scene: Res<Scene>,
+    phys: Res<Physics>,
+    act: Res<Actuation>,
+    cmd: Res<Command>,
+    springs: Query<&SpiralSpring>,
+    clutches: Query<&Clutches>,
+    books: Res<Books>,
+    mut out: ResMut<Outbox>,
+) {
+    let s = snapshot(
+        &scene.0,
+        0,
+        &phys.0,
+        &act,
+        cmd.decision.state,
+        &springs,
+        &clutches,
+        books.0,
+    );
+    out.samples.push(s);
+}

@@ -1,0 +1,214 @@
+//! The scene of one rig run: every parameter with its thesis source and SI unit.
+
+use fours_model::{Disturbance, Plant, Sampler, State};
+
+use crate::elements::clutch::EmClutchConfig;
+use crate::elements::motor::DcMotorConfig;
+
+/// Spiral spring (Sec. 4.3.1, Eq. 4.3, 4.22, 4.23).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpiralSpringConfig {
+    /// Rotational stiffness kθ [N·m/rad] (Eq. 4.3; Table 4.2: 0.15 and 0.156).
+    pub k: f64,
+    /// Maximum acceptable torque M_kmax [N·m] (Eq. 4.23; Table 4.1: 0.677); exceeding it is
+    /// reported as an event, the spring keeps working.
+    pub m_kmax: f64,
+    /// Optional housing contact: beyond |u| > `angle` [rad] the coils touch the housing and
+    /// the stiffness grows by `extra_k` [N·m/rad] (Sec. 4.4, Fig. 4.23).
+    pub housing: Option<HousingContact>,
+}
+
+/// Stiffening when the spiral spring touches its housing.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct HousingContact {
+    /// Deflection where contact begins [rad].
+    pub angle: f64,
+    /// Additional stiffness beyond it [N·m/rad].
+    pub extra_k: f64,
+}
+
+/// Bearing friction of one subsystem (Eq. 4.4, 4.5, Table 4.2).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct BearingConfig {
+    /// Viscous coefficient d [N·m·s/rad].
+    pub viscous: f64,
+    /// Coulomb torque M_fc [N·m].
+    pub coulomb: f64,
+}
+
+/// How the two clutches are modelled.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ClutchModel {
+    /// Ideal instant switch (Sec. 4.2.2: "simplified to be an ideal switch"): the commanded
+    /// clutch holds up to `capacity` [N·m] from the sampling instant on, the other is free.
+    Ideal { capacity: f64 },
+    /// Coil (RL, Eq. 4.19) + H-bridge hysteresis driver + armature ring (Eq. 4.12) +
+    /// friction clamp (Eq. 4.15, 4.16).
+    Electromagnetic(EmClutchConfig),
+}
+
+/// How the disturbance torque M_d reaches the plate.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MotorModel {
+    /// M_d(t) exactly as the disturbance demands (the lumped model's input).
+    Ideal,
+    /// DC motor with current PI + feed-forward (Eq. 4.24, 4.25, Fig. 4.11).
+    CurrentLoop(DcMotorConfig),
+}
+
+/// Incremental encoders (Sec. 4.3.1): plate 16384, shaft 10000 pulses per turn.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct EncoderConfig {
+    /// Counts per turn of the plate encoder θ1.
+    pub counts_plate: u32,
+    /// Counts per turn of the shaft encoder θ2.
+    pub counts_shaft: u32,
+}
+
+impl Default for EncoderConfig {
+    fn default() -> Self {
+        EncoderConfig {
+            counts_plate: 16384,
+            counts_shaft: 10000,
+        }
+    }
+}
+
+/// A rig scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigConfig {
+    /// Primary plate (with motor rotor and auxiliary block) J1 [kg·m²] (Table 4.1: 0.121).
+    pub j1: f64,
+    /// Armature shaft with the armature ring J2 [kg·m²] (Table 4.1: 0.008); see
+    /// [`crate::ring_inertia`] for the ring's share from geometry.
+    pub j2: f64,
+    /// Spiral spring 1 (shaft–plate, u1 = θ1 − θ2) and 2 (base–shaft, u2 = θ2) (Eq. 4.2).
+    pub springs: [SpiralSpringConfig; 2],
+    /// Bearing friction of subsystem 1 (on θ̇1 − θ̇2, Eq. 4.4) and 2 (on θ̇2, Eq. 4.5).
+    pub bearings: [BearingConfig; 2],
+    pub clutch: ClutchModel,
+    pub motor: MotorModel,
+    /// `None`: the controller sees the exact angles and velocity (the lumped model's view).
+    pub encoders: Option<EncoderConfig>,
+    /// Sampling period of the controller T_s [s] (Eq. 2.51, 4.33).
+    pub ts: f64,
+    /// Physics steps per sampling period: dt = T_s / steps_per_sample.
+    pub steps_per_sample: u32,
+    /// Run length [s].
+    pub duration: f64,
+    /// Reference disturbance torque M_d,ref(t) [N·m] (Eq. 4.30).
+    pub disturbance: Disturbance,
+    /// Initial (θ1, θ̇1, θ2) [rad, rad/s, rad]; the shaft starts at rest.
+    pub initial: State,
+    /// Rapier solver iterations per step.
+    pub solver_iterations: usize,
+}
+
+/// Sampling period of Sec. 4.4.1: η_s = 100 on ω01 = √(kθ1/J1) (T_s ≈ 56.45 ms).
+pub fn ts_eta(eta_s: f64, k1: f64, j1: f64) -> f64 {
+    Sampler::from_eta_s(eta_s, (k1 / j1).sqrt())
+        .expect("eta_s >= 2")
+        .ts
+}
+
+impl RigConfig {
+    /// The identified rig (Table 4.1, 4.2) with the electromagnetic clutches and the
+    /// current-controlled motor, η_s = 100, encoders on.
+    pub fn table_4_2() -> Self {
+        let (j1, j2, k1, k2) = (0.121, 0.008, 0.15, 0.156);
+        // D = d / (2 √(k J)) (Sec. 4.4.1), through the model crate's plant.
+        let plant = Plant {
+            m1: j1,
+            m2: j2,
+            k1,
+            k2,
+            d1: 0.0,
+            d2: 0.0,
+            coulomb1: 0.0087,
+            coulomb2: 0.0092,
+        }
+        .with_damping_ratios(0.023, 0.02);
+        let spring = |k| SpiralSpringConfig {
+            k,
+            m_kmax: 0.677,
+            housing: None,
+        };
+        RigConfig {
+            j1,
+            j2,
+            springs: [spring(k1), spring(k2)],
+            bearings: [
+                BearingConfig {
+                    viscous: plant.d1,
+                    coulomb: plant.coulomb1,
+                },
+                BearingConfig {
+                    viscous: plant.d2,
+                    coulomb: plant.coulomb2,
+                },
+            ],
+            clutch: ClutchModel::Electromagnetic(EmClutchConfig::thesis()),
+            motor: MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
+            encoders: Some(EncoderConfig::default()),
+            ts: ts_eta(100.0, k1, j1),
+            steps_per_sample: 56,
+            duration: 20.0,
+            disturbance: Disturbance::none(),
+            initial: State::default(),
+            solver_iterations: 4,
+        }
+    }
+
+    /// The ideal limit of Table 5.1: J1 = 0.121, kθ = 0.15 both, no friction, J2 → small,
+    /// ideal instant clutches, ideal motor and sensors, θ̇1(0) = −1.75 rad/s, η_s = 100.
+    pub fn ideal_table_5_1() -> Self {
+        let (j1, k) = (0.121, 0.15);
+        let free = BearingConfig {
+            viscous: 0.0,
+            coulomb: 0.0,
+        };
+        let spring = SpiralSpringConfig {
+            k,
+            m_kmax: f64::INFINITY,
+            housing: None,
+        };
+        RigConfig {
+            j1,
+            j2: 1e-6,
+            springs: [spring.clone(), spring],
+            bearings: [free, free],
+            clutch: ClutchModel::Ideal { capacity: 1e9 },
+            motor: MotorModel::Ideal,
+            encoders: None,
+            ts: ts_eta(100.0, k, j1),
+            steps_per_sample: 56,
+            duration: 20.0,
+            disturbance: Disturbance::none(),
+            initial: State {
+                x1: 0.0,
+                v1: -1.75,
+                x2: 0.0,
+            },
+            solver_iterations: 4,
+        }
+    }
+
+    /// Physics step dt = T_s / steps_per_sample [s].
+    pub fn dt(&self) -> f64 {
+        self.ts / self.steps_per_sample as f64
+    }
+
+    /// The lumped plant this scene reduces to (for the model crate's engines).
+    pub fn lumped_plant(&self) -> Plant {
+        Plant {
+            m1: self.j1,
+            m2: self.j2,
+            k1: self.springs[0].k,
+            k2: self.springs[1].k,
+            d1: self.bearings[0].viscous,
+            d2: self.bearings[1].viscous,
+            coulomb1: self.bearings[0].coulomb,
+            coulomb2: self.bearings[1].coulomb,
+        }
+    }
+}

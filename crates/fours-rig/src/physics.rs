@@ -1,0 +1,156 @@
+//! The rapier3d-f64 multibody: fixed base → armature shaft (J2, revolute about the rig axis
+//! y, coordinate θ2 = u2) → primary plate (J1, revolute, coordinate θ1 − θ2 = u1).
+//!
+//! Choosing the plate's joint relative to the shaft makes each element of Eq. 4.2–4.5 act on
+//! one generalized coordinate: spring 1, bearing 1 (d1 (θ̇1 − θ̇2), M_fc1) and clutch 1
+//! (shaft–plate) on the plate DoF; spring 2, bearing 2 (d2 θ̇2, M_fc2) and clutch 2
+//! (shaft–base) on the shaft DoF. Viscous damping is the multibody's per-DoF (implicit)
+//! damping; Coulomb friction and the clutch clamp are its per-DoF dry friction (rapier's
+//! `frictionloss`): a velocity constraint bounded by the friction torque, which sticks below
+//! the bound and slides with the bound above it. The springs are explicit joint torques
+//! (body torques on the two flanges), so that they can stiffen at the housing.
+
+use parry3d_f64::mass_properties::MassProperties;
+use rapier3d_f64::prelude::*;
+
+/// Which generalized coordinate.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Dof {
+    /// J2: base → shaft, q = θ2 = u2.
+    Shaft,
+    /// J1: shaft → plate, q = θ1 − θ2 = u1.
+    Plate,
+}
+
+/// The rapier world and the rig's handles.
+pub struct RigWorld {
+    pub world: PhysicsWorld,
+    pub base: RigidBodyHandle,
+    pub shaft: RigidBodyHandle,
+    pub plate: RigidBodyHandle,
+    joints: [MultibodyJointHandle; 2],
+}
+
+/// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,
+/// the translations are held by the joints).
+fn rotor(j: f64) -> MassProperties {
+    MassProperties::new(Vector::ZERO, 1.0, Vector::new(j, j, j))
+}
+
+/// Axial moment of inertia of the armature ring from its geometry through parry's mass
+/// properties: a hollow cylinder of mass `m` [kg], radii `r_in` < `r_out` and thickness `h` [m].
+pub fn ring_inertia(m: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
+    let vol = std::f64::consts::PI * (r_out * r_out - r_in * r_in) * h;
+    let rho = m / vol;
+    let outer = MassProperties::from_cylinder(rho, 0.5 * h, r_out);
+    let inner = MassProperties::from_cylinder(rho, 0.5 * h, r_in);
+    (outer - inner).principal_inertia().y
+}
+
+impl RigWorld {
+    pub fn new(j1: f64, j2: f64, dt: f64, solver_iterations: usize) -> Self {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = dt;
+        world.integration_parameters.num_solver_iterations = solver_iterations.max(1);
+        let base = world.insert_body(RigidBodyBuilder::fixed());
+        let body = |j| {
+            RigidBodyBuilder::dynamic()
+                .additional_mass_properties(rotor(j))
+                .can_sleep(false)
+        };
+        let shaft = world.insert_body(body(j2));
+        let plate = world.insert_body(body(j1));
+        let j_shaft = world
+            .insert_multibody_joint(base, shaft, RevoluteJointBuilder::new(Vector::Y))
+            .expect("base-shaft joint");
+        let j_plate = world
+            .insert_multibody_joint(shaft, plate, RevoluteJointBuilder::new(Vector::Y))
+            .expect("shaft-plate joint");
+        let mut rig = RigWorld {
+            world,
+            base,
+            shaft,
+            plate,
+            joints: [j_shaft, j_plate],
+        };
+        // No default joint damping: all losses are the scene's.
+        for d in [Dof::Shaft, Dof::Plate] {
+            rig.set_damping(d, 0.0);
+            rig.set_friction(d, 0.0);
+        }
+        rig
+    }
+
+    fn handle(&self, d: Dof) -> MultibodyJointHandle {
+        match d {
+            Dof::Shaft => self.joints[0],
+            Dof::Plate => self.joints[1],
+        }
+    }
+
+    /// (q, q̇) of one DoF [rad, rad/s].
+    pub fn dof(&self, d: Dof) -> (f64, f64) {
+        let (mb, id) = self
+            .world
+            .multibody_joints
+            .get(self.handle(d))
+            .expect("joint");
+        let link = mb.link(id).expect("link");
+        (
+            link.joint().coords()[3],
+            mb.generalized_velocity()[link.assembly_id()],
+        )
+    }
+
+    fn with_dof(&mut self, d: Dof, f: impl FnOnce(&mut rapier3d_f64::dynamics::Multibody, usize)) {
+        let h = self.handle(d);
+        let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
+        let idx = mb.link(id).expect("link").assembly_id();
+        f(mb, idx);
+    }
+
+    /// Per-DoF viscous coefficient [N·m·s/rad].
+    pub fn set_damping(&mut self, d: Dof, c: f64) {
+        self.with_dof(d, |mb, i| mb.damping_mut()[i] = c);
+    }
+
+    /// Per-DoF dry-friction bound [N·m].
+    pub fn set_friction(&mut self, d: Dof, m: f64) {
+        self.with_dof(d, |mb, i| mb.frictions_mut()[i] = m);
+    }
+
+    /// Sets q and q̇ of one DoF.
+    pub fn set_state(&mut self, d: Dof, q: f64, qd: f64) {
+        let (q0, _) = self.dof(d);
+        let h = self.handle(d);
+        let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
+        let idx = mb.link(id).expect("link").assembly_id();
+        let mut disp = vec![0.0; mb.ndofs()];
+        disp[idx] = q - q0;
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut()[idx] = qd;
+        mb.forward_kinematics(&self.world.bodies, false);
+        mb.update_rigid_bodies(&mut self.world.bodies, false);
+    }
+
+    /// Rig angles and speeds (θ1, θ̇1, θ2, θ̇2).
+    pub fn angles(&self) -> (f64, f64, f64, f64) {
+        let (qs, vs) = self.dof(Dof::Shaft);
+        let (qp, vp) = self.dof(Dof::Plate);
+        (qs + qp, vs + vp, qs, vs)
+    }
+
+    /// Replaces the external torques about y: `plate` and `shaft` [N·m].
+    pub fn set_torques(&mut self, plate: f64, shaft: f64) {
+        for (h, m) in [(self.plate, plate), (self.shaft, shaft)] {
+            let rb = &mut self.world.bodies[h];
+            rb.reset_torques(false);
+            rb.add_torque(Vector::Y * m, true);
+        }
+    }
+
+    pub fn step(&mut self) {
+        self.world.step();
+    }
+}

@@ -1,0 +1,3 @@
+//! Integration tests of the rig model (one binary; modules in `rig/`).
+
+mod rig;

@@ -1,0 +1,6 @@
+//! The one integration-test binary of the CLI crate.
+
+mod suite {
+    mod cli;
+    mod record;
+}

@@ -1,0 +1,241 @@
+//! Recordings as their readers see them: the mcap crate and Rerun's own decoder read back
+//! what a run wrote and agree with the CSV of the same run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn fours() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fours"));
+    c.current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    fours().args(args).output().expect("the binary runs")
+}
+
+/// (t, x1) of every CSV row.
+fn csv_x1(path: &Path) -> Vec<(f64, f64)> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+            (c[0], c[1])
+        })
+        .collect()
+}
+
+fn recorded(dir: &Path, scene: &str, extra: &[&str]) -> (PathBuf, PathBuf, Vec<(f64, f64)>) {
+    let csv = dir.join("run.csv");
+    let mut args = vec![
+        "run",
+        scene,
+        "--out",
+        dir.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stem = Path::new(scene).file_stem().unwrap().to_str().unwrap();
+    (
+        dir.join(format!("{stem}.rrd")),
+        dir.join(format!("{stem}.mcap")),
+        csv_x1(&csv),
+    )
+}
+
+const TABLE_2_3: &str = "scenes/thesis/table-2.3-closed-loop.toml";
+
+#[test]
+fn mcap_and_rrd_agree_with_the_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, mcap, rows) = recorded(
+        dir.path(),
+        TABLE_2_3,
+        &["--set", "run.t_end=10", "--set", "record.rate=50"],
+    );
+    assert!(rows.len() > 100);
+    let msgs: Vec<_> = fours_record::read::mcap_signals(&mcap)
+        .unwrap()
+        .into_iter()
+        .filter(|(g, _, _)| g == "displacement")
+        .collect();
+    assert_eq!(msgs.len(), rows.len());
+    for ((_, log_time, m), (t, x1)) in msgs.iter().zip(&rows) {
+        assert!((m["t"].as_f64().unwrap() - t).abs() <= 1e-9);
+        assert!((m["x1"].as_f64().unwrap() - x1).abs() <= 1e-9 * x1.abs().max(1.0));
+        assert_eq!(
+            *log_time,
+            (t * 1e9).round() as u64,
+            "log time is simulation time"
+        );
+    }
+    let (values, err) = fours_record::read::rrd_scalars(&rrd, "signals/displacement/x1");
+    assert_eq!(err, None);
+    assert_eq!(values.len(), rows.len());
+    let ts = std::f64::consts::TAU / 1000.0;
+    for ((n, v), (t, x1)) in values.iter().zip(&rows) {
+        assert_eq!(*n, (t / ts).round() as i64, "the sample timeline");
+        assert!((v - x1).abs() <= 1e-9 * x1.abs().max(1.0));
+    }
+}
+
+#[test]
+fn mcap_has_every_channel_the_scene_and_its_origin() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, mcap, rows) = recorded(dir.path(), TABLE_2_3, &["--set", "run.t_end=5"]);
+    let topics = fours_record::read::mcap_topics(&mcap).unwrap();
+    for group in [
+        "displacement",
+        "velocity",
+        "switch",
+        "force",
+        "energy",
+        "power",
+        "power_mean",
+    ] {
+        assert_eq!(
+            topics.get(&format!("/signals/{group}")),
+            Some(&rows.len()),
+            "{group}: {topics:?}"
+        );
+    }
+    assert_eq!(
+        topics.get("/tf"),
+        Some(&(2 * rows.len())),
+        "two bodies a frame"
+    );
+    assert_eq!(topics.get("/scene"), Some(&1));
+    assert!(
+        topics.get("/events").is_some_and(|&n| n > 10),
+        "switch events"
+    );
+    let bytes = std::fs::read(&mcap).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finished file has a summary");
+    assert_eq!(summary.attachment_indexes.len(), 1);
+    assert_eq!(summary.metadata_indexes.len(), 1);
+    let toml = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
+    let text = String::from_utf8(toml.data.into_owned()).unwrap();
+    assert!(
+        text.contains("t_end = 5"),
+        "the scene as run, with the override: {text}"
+    );
+}
+
+#[test]
+fn no_record_writes_no_recording_and_a_bad_out_fails_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&[
+        "run",
+        TABLE_2_3,
+        "--set",
+        "run.t_end=1",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--no-record",
+    ]);
+    assert!(o.status.success());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    let csv = dir.path().join("x.csv");
+    let o = run(&[
+        "run",
+        TABLE_2_3,
+        "--out",
+        "/proc/no-such-place",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("/proc/no-such-place"), "{err}");
+}
+
+#[test]
+fn a_120_s_rig_run_stays_under_20_mb_per_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, mcap, _) = recorded(dir.path(), "scenes/thesis/fig-4.20-reduced-rig.toml", &[]);
+    for f in [rrd, mcap] {
+        let size = std::fs::metadata(&f).unwrap().len();
+        assert!(size < 20_000_000, "{}: {size} bytes", f.display());
+    }
+}
+
+/// Starts the 10⁶ s run and waits until its MCAP has grown past a few flushes.
+fn start_long_run(dir: &Path) -> (std::process::Child, PathBuf, PathBuf) {
+    let child = fours()
+        .args([
+            "run",
+            "scenes/thesis/fig-3.7-extended.toml",
+            "--set",
+            "record.rate=50",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mcap = dir.join("fig-3.7-extended.mcap");
+    let rrd = dir.join("fig-3.7-extended.rrd");
+    let start = Instant::now();
+    while std::fs::metadata(&mcap).map(|m| m.len()).unwrap_or(0) < 4_000_000 {
+        assert!(start.elapsed() < Duration::from_secs(60), "the run writes");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (child, rrd, mcap)
+}
+
+#[test]
+fn a_killed_run_leaves_readable_recordings() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut child, rrd, mcap) = start_long_run(dir.path());
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let bytes = std::fs::read(&mcap).unwrap();
+    let mut messages = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        if m.is_err() {
+            break; // the unfinished chunk
+        }
+        messages += 1;
+    }
+    assert!(messages > 10_000, "{messages} messages before the cut");
+    let (values, _) = fours_record::read::rrd_scalars(&rrd, "signals/displacement/x1");
+    assert!(
+        values.len() > 1000,
+        "{} values before the cut",
+        values.len()
+    );
+    assert!(values.windows(2).all(|w| w[0].0 < w[1].0));
+}
+
+#[test]
+fn ctrl_c_finishes_both_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut child, rrd, mcap) = start_long_run(dir.path());
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    assert!(
+        child.wait().unwrap().success(),
+        "an interrupted run ends normally"
+    );
+    let bytes = std::fs::read(&mcap).unwrap();
+    assert!(
+        mcap::Summary::read(&bytes).unwrap().is_some(),
+        "the MCAP was closed with its summary"
+    );
+    let (values, err) = fours_record::read::rrd_scalars(&rrd, "signals/displacement/x1");
+    assert_eq!(err, None);
+    assert!(!values.is_empty());
+}

@@ -1,0 +1,109 @@
+"""Checks recordings with the official readers: rerun-sdk (rrd verify and a dataframe query)
+and the mcap package. Usage: check_recordings.py DIR [KILLED.mcap]: DIR holds <name>.rrd,
+<name>.mcap and <name>.csv written by the same runs; KILLED.mcap is from a run killed with
+SIGKILL."""
+
+import csv
+import json
+import math
+import pathlib
+import subprocess
+import sys
+
+import rerun as rr
+from mcap.reader import make_reader
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    return {round(float(r["t"]) * 1e9): r for r in rows}
+
+
+def check_rrd(rrd, rows):
+    subprocess.run([str(pathlib.Path(sys.executable).with_name("rerun")), "rrd", "verify", str(rrd)], check=True, capture_output=True)
+    with rr.server.Server(host="127.0.0.1", datasets={"runs": [str(rrd)]}) as srv:
+        ds = srv.client().get_dataset("runs")
+        table = ds.filter_contents(["/signals/displacement/x1"]).reader(index="sim_time").to_arrow_table()
+    cols = [c for c in table.column_names if c.startswith("/signals/displacement/x1")]
+    assert cols, f"{rrd}: no x1 column in {table.column_names}"
+    times = table.column("sim_time").to_pylist()
+    values = table.column(cols[0]).to_pylist()
+    compared = 0
+    for t, v in zip(times, values):
+        if v is None:
+            continue
+        ns = t.value if hasattr(t, "value") else int(t.total_seconds() * 1e9) if hasattr(t, "total_seconds") else int(t)
+        row = rows.get(ns)
+        assert row is not None, f"{rrd}: no CSV row at t = {ns} ns"
+        x = v[0] if isinstance(v, list) else v
+        assert abs(x - float(row["x1"])) <= 1e-9 * max(1.0, abs(x)), f"{rrd}: x1 {x} != {row['x1']}"
+        compared += 1
+    assert compared == len(rows), f"{rrd}: compared {compared} of {len(rows)} rows"
+    return compared
+
+
+def check_mcap(path, rows):
+    counts = {}
+    last_time = {}
+    schemas = {}
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        for schema, channel, message in reader.iter_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            assert message.log_time >= last_time.get(channel.topic, 0), f"{path}: {channel.topic} goes back in time"
+            last_time[channel.topic] = message.log_time
+            schemas[channel.topic] = (schema.name, schema.encoding, channel.message_encoding)
+            if channel.topic == "/signals/displacement":
+                m = json.loads(message.data)
+                row = rows[round(m["t"] * 1e9)]
+                assert abs(m["x1"] - float(row["x1"])) <= 1e-9 * max(1.0, abs(m["x1"])), f"{path}: x1 differs"
+        summary = reader.get_summary()
+        attachments = list(reader.iter_attachments())
+        metadata = list(reader.iter_metadata())
+    assert counts.get("/signals/displacement") == len(rows), f"{path}: {counts}"
+    assert schemas["/signals/displacement"] == ("fours.displacement", "jsonschema", "json"), schemas
+    assert schemas["/tf"][0] == "foxglove.FrameTransform", schemas
+    assert schemas["/scene"][0] == "foxglove.SceneUpdate", schemas
+    if "/events" in schemas:
+        assert schemas["/events"][0] == "foxglove.Log", schemas
+    assert summary is not None and len(summary.channels) == len(counts), f"{path}: channels"
+    assert any(a.name.endswith(".toml") for a in attachments), f"{path}: no scene attachment"
+    assert any(m.name == "fours" and "git_revision" in m.metadata for m in metadata), f"{path}: no metadata"
+    return sum(counts.values())
+
+
+def check_killed(path):
+    """A run killed with SIGKILL: the reader gets every message up to the last complete chunk."""
+    from mcap.reader import NonSeekingReader
+
+    messages = 0
+    with open(path, "rb") as f:
+        try:
+            for _schema, _channel, _message in NonSeekingReader(f).iter_messages(log_time_order=False):
+                messages += 1
+        except Exception as e:  # the cut-off chunk
+            print(f"  {path.name}: reading stopped at the cut: {type(e).__name__}")
+    assert messages > 1000, f"{path}: only {messages} messages before the cut"
+    return messages
+
+
+def main(folder, killed=None):
+    folder = pathlib.Path(folder)
+    checked = 0
+    if killed:
+        n = check_killed(pathlib.Path(killed))
+        print(f"ok killed run: {n} MCAP messages readable")
+        checked += 1
+    for rrd in sorted(p for p in folder.glob("*.rrd") if p.with_suffix(".csv").exists()):
+        rows = read_csv(rrd.with_suffix(".csv"))
+        n_rrd = check_rrd(rrd, rows)
+        n_mcap = check_mcap(rrd.with_suffix(".mcap"), rows)
+        print(f"ok {rrd.stem}: {n_rrd} x1 values match the CSV, {n_mcap} MCAP messages")
+        checked += 1
+    assert checked > 0, f"no recordings in {folder}"
+    print(f"{checked} passed, 0 failed")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2] if len(sys.argv) > 2 else None)
