@@ -35,6 +35,7 @@ impl<T: Clone> MinMaxDecimator<T> {
     }
 
     /// Feeds one sample with its key value; emits finished buckets' rows to `out`.
+    #[inline]
     pub fn push(&mut self, key: f64, item: &T, mut out: impl FnMut(&T)) {
         if self.every == 1 {
             out(item);

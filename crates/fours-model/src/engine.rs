@@ -8,7 +8,7 @@
 
 use crate::disturbance::Disturbance;
 use crate::law::{Decision, Observation, SwitchingLaw};
-use crate::linear::{self, p_index, Propagator, ONE, STEP, U, V};
+use crate::linear::{self, p_index, Augmented, Propagator, ONE, STEP, U, V};
 use crate::plant::{positive, Oscillator, Plant, State, SwitchState};
 use crate::ModelError;
 
@@ -85,21 +85,25 @@ const RESYNC_EVERY: u64 = 1024;
 const ROOT_TOL: f64 = 1e-12;
 
 /// The exact engine. Build it with [`ExactEngine::new`], drive it with [`simulate`].
-pub struct ExactEngine {
-    plant: Plant,
-    disturbance: Disturbance,
-    ts: f64,
-    track_energy: bool,
-    omegas: Vec<f64>,
-    /// Full-period propagators per [state][σ slot], built on first use.
-    props: [[Option<Propagator>; 3]; 3],
-    n: u64,
-    active: SwitchState,
-    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …]; u_active is u1 (K1), u2 (K2) or x1 (Both).
-    w: Vec<f64>,
-    /// The held deformation: u2 while K1 is active, u1 while K2 is active.
-    held: f64,
-    books: EnergyBooks,
+pub struct ExactEngine(Cores);
+
+/// The engine over the storage of w that fits the disturbance (see [`Augmented`]).
+#[allow(clippy::large_enum_variant)] // one per run; boxing would add a pointer chase
+enum Cores {
+    H0(Core<[f64; 4]>),
+    H1(Core<[f64; 6]>),
+    Any(Core<Vec<f64>>),
+}
+
+/// Evaluates `$body` with `$c` bound to the engine's core, whatever its storage.
+macro_rules! with_core {
+    ($cores:expr, $c:ident => $body:expr) => {
+        match $cores {
+            Cores::H0($c) => $body,
+            Cores::H1($c) => $body,
+            Cores::Any($c) => $body,
+        }
+    };
 }
 
 impl ExactEngine {
@@ -124,102 +128,190 @@ impl ExactEngine {
                 });
             }
         }
+        Ok(ExactEngine(match disturbance.harmonics.len() {
+            0 => Cores::H0(Core::new(plant, disturbance, ts, initial, track_energy)),
+            1 => Cores::H1(Core::new(plant, disturbance, ts, initial, track_energy)),
+            _ => Cores::Any(Core::new(plant, disturbance, ts, initial, track_energy)),
+        }))
+    }
+
+    pub fn plant(&self) -> &Plant {
+        with_core!(&self.0, c => &c.plant)
+    }
+    pub fn disturbance(&self) -> &Disturbance {
+        with_core!(&self.0, c => &c.disturbance)
+    }
+    /// Sampling period T_s [s].
+    pub fn ts(&self) -> f64 {
+        with_core!(&self.0, c => c.ts)
+    }
+    /// Index of the current sampling instant.
+    #[inline]
+    pub fn n(&self) -> u64 {
+        with_core!(&self.0, c => c.n)
+    }
+    /// Current time t_n = n T_s [s].
+    #[inline]
+    pub fn time(&self) -> f64 {
+        with_core!(&self.0, c => c.t)
+    }
+    /// The switch state currently applied.
+    pub fn active(&self) -> SwitchState {
+        with_core!(&self.0, c => c.active)
+    }
+    /// The thesis state (x1, ẋ1, x2).
+    #[inline]
+    pub fn state(&self) -> State {
+        with_core!(&self.0, c => c.state())
+    }
+    /// What a law samples at t_n.
+    #[inline]
+    pub fn observe(&self) -> Observation {
+        with_core!(&self.0, c => c.observe())
+    }
+    /// Every signal at the current instant.
+    #[inline]
+    pub fn sample(&self) -> Sample {
+        with_core!(&self.0, c => c.sample())
+    }
+    /// Applies the law's command and advances one sampling period.
+    #[inline]
+    pub fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
+        with_core!(&mut self.0, c => c.step(command))
+    }
+}
+
+/// The engine proper, generic over the storage of w so that the per-sample path is
+/// compiled once per dimension.
+struct Core<W: Augmented> {
+    plant: Plant,
+    disturbance: Disturbance,
+    ts: f64,
+    track_energy: bool,
+    omegas: Vec<f64>,
+    /// The active subsystem per state (indexed by `SwitchState::index`).
+    oscs: [Oscillator; 3],
+    /// Full-period propagators of the frictionless subsystems per state, built on first use.
+    kernels: [Option<W::Kernel>; 3],
+    /// Full-period propagators per [state][σ slot] for friction, built on first use.
+    props: [[Option<Propagator>; 3]; 3],
+    n: u64,
+    /// t_n = n T_s, kept beside n because every sample reads it.
+    t: f64,
+    active: SwitchState,
+    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …]; u_active is u1 (K1), u2 (K2) or x1 (Both).
+    w: W,
+    /// The held deformation: u2 while K1 is active, u1 while K2 is active.
+    held: f64,
+    books: EnergyBooks,
+    /// t_on while the step is still off, else +∞: the one breakpoint inside a period.
+    step_on: f64,
+}
+
+impl<W: Augmented> Core<W> {
+    /// From validated arguments.
+    fn new(
+        plant: Plant,
+        disturbance: Disturbance,
+        ts: f64,
+        initial: State,
+        track_energy: bool,
+    ) -> Self {
         let omegas: Vec<f64> = disturbance.harmonics.iter().map(|h| h.omega).collect();
-        let mut w = vec![0.0; linear::dim(omegas.len())];
-        w[U] = initial.u1();
-        w[V] = initial.v1;
-        w[ONE] = 1.0;
-        let mut e = ExactEngine {
+        let mut w = W::zeros(linear::dim(omegas.len()));
+        w.as_mut()[U] = initial.u1();
+        w.as_mut()[V] = initial.v1;
+        w.as_mut()[ONE] = 1.0;
+        let oscs =
+            [SwitchState::K1, SwitchState::K2, SwitchState::Both].map(|s| plant.subsystem(s));
+        let step_on = match disturbance.step {
+            Some(s) if s.t_on > 0.0 => s.t_on,
+            _ => f64::INFINITY,
+        };
+        let mut e = Core {
             plant,
             disturbance,
             ts,
             track_energy,
             omegas,
+            oscs,
+            kernels: Default::default(),
             props: Default::default(),
             n: 0,
+            t: 0.0,
             active: SwitchState::K1,
             w,
             held: initial.u2(),
             books: EnergyBooks::default(),
+            step_on,
         };
         e.sync_exosystem();
-        Ok(e)
+        e.build_kernel();
+        e
     }
 
-    pub fn plant(&self) -> &Plant {
-        &self.plant
+    #[inline(always)]
+    fn w(&self) -> &[f64] {
+        self.w.as_ref()
     }
-    pub fn disturbance(&self) -> &Disturbance {
-        &self.disturbance
-    }
-    /// Sampling period T_s [s].
-    pub fn ts(&self) -> f64 {
-        self.ts
-    }
-    /// Index of the current sampling instant.
-    pub fn n(&self) -> u64 {
-        self.n
-    }
-    /// Current time t_n = n T_s [s].
-    pub fn time(&self) -> f64 {
-        self.n as f64 * self.ts
-    }
-    /// The switch state currently applied.
-    pub fn active(&self) -> SwitchState {
-        self.active
+    #[inline(always)]
+    fn w_mut(&mut self) -> &mut [f64] {
+        self.w.as_mut()
     }
 
     /// Deformations (u1, u2).
+    #[inline]
     fn deformations(&self) -> (f64, f64) {
+        let u = self.w()[U];
         match self.active {
-            SwitchState::K1 => (self.w[U], self.held),
-            SwitchState::K2 => (self.held, self.w[U]),
+            SwitchState::K1 => (u, self.held),
+            SwitchState::K2 => (self.held, u),
             SwitchState::Both => {
                 let p = &self.plant;
-                let x1 = self.w[U];
-                (x1 * p.k2 / (p.k1 + p.k2), x1 * p.k1 / (p.k1 + p.k2))
+                (u * p.k2 / (p.k1 + p.k2), u * p.k1 / (p.k1 + p.k2))
             }
         }
     }
 
-    /// The thesis state (x1, ẋ1, x2).
-    pub fn state(&self) -> State {
+    #[inline]
+    fn state(&self) -> State {
         let (u1, u2) = self.deformations();
         State {
             x1: u1 + u2,
-            v1: self.w[V],
+            v1: self.w()[V],
             x2: u2,
         }
     }
 
-    /// What a law samples at t_n.
-    pub fn observe(&self) -> Observation {
+    #[inline]
+    fn observe(&self) -> Observation {
         let s = self.state();
         Observation {
             n: self.n,
-            t: self.time(),
+            t: self.t,
             x1: s.x1,
             v1: s.v1,
             x2: s.x2,
         }
     }
 
+    /// F = F0 + Σ p_j.
+    #[inline]
     fn forcing_now(&self) -> f64 {
-        self.w[STEP]
-            + (0..self.omegas.len())
-                .map(|j| self.w[p_index(j)])
-                .sum::<f64>()
+        let w = self.w();
+        let harmonics = (w.len() - p_index(0)) / 2;
+        w[STEP] + (0..harmonics).map(|j| w[p_index(j)]).sum::<f64>()
     }
 
-    /// Every signal at the current instant.
-    pub fn sample(&self) -> Sample {
+    #[inline]
+    fn sample(&self) -> Sample {
         let (u1, u2) = self.deformations();
         let p = &self.plant;
-        let osc = p.subsystem(self.active);
-        let v = self.w[V];
+        let osc = &self.oscs[self.active.index()];
+        let v = self.w()[V];
         Sample {
             n: self.n,
-            t: self.time(),
+            t: self.t,
             state: State {
                 x1: u1 + u2,
                 v1: v,
@@ -228,7 +320,7 @@ impl ExactEngine {
             u1,
             u2,
             force: self.forcing_now(),
-            spring_force: osc.stiffness * self.w[U],
+            spring_force: osc.stiffness * self.w()[U],
             kinetic: 0.5 * osc.mass * v * v,
             spring1: 0.5 * p.k1 * u1 * u1,
             spring2: 0.5 * p.k2 * u2 * u2,
@@ -237,134 +329,183 @@ impl ExactEngine {
     }
 
     /// Sets the exosystem states from the disturbance at the current time.
+    #[inline(never)]
     fn sync_exosystem(&mut self) {
-        let t = self.time();
-        self.w[STEP] = self.disturbance.step_level(t);
+        let t = self.t;
+        let level = self.disturbance.step_level(t);
+        let w = self.w.as_mut();
+        w[STEP] = level;
         for (j, h) in self.disturbance.harmonics.iter().enumerate() {
             let (s, c) = (h.omega * t + h.phase).sin_cos();
-            self.w[p_index(j)] = h.amplitude * s;
-            self.w[p_index(j) + 1] = h.amplitude * c;
+            w[p_index(j)] = h.amplitude * s;
+            w[p_index(j) + 1] = h.amplitude * c;
         }
     }
 
     /// Applies the law's command at a sampling instant: the clutch events of Sec. 4.2.
+    #[inline]
     fn switch_to(&mut self, to: SwitchState) {
         let from = self.active;
-        if from == to {
-            return;
-        }
-        let p = self.plant.clone();
         let (u1, u2) = self.deformations();
-        let mut v = self.w[V];
+        // A massless connection point carries no momentum.
+        if self.plant.m2 > 0.0 {
+            self.impact(from, to);
+        }
+        self.active = to;
+        match to {
+            SwitchState::K1 => {
+                self.w_mut()[U] = u1;
+                self.held = u2;
+            }
+            SwitchState::K2 => {
+                self.w_mut()[U] = u2;
+                self.held = u1;
+            }
+            SwitchState::Both => self.join_springs(u1, u2),
+        }
+        if self.kernels[to.index()].is_none() {
+            self.build_kernel();
+        }
+    }
+
+    /// The velocity jump and kinetic-energy loss when the connection-point mass m2 is
+    /// engaged or released.
+    #[inline(never)]
+    fn impact(&mut self, from: SwitchState, to: SwitchState) {
+        let p = &self.plant;
+        let v = self.w()[V];
         let ke = |m: f64, v: f64| 0.5 * m * v * v;
-        match (from, to) {
-            // A massless connection point carries no momentum.
-            _ if p.m2 == 0.0 && to != SwitchState::Both => {}
+        let (v_new, loss) = match (from, to) {
             // Clutch 1 engages the shaft at rest: plastic impact (Eq. 4.11 inertia).
             (SwitchState::K1, SwitchState::K2) => {
                 let v_new = p.m1 * v / (p.m1 + p.m2);
-                self.books.clutch += ke(p.m1, v) - ke(p.m1 + p.m2, v_new);
-                v = v_new;
+                (v_new, ke(p.m1, v) - ke(p.m1 + p.m2, v_new))
             }
             // Released from clutch 1 (shaft clamped to the base or left massless): its
             // kinetic energy is lost.
-            (SwitchState::K2, _) => self.books.clutch += ke(p.m2, v),
+            (SwitchState::K2, _) => (v, ke(p.m2, v)),
             // The shaft moved with the massless connection point at ẋ2 = k1/(k1+k2) ẋ1.
             (SwitchState::Both, SwitchState::K2) => {
                 let vs = v * p.k1 / (p.k1 + p.k2);
                 let v_new = (p.m1 * v + p.m2 * vs) / (p.m1 + p.m2);
-                self.books.clutch += ke(p.m1, v) + ke(p.m2, vs) - ke(p.m1 + p.m2, v_new);
-                v = v_new;
+                (v_new, ke(p.m1, v) + ke(p.m2, vs) - ke(p.m1 + p.m2, v_new))
             }
-            _ => {}
-        }
-        self.w[V] = v;
-        self.active = to;
-        match to {
-            SwitchState::K1 => {
-                self.w[U] = u1;
-                self.held = u2;
-            }
-            SwitchState::K2 => {
-                self.w[U] = u2;
-                self.held = u1;
-            }
-            SwitchState::Both => {
-                let before = 0.5 * (p.k1 * u1 * u1 + p.k2 * u2 * u2);
-                self.w[U] = u1 + u2;
-                self.held = 0.0;
-                let (n1, n2) = self.deformations();
-                self.books.clutch += before - 0.5 * (p.k1 * n1 * n1 + p.k2 * n2 * n2);
-            }
+            _ => return,
+        };
+        self.books.clutch += loss;
+        self.w_mut()[V] = v_new;
+    }
+
+    /// S = [1, 1]: the connection point snaps to the equilibrium of Eq. 2.9.
+    #[inline(never)]
+    fn join_springs(&mut self, u1: f64, u2: f64) {
+        let (k1, k2) = (self.plant.k1, self.plant.k2);
+        let before = 0.5 * (k1 * u1 * u1 + k2 * u2 * u2);
+        self.w_mut()[U] = u1 + u2;
+        self.held = 0.0;
+        let (n1, n2) = self.deformations();
+        self.books.clutch += before - 0.5 * (k1 * n1 * n1 + k2 * n2 * n2);
+    }
+
+    /// Builds the full-period kernel of the active subsystem if it is frictionless.
+    #[inline(never)]
+    fn build_kernel(&mut self) {
+        let i = self.active.index();
+        let osc = self.oscs[i];
+        if osc.coulomb == 0.0 && self.kernels[i].is_none() {
+            let p = Propagator::new(&osc, 0.0, &self.omegas, self.ts, self.track_energy);
+            self.kernels[i] = Some(W::kernel(p));
         }
     }
 
+    /// The full-period propagator with slip sign σ, built on first use.
     fn propagator(&mut self, sigma: f64) -> &Propagator {
-        let osc = self.plant.subsystem(self.active);
+        let osc = self.oscs[self.active.index()];
         let slot = &mut self.props[self.active.index()][sigma_slot(sigma)];
-        if slot.is_none() {
-            *slot = Some(Propagator::new(
-                &osc,
-                sigma,
-                &self.omegas,
-                self.ts,
-                self.track_energy,
-            ));
-        }
-        slot.as_ref().expect("built above")
+        slot.get_or_insert_with(|| {
+            Propagator::new(&osc, sigma, &self.omegas, self.ts, self.track_energy)
+        })
     }
 
-    /// Applies the law's command and advances one sampling period.
-    pub fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
-        self.switch_to(command);
-        let t0 = self.time();
-        let step_on = self
-            .disturbance
-            .step
-            .map(|s| s.t_on)
-            .filter(|&t| t > t0 && t < t0 + self.ts);
-        match step_on {
-            Some(t_on) => {
-                self.advance(t_on - t0);
-                self.w[STEP] = self.disturbance.step_level(t_on);
-                self.advance(t0 + self.ts - t_on);
+    /// [`ExactEngine::step`].
+    #[inline]
+    fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
+        if command != self.active {
+            self.switch_to(command);
+        }
+        let i = self.active.index();
+        match &self.kernels[i] {
+            // The common case, kept free of the friction and step branches.
+            Some(k) if self.t + self.ts <= self.step_on => {
+                let integrals = W::apply(k, &mut self.w);
+                if self.track_energy {
+                    let osc = self.oscs[i];
+                    self.book(&osc, integrals);
+                }
             }
-            None => self.advance(self.ts),
+            _ => self.step_general(),
         }
         self.n += 1;
+        // n < 2⁶³, and the signed conversion is a single instruction.
+        self.t = self.n as i64 as f64 * self.ts;
         if self.n % RESYNC_EVERY == 0 {
             self.sync_exosystem();
         }
-        if !(self.w[U].is_finite() && self.w[V].is_finite() && self.held.is_finite()) {
-            let s = self.state();
-            return Err(ModelError::Diverged {
-                t: self.time(),
-                x1: s.x1,
-                v1: s.v1,
-                x2: s.x2,
-            });
+        if self.step_on <= self.t {
+            // A step on the sampling grid starts at the sample (no breakpoint inside).
+            self.step_on = f64::INFINITY;
+            self.w_mut()[STEP] = self.disturbance.step_level(self.t);
+        }
+        let w = self.w();
+        if !(w[U].is_finite() && w[V].is_finite() && self.held.is_finite()) {
+            return Err(self.diverged());
         }
         Ok(())
     }
 
+    #[cold]
+    fn diverged(&self) -> ModelError {
+        let s = self.state();
+        ModelError::Diverged {
+            t: self.t,
+            x1: s.x1,
+            v1: s.v1,
+            x2: s.x2,
+        }
+    }
+
+    /// One period with friction or with the step switching on inside it.
+    #[inline(never)]
+    fn step_general(&mut self) {
+        let (t0, t_on) = (self.t, self.step_on);
+        if t_on > t0 && t_on < t0 + self.ts {
+            self.advance(t_on - t0);
+            self.step_on = f64::INFINITY;
+            self.w_mut()[STEP] = self.disturbance.step_level(t_on);
+            self.advance(t0 + self.ts - t_on);
+        } else {
+            self.advance(self.ts);
+        }
+    }
+
     /// Advances by τ ≤ T_s inside one sampling period.
     fn advance(&mut self, tau: f64) {
-        let osc = self.plant.subsystem(self.active);
+        let i = self.active.index();
+        let osc = self.oscs[i];
         if osc.coulomb > 0.0 {
             self.advance_with_friction(&osc, tau);
         } else if tau == self.ts {
-            let track = self.track_energy;
-            let mut w = std::mem::take(&mut self.w);
-            let i = self.propagator(0.0).apply(&mut w);
-            self.w = w;
-            if track {
-                self.book(&osc, i);
+            let k = self.kernels[i].as_ref().expect("built on switching");
+            let integrals = W::apply(k, &mut self.w);
+            if self.track_energy {
+                self.book(&osc, integrals);
             }
         } else {
             self.propagate_segment(&osc, 0.0, tau);
         }
     }
 
+    #[inline]
     fn book(&mut self, osc: &Oscillator, i: linear::StepIntegrals) {
         self.books.work_disturbance += i.work;
         self.books.viscous += osc.damping * i.vsq;
@@ -375,29 +516,29 @@ impl ExactEngine {
         if tau <= 0.0 {
             return;
         }
-        let u0 = self.w[U];
+        let u0 = self.w()[U];
         let i = if tau == self.ts {
-            let mut w = std::mem::take(&mut self.w);
-            let i = self.propagator(sigma).apply(&mut w);
-            self.w = w;
-            i
+            self.propagator(sigma);
+            let slot = &self.props[self.active.index()][sigma_slot(sigma)];
+            slot.as_ref().expect("built above").apply(self.w.as_mut())
         } else {
-            Propagator::new(osc, sigma, &self.omegas, tau, self.track_energy).apply(&mut self.w)
+            Propagator::new(osc, sigma, &self.omegas, tau, self.track_energy).apply(self.w.as_mut())
         };
         if self.track_energy {
             self.book(osc, i);
-            self.books.coulomb += sigma * osc.coulomb * (self.w[U] - u0);
+            self.books.coulomb += sigma * osc.coulomb * (self.w()[U] - u0);
         }
     }
 
     /// Net non-friction force on the payload at rest, τ from now: F(t+τ) − k u.
     fn net_force_at_rest(&self, osc: &Oscillator, tau: f64) -> f64 {
-        let mut f = self.w[STEP];
+        let w = self.w();
+        let mut f = w[STEP];
         for (j, om) in self.omegas.iter().enumerate() {
             let (s, c) = (om * tau).sin_cos();
-            f += self.w[p_index(j)] * c + self.w[p_index(j) + 1] * s;
+            f += w[p_index(j)] * c + w[p_index(j) + 1] * s;
         }
-        f - osc.stiffness * self.w[U]
+        f - osc.stiffness * w[U]
     }
 
     /// Scan step that cannot step over two sign changes: an eighth of the shortest period.
@@ -418,7 +559,7 @@ impl ExactEngine {
             if remaining <= 0.0 {
                 return;
             }
-            let v = self.w[V];
+            let v = self.w()[V];
             let sigma = if v != 0.0 {
                 v.signum()
             } else {
@@ -437,7 +578,7 @@ impl ExactEngine {
             remaining -= self.slip(osc, sigma, remaining, h);
         }
         // A Zeno sequence of reversals: the payload is at rest in all but name.
-        self.w[V] = 0.0;
+        self.w_mut()[V] = 0.0;
         self.rest(remaining);
     }
 
@@ -448,7 +589,7 @@ impl ExactEngine {
             .iter()
             .map(|om| ((om * tau).cos(), (om * tau).sin()))
             .collect();
-        linear::rotate(&rot, &mut self.w);
+        linear::rotate(&rot, self.w.as_mut());
     }
 
     /// Slips with sign σ until the velocity reverses (then ẋ1 = 0) or for `total`;
@@ -458,7 +599,7 @@ impl ExactEngine {
         let full = self.props[self.active.index()][sigma_slot(sigma)]
             .as_ref()
             .expect("built above");
-        let w0 = &self.w;
+        let w0 = self.w.as_ref();
         let v_at = |t: f64| -> f64 {
             if t == full.tau {
                 full.velocity_after(w0)
@@ -470,7 +611,7 @@ impl ExactEngine {
         match first_root(|t| g(t) >= 0.0, &g, total, h) {
             Some(t_rev) => {
                 self.propagate_segment(osc, sigma, t_rev);
-                self.w[V] = 0.0;
+                self.w_mut()[V] = 0.0;
                 t_rev
             }
             None => {
@@ -478,6 +619,24 @@ impl ExactEngine {
                 total
             }
         }
+    }
+
+    /// [`simulate`] on this core: one loop per storage, with everything inlined.
+    #[inline]
+    fn run(
+        &mut self,
+        law: &mut dyn SwitchingLaw,
+        samples: u64,
+        mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+    ) -> Result<(), ModelError> {
+        for k in 0..=samples {
+            let decision = law.decide(&self.observe());
+            if !on_sample(&self.sample(), &decision) || k == samples {
+                break;
+            }
+            self.step(decision.state)?;
+        }
+        Ok(())
     }
 }
 
@@ -547,14 +706,211 @@ pub fn simulate(
     engine: &mut ExactEngine,
     law: &mut dyn SwitchingLaw,
     samples: u64,
-    mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+    on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {
-    for k in 0..=samples {
-        let decision = law.decide(&engine.observe());
-        if !on_sample(&engine.sample(), &decision) || k == samples {
-            break;
+    with_core!(&mut engine.0, c => c.run(law, samples, on_sample))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::disturbance::Harmonic;
+    use crate::law::{Fixed, Pid, SwitchingSurface, VelocityZeroCrossing};
+    use std::f64::consts::TAU;
+
+    /// Cycles K1 → Both → K2 every 7 samples, so every clutch event occurs.
+    struct Cycle;
+    impl SwitchingLaw for Cycle {
+        fn name(&self) -> &'static str {
+            "cycle"
         }
-        engine.step(decision.state)?;
+        fn decide(&mut self, obs: &Observation) -> Decision {
+            let state = match (obs.n / 7) % 3 {
+                0 => SwitchState::K1,
+                1 => SwitchState::Both,
+                _ => SwitchState::K2,
+            };
+            Decision {
+                state,
+                variable: 0.0,
+            }
+        }
     }
-    Ok(())
+
+    fn record(
+        mut engine: ExactEngine,
+        law: &mut dyn SwitchingLaw,
+        samples: u64,
+    ) -> Vec<(Sample, Decision)> {
+        let mut out = Vec::new();
+        simulate(&mut engine, law, samples, |s, d| {
+            out.push((*s, *d));
+            true
+        })
+        .unwrap();
+        out
+    }
+
+    fn close(what: &str, n: u64, a: f64, b: f64) {
+        assert!(
+            (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+            "{what} at n = {n}: {a} vs {b}"
+        );
+    }
+
+    /// Runs a scene on the unrolled storage and on the generic Vec storage and compares
+    /// every signal of every sample.
+    fn same_on_both_storages(
+        plant: Plant,
+        disturbance: Disturbance,
+        ts: f64,
+        initial: State,
+        law: fn() -> Box<dyn SwitchingLaw>,
+        samples: u64,
+    ) {
+        let fast = ExactEngine::new(plant.clone(), disturbance.clone(), ts, initial, true).unwrap();
+        assert!(!matches!(fast.0, Cores::Any(_)), "the scene should unroll");
+        let generic = ExactEngine(Cores::Any(Core::new(plant, disturbance, ts, initial, true)));
+        let a = record(fast, law().as_mut(), samples);
+        let b = record(generic, law().as_mut(), samples);
+        assert_eq!(a.len(), b.len());
+        for ((sa, da), (sb, db)) in a.iter().zip(&b) {
+            let n = sa.n;
+            assert_eq!((sa.n, da.state), (sb.n, db.state), "n = {n}");
+            for (what, x, y) in [
+                ("t", sa.t, sb.t),
+                ("x1", sa.state.x1, sb.state.x1),
+                ("v1", sa.state.v1, sb.state.v1),
+                ("x2", sa.state.x2, sb.state.x2),
+                ("force", sa.force, sb.force),
+                ("spring force", sa.spring_force, sb.spring_force),
+                ("kinetic", sa.kinetic, sb.kinetic),
+                ("work", sa.books.work_disturbance, sb.books.work_disturbance),
+                ("viscous", sa.books.viscous, sb.books.viscous),
+                ("coulomb", sa.books.coulomb, sb.books.coulomb),
+                ("clutch", sa.books.clutch, sb.books.clutch),
+                ("law variable", da.variable, db.variable),
+            ] {
+                close(what, n, x, y);
+            }
+        }
+    }
+
+    fn rig() -> Plant {
+        Plant {
+            m1: 0.121,
+            m2: 0.008,
+            k1: 0.15,
+            k2: 0.156,
+            d1: 0.0,
+            d2: 0.0,
+            coulomb1: 0.0,
+            coulomb2: 0.0,
+        }
+        .with_damping_ratios(0.023, 0.02)
+    }
+
+    #[test]
+    fn unrolled_path_equals_generic_path() {
+        // Table 2.3: one harmonic, velocity law.
+        same_on_both_storages(
+            Plant::ideal(1.0, 1.0),
+            Disturbance::harmonic(1.0, 10.0),
+            TAU / 1000.0,
+            State::default(),
+            || Box::new(VelocityZeroCrossing),
+            20_000,
+        );
+        // Damped rig with a shaft mass, a step inside a period, the surface law.
+        let w0 = rig().omega0();
+        let ts = TAU / (100.0 * w0);
+        same_on_both_storages(
+            rig(),
+            Disturbance::step(0.0585, 10.37 * ts),
+            ts,
+            State {
+                x1: 0.0,
+                v1: -0.3,
+                x2: -0.08,
+            },
+            || Box::new(SwitchingSurface { lambda: 1.1 }),
+            20_000,
+        );
+        // A phased harmonic on top of a step, PID law.
+        let mut d = Disturbance::step(0.02, 3.71 * ts);
+        d.harmonics.push(Harmonic {
+            amplitude: 0.05,
+            omega: 3.0 * w0,
+            phase: 0.3,
+        });
+        same_on_both_storages(
+            rig(),
+            d,
+            ts,
+            State {
+                x1: 0.01,
+                v1: 0.0,
+                x2: 0.0,
+            },
+            || {
+                Box::new(Pid::new(
+                    1.0,
+                    0.05,
+                    1.0,
+                    0.0,
+                    TAU / (100.0 * rig().omega0()),
+                ))
+            },
+            20_000,
+        );
+        // Every clutch event, no disturbance.
+        let mut p = rig();
+        p.d2 = 0.0;
+        same_on_both_storages(
+            p,
+            Disturbance::none(),
+            ts,
+            State {
+                x1: 0.2,
+                v1: 0.35,
+                x2: -1.0,
+            },
+            || Box::new(Cycle),
+            5_000,
+        );
+        // Coulomb friction (the generic stick-slip path on the unrolled storage).
+        let mut p = rig();
+        p.coulomb1 = 0.0087;
+        p.coulomb2 = 0.0092;
+        same_on_both_storages(
+            p,
+            Disturbance::harmonic(0.05, 3.0 * w0),
+            ts,
+            State {
+                x1: 0.0,
+                v1: 0.0,
+                x2: -0.08,
+            },
+            || Box::new(VelocityZeroCrossing),
+            500,
+        );
+    }
+
+    #[test]
+    fn a_step_on_the_sampling_grid_starts_at_its_sample() {
+        let e = ExactEngine::new(
+            Plant::ideal(1.0, 1.0),
+            Disturbance::step(2.0, 1.0),
+            0.25,
+            State::default(),
+            true,
+        )
+        .unwrap();
+        let run = record(e, &mut Fixed(SwitchState::K1), 8);
+        let force: Vec<f64> = run.iter().map(|(s, _)| s.force).collect();
+        assert_eq!(force, [0.0, 0.0, 0.0, 0.0, 2.0, 2.0, 2.0, 2.0, 2.0]);
+        // From rest at t_on: x1 = F0 (1 − cos(t − t_on)) / k.
+        let (s, _) = run[8];
+        close("x1", 8, s.state.x1, 2.0 * (1.0 - 1.0f64.cos()));
+    }
 }

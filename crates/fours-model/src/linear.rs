@@ -32,7 +32,7 @@ pub(crate) struct Propagator {
     row_v: Vec<f64>,
     /// (cos Ω_j τ, sin Ω_j τ).
     rot: Vec<(f64, f64)>,
-    /// ∫₀^τ F v dt = wᵀ W w (row-major n×n).
+    /// ∫₀^τ F v dt = wᵀ W w (packed as in `quadratic`).
     work: Option<Vec<f64>>,
     /// ∫₀^τ v² dt = wᵀ Q w, only when the subsystem is damped.
     vsq: Option<Vec<f64>>,
@@ -74,8 +74,8 @@ impl Propagator {
             }
             let mut qv = DMatrix::zeros(n, n);
             qv[(V, V)] = 1.0;
-            let vsq = (osc.damping > 0.0).then(|| van_loan(&a, &qv, tau));
-            (Some(van_loan(&a, &qw, tau)), vsq)
+            let vsq = (osc.damping > 0.0).then(|| pack_symmetric(&van_loan(&a, &qv, tau), n));
+            (Some(pack_symmetric(&van_loan(&a, &qw, tau), n)), vsq)
         } else {
             (None, None)
         };
@@ -92,19 +92,14 @@ impl Propagator {
     /// Advances w by τ in place and returns the integrals over the step.
     #[inline]
     pub fn apply(&self, w: &mut [f64]) -> StepIntegrals {
-        let mut out = StepIntegrals::default();
-        if let Some(q) = &self.work {
-            out.work = quadratic(q, w);
-        }
-        if let Some(q) = &self.vsq {
-            out.vsq = quadratic(q, w);
-        }
-        let u = dot(&self.row_u, w);
-        let v = dot(&self.row_v, w);
-        w[U] = u;
-        w[V] = v;
-        rotate(&self.rot, w);
-        out
+        advance(
+            &self.row_u,
+            &self.row_v,
+            &self.rot,
+            self.work.as_deref(),
+            self.vsq.as_deref(),
+            w,
+        )
     }
 
     /// The velocity after τ, without changing w.
@@ -113,8 +108,35 @@ impl Propagator {
     }
 }
 
+/// The step w ← e^{Aτ} w with its integrals, written once for the generic propagator and
+/// the unrolled kernels: inlined into the latter, every length is a constant.
+#[inline(always)]
+fn advance(
+    row_u: &[f64],
+    row_v: &[f64],
+    rot: &[(f64, f64)],
+    work: Option<&[f64]>,
+    vsq: Option<&[f64]>,
+    w: &mut [f64],
+) -> StepIntegrals {
+    let mut out = StepIntegrals::default();
+    // F depends on (F0, p, q) only, so W vanishes on the (u, v, 1) block.
+    if let Some(q) = work {
+        out.work = quadratic(q, w, STEP);
+    }
+    if let Some(q) = vsq {
+        out.vsq = quadratic(q, w, 0);
+    }
+    let u = dot(row_u, w);
+    let v = dot(row_v, w);
+    w[U] = u;
+    w[V] = v;
+    rotate(rot, w);
+    out
+}
+
 /// Advances the harmonic states (p_j, q_j) by the rotations in `rot`.
-#[inline]
+#[inline(always)]
 pub(crate) fn rotate(rot: &[(f64, f64)], w: &mut [f64]) {
     for (j, &(c, s)) in rot.iter().enumerate() {
         let i = p_index(j);
@@ -124,19 +146,117 @@ pub(crate) fn rotate(rot: &[(f64, f64)], w: &mut [f64]) {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-#[inline]
-fn quadratic(q: &[f64], w: &[f64]) -> f64 {
+/// wᵀ G w for a symmetric G packed row-major n×n as its upper triangle with the
+/// off-diagonal entries doubled (the lower triangle is zero and never read): half the
+/// products of the full form. G must vanish on the block of the first `from` indices.
+#[inline(always)]
+fn quadratic(g: &[f64], w: &[f64], from: usize) -> f64 {
     let n = w.len();
     let mut s = 0.0;
     for r in 0..n {
-        s += w[r] * dot(&q[r * n..(r + 1) * n], w);
+        let c0 = r.max(from);
+        s += w[r] * dot(&g[r * n + c0..(r + 1) * n], &w[c0..]);
     }
     s
+}
+
+/// Packs a symmetric row-major n×n matrix for `quadratic`.
+fn pack_symmetric(g: &[f64], n: usize) -> Vec<f64> {
+    let mut p = vec![0.0; n * n];
+    for r in 0..n {
+        p[r * n + r] = g[r * n + r];
+        for c in r + 1..n {
+            p[r * n + c] = g[r * n + c] + g[c * n + r];
+        }
+    }
+    p
+}
+
+/// Storage of w. Arrays of the exact dimension for none or one harmonic (every disturbance
+/// of the thesis) let the per-sample code compile to straight lines without bounds checks;
+/// a Vec serves any number of harmonics.
+pub(crate) trait Augmented: AsRef<[f64]> + AsMut<[f64]> {
+    /// The full-period propagator in the same shape.
+    type Kernel;
+    fn zeros(dim: usize) -> Self;
+    fn kernel(p: Propagator) -> Self::Kernel;
+    fn apply(k: &Self::Kernel, w: &mut Self) -> StepIntegrals;
+}
+
+impl Augmented for Vec<f64> {
+    type Kernel = Propagator;
+    fn zeros(dim: usize) -> Self {
+        vec![0.0; dim]
+    }
+    fn kernel(p: Propagator) -> Propagator {
+        p
+    }
+    #[inline]
+    fn apply(k: &Propagator, w: &mut Self) -> StepIntegrals {
+        k.apply(w)
+    }
+}
+
+macro_rules! unrolled {
+    ($h:literal, $d:literal) => {
+        impl Augmented for [f64; $d] {
+            type Kernel = Unrolled<$h, $d>;
+            fn zeros(dim: usize) -> Self {
+                assert_eq!(dim, $d, "dimension of w");
+                [0.0; $d]
+            }
+            fn kernel(p: Propagator) -> Self::Kernel {
+                Unrolled::new(&p)
+            }
+            #[inline(always)]
+            fn apply(k: &Self::Kernel, w: &mut Self) -> StepIntegrals {
+                k.apply(w)
+            }
+        }
+    };
+}
+unrolled!(0, 4);
+unrolled!(1, 6);
+
+/// [`Propagator`] in arrays of its exact dimension D = 4 + 2H.
+#[derive(Clone, Debug)]
+pub(crate) struct Unrolled<const H: usize, const D: usize> {
+    row_u: [f64; D],
+    row_v: [f64; D],
+    rot: [(f64, f64); H],
+    work: Option<[[f64; D]; D]>,
+    vsq: Option<[[f64; D]; D]>,
+}
+
+impl<const H: usize, const D: usize> Unrolled<H, D> {
+    fn new(p: &Propagator) -> Self {
+        const { assert!(D == 4 + 2 * H) };
+        let square = |q: &Vec<f64>| std::array::from_fn(|r| std::array::from_fn(|c| q[r * D + c]));
+        Unrolled {
+            row_u: p.row_u[..].try_into().expect("dimension"),
+            row_v: p.row_v[..].try_into().expect("dimension"),
+            rot: p.rot[..].try_into().expect("dimension"),
+            work: p.work.as_ref().map(square),
+            vsq: p.vsq.as_ref().map(square),
+        }
+    }
+
+    #[inline(always)]
+    fn apply(&self, w: &mut [f64; D]) -> StepIntegrals {
+        advance(
+            &self.row_u,
+            &self.row_v,
+            &self.rot,
+            self.work.as_ref().map(|q| q.as_flattened()),
+            self.vsq.as_ref().map(|q| q.as_flattened()),
+            w,
+        )
+    }
 }
 
 /// The generator A of ẇ = A w for the subsystem `osc` slipping with sign `sigma`.

@@ -67,3 +67,49 @@ impl QuasiStatic {
         0.5 * (self.rising.intercept - self.falling.intercept)
     }
 }
+
+/// Identification that accounts for the sweep not being quite quasi-static: least squares of
+/// M_d = kθ θ1 + J θ̈1 + d θ̇1 + M_fc sgn θ̇1 + b over the slipping samples, θ̈1 by central
+/// differences of the sampled velocity. At the thesis's Ω = 0.11 rad/s the regression lines of
+/// Eq. 4.31 are biased by the inertia ((Ω/ω0)² ≈ 1 %) and by the viscous torque (≈ 4 % of M_fc);
+/// this fit separates them.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct DynamicFit {
+    /// kθ [N·m/rad].
+    pub stiffness: f64,
+    /// J [kg·m²].
+    pub inertia: f64,
+    /// d [N·m·s/rad].
+    pub viscous: f64,
+    /// M_fc [N·m].
+    pub coulomb: f64,
+    /// Torque offset b [N·m].
+    pub offset: f64,
+}
+
+impl DynamicFit {
+    /// From samples (θ1, θ̇1, M_d) taken every `ts` seconds.
+    pub fn fit(samples: &[(f64, f64, f64)], ts: f64) -> Option<Self> {
+        let rows: Vec<[f64; 6]> = samples
+            .windows(3)
+            .filter(|w| w.iter().all(|s| s.1 != 0.0) && w[0].1.signum() == w[2].1.signum())
+            .map(|w| {
+                let (th, v, m) = w[1];
+                [th, (w[2].1 - w[0].1) / (2.0 * ts), v, v.signum(), 1.0, m]
+            })
+            .collect();
+        if rows.len() < 5 {
+            return None;
+        }
+        let a = nalgebra::DMatrix::from_fn(rows.len(), 5, |r, c| rows[r][c]);
+        let y = nalgebra::DVector::from_fn(rows.len(), |r, _| rows[r][5]);
+        let x = a.svd(true, true).solve(&y, 1e-14).ok()?;
+        Some(DynamicFit {
+            stiffness: x[0],
+            inertia: x[1],
+            viscous: x[2],
+            coulomb: x[3],
+            offset: x[4],
+        })
+    }
+}
