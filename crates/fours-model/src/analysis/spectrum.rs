@@ -34,12 +34,19 @@ pub fn dominant_frequencies(
         .collect();
     FftPlanner::new().plan_fft_forward(n).process(&mut buf);
     // Hann coherent gain 0.5: single-sided amplitude = 2|X| / (0.5 n).
-    let mag: Vec<f64> = buf[..n / 2]
+    let mag: Vec<f64> = buf[..=n / 2]
         .iter()
         .map(|c| 4.0 * c.norm() / n as f64)
         .collect();
     let d_omega = TAU / (n as f64 * dt);
-    let mut peaks: Vec<Peak> = (1..mag.len() - 1)
+    let last = mag.len() - 1;
+    // The Nyquist bin counts too: chattering at every sample sits exactly there (and has no
+    // mirror image, hence half the single-sided factor).
+    let nyquist = (mag[last] > mag[last - 1]).then(|| Peak {
+        omega: last as f64 * d_omega,
+        amplitude: mag[last] / 2.0,
+    });
+    let mut peaks: Vec<Peak> = (1..last)
         .filter(|&i| mag[i] > mag[i - 1] && mag[i] >= mag[i + 1])
         .filter_map(|i| {
             let (a, b, c) = (
@@ -55,6 +62,7 @@ pub fn dominant_frequencies(
                 amplitude: mag[i],
             })
         })
+        .chain(nyquist.filter(|p| p.omega >= omega_min && p.omega <= omega_max))
         .collect();
     peaks.sort_by(|p, q| q.amplitude.total_cmp(&p.amplitude));
     peaks.truncate(count);

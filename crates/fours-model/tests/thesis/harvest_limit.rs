@@ -132,3 +132,66 @@ fn steady_chattering_solution_matches_the_closed_loop() {
         "max |Δx1| = {worst} m at t = {worst_t} s, amplitude {amplitude} m"
     );
 }
+
+/// Fig. 3.1: the spectrum over 1000 s against x2(0). Right of the limit (|x2(0)| above
+/// 32.1524 m) x1 holds the free response at ω_eq = 0.707 rad/s (Eq. 3.16) and the disturbance
+/// at Ω = 10 rad/s, and the 4S chatters at Ω_sw = ω_s/2 = 500 rad/s. The chattering part of
+/// x1 vanishes at every sampling instant (Eq. 3.19–3.20), so at the samples its line shows in
+/// the velocity, whose sign alternates each sample. Left of the limit (x2(0) = −10 m) the run
+/// keeps harvesting and neither the ω_eq nor the 500 rad/s line is there.
+#[test]
+fn spectrum_against_the_pre_storage_of_fig_3_1() {
+    use fours_model::analysis::spectrum::{dominant_frequencies, Peak};
+    let peaks = |x20: f64| {
+        let omega0 = (K / M1).sqrt();
+        let ts = ts_of(ETA_S, omega0);
+        let (mut x1, mut v1) = (vec![], vec![]);
+        run(
+            Plant::ideal(M1, K),
+            Disturbance::harmonic(F_HAT, ETA_D * omega0),
+            ts,
+            State {
+                x1: 0.0,
+                v1: 0.0,
+                x2: x20,
+            },
+            false,
+            &mut VelocityZeroCrossing,
+            (1000.0 / ts).round() as u64,
+            |s, _| {
+                x1.push(s.state.x1);
+                v1.push(s.state.v1);
+            },
+        );
+        (
+            dominant_frequencies(&x1, ts, 2, 0.1, 600.0),
+            dominant_frequencies(&v1, ts, 1, 0.1, 600.0),
+        )
+    };
+    // 2 %: a tenth of the distance between the neighbouring lines at 0.707 and 1 rad/s.
+    let near = |p: &[Peak], w: f64| p.iter().any(|q| (q.omega - w).abs() < 0.02 * w);
+    for x20 in [-50.0, -200.0, -1000.0] {
+        let (px, pv) = peaks(x20);
+        println!("x2(0) = {x20}: x1 {px:?}, v1 {pv:?}");
+        for w in [0.5f64.sqrt(), ETA_D] {
+            assert!(
+                near(&px, w),
+                "x2(0) = {x20}: no line at {w} rad/s in {px:?}"
+            );
+        }
+        assert!(
+            near(&pv, ETA_S / 2.0),
+            "x2(0) = {x20}: no chattering line in {pv:?}"
+        );
+    }
+    let (px, pv) = peaks(-10.0);
+    println!("x2(0) = -10: x1 {px:?}, v1 {pv:?}");
+    assert!(
+        !near(&px, 0.5f64.sqrt()),
+        "left of the limit there is no ω_eq line: {px:?}"
+    );
+    assert!(
+        !near(&pv, ETA_S / 2.0),
+        "left of the limit the 4S does not chatter at every sample: {pv:?}"
+    );
+}
