@@ -534,13 +534,13 @@ pub fn print_summary(
     )?;
     writeln!(
         out,
-        "clock      ω0 = {:.6} rad/s, T_s = {:.6e} s, {} samples to t = {:.6} s in {:.3} s ({:.1} M samples/s)",
+        "clock      ω0 = {:.6} rad/s, T_s = {:.6e} s, {} samples to t = {:.6} s in {:.3} s ({:.3e} samples/s)",
         s.omega0,
         s.ts,
         s.samples_run,
         l.t,
         s.wall_seconds,
-        s.samples_run as f64 / s.wall_seconds.max(1e-9) / 1e6
+        s.samples_run as f64 / s.wall_seconds.max(1e-9)
     )?;
     writeln!(
         out,

@@ -101,13 +101,11 @@ fn quadratic_root(p: &[(f64, f64)]) -> f64 {
 }
 
 /// Quasi-static sweep (Sec. 4.4.1): M_d = K_t î sin(Ω t), K_t = 0.0585 N·m/A, î = 1.5 A,
-/// Ω = 0.11 rad/s, three cycles, sampled at η_s = 100; returns the fit and the mean viscous
-/// torque d1 |θ̇1| over the slipping samples.
-fn sweep(plant: Plant) -> (QuasiStatic, f64) {
+/// Ω = 0.11 rad/s, three cycles, sampled at η_s = 100; the samples (θ1, θ̇1, M_d) and T_s.
+fn sweep_samples(plant: Plant) -> (Vec<(f64, f64, f64)>, f64) {
     let (kt, i_hat, omega) = (0.0585, 1.5, 0.11);
     let ts = ts_of(100.0, plant.omega0());
     let t_end = 3.0 * std::f64::consts::TAU / omega;
-    let d1 = plant.d1;
     let mut pts = vec![];
     run(
         plant,
@@ -119,6 +117,14 @@ fn sweep(plant: Plant) -> (QuasiStatic, f64) {
         (t_end / ts).round() as u64,
         |s, _| pts.push((s.state.x1, s.state.v1, s.force)),
     );
+    (pts, ts)
+}
+
+/// The regression lines of the sweep and the mean viscous torque d1 |θ̇1| over the slipping
+/// samples.
+fn sweep(plant: Plant) -> (QuasiStatic, f64) {
+    let d1 = plant.d1;
+    let (pts, _) = sweep_samples(plant);
     let moving: Vec<f64> = pts
         .iter()
         .filter(|p| p.1 != 0.0)
@@ -175,22 +181,9 @@ fn quasi_static_sweep_recovers_stiffness_and_coulomb_torque() {
     );
 }
 
-/// The sweep of [`sweep`], identified by [`DynamicFit`].
+/// The sweep identified by [`DynamicFit`].
 fn sweep_dynamic(plant: Plant) -> DynamicFit {
-    let (kt, i_hat, omega) = (0.0585, 1.5, 0.11);
-    let ts = ts_of(100.0, plant.omega0());
-    let t_end = 3.0 * std::f64::consts::TAU / omega;
-    let mut pts = vec![];
-    run(
-        plant,
-        Disturbance::harmonic(kt * i_hat, omega),
-        ts,
-        State::default(),
-        false,
-        &mut Fixed(SwitchState::K1),
-        (t_end / ts).round() as u64,
-        |s, _| pts.push((s.state.x1, s.state.v1, s.force)),
-    );
+    let (pts, ts) = sweep_samples(plant);
     DynamicFit::fit(&pts, ts).expect("enough slipping samples")
 }
 
