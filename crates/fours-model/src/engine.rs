@@ -5,10 +5,15 @@
 //! solution of the active subsystem (Eq. 2.7–2.9, 4.6–4.7), see [`crate::linear`]. Coulomb
 //! friction splits a period at the velocity reversals and break-aways, located by a
 //! bracketed root solver to 1e-12 s.
+//!
+//! A base motion x0(t) (chapter 6, Eq. 6.1–6.6) joins the exosystem: the held deformation
+//! moves with the base (S = [1, 0]: x2 = x0 + u2, Eq. 6.2) or with the payload
+//! (S = [0, 1]: x2 = x1 − u1), the active deformation obeys u̇ = ẋ1 − ẋ0, and every
+//! position reported is absolute, x1 = u1 + u2 + x0, x2 = u2 + x0.
 
-use crate::disturbance::Disturbance;
+use crate::disturbance::{BaseMotion, Disturbance};
 use crate::law::{Decision, Observation, SwitchingLaw};
-use crate::linear::{self, p_index, Augmented, Propagator, ONE, STEP, U, V};
+use crate::linear::{self, p_index, Augmented, Exo, Propagator, ONE, STEP, U, V};
 use crate::plant::{positive, Oscillator, Plant, State, SwitchState};
 use crate::ModelError;
 
@@ -17,7 +22,10 @@ use crate::ModelError;
 pub struct EnergyBooks {
     /// Work done by the disturbance, ∫ F ẋ1 dt.
     pub work_disturbance: f64,
-    /// Energy dissipated by viscous damping, ∫ d ẋ1² dt.
+    /// Work done by the base on the plant, −∫ (k u + d (ẋ1 − ẋ0)) ẋ0 dt over the active
+    /// spring–damper (zero without base motion).
+    pub work_base: f64,
+    /// Energy dissipated by viscous damping, ∫ d (ẋ1 − ẋ0)² dt.
     pub viscous: f64,
     /// Energy dissipated by Coulomb friction, ∫ F_c |ẋ1| dt.
     pub coulomb: f64,
@@ -33,11 +41,16 @@ pub struct Sample {
     pub n: u64,
     /// Time t [s].
     pub t: f64,
+    /// Absolute positions (x1, ẋ1, x2).
     pub state: State,
-    /// u1 = x1 − x2 [m] (Eq. 2.13).
+    /// u1 = x1 − x2 [m] (Eq. 2.13, 6.4).
     pub u1: f64,
-    /// u2 = x2 [m] (Eq. 2.13).
+    /// u2 = x2 − x0 [m] (Eq. 2.13 with x0 = 0, Eq. 6.4).
     pub u2: f64,
+    /// Base displacement x0 [m] (Eq. 6.5, 6.6; 0 without base motion).
+    pub x0: f64,
+    /// Base velocity ẋ0 [m/s].
+    pub v0: f64,
     /// Disturbance F(t) [N].
     pub force: f64,
     /// Spring force on the payload F_k [N] (Eq. 2.17, 2.47).
@@ -52,6 +65,10 @@ pub struct Sample {
 }
 
 impl Sample {
+    /// The payload displacement relative to the base, x1 − x0 [m].
+    pub fn relative_x1(&self) -> f64 {
+        self.state.x1 - self.x0
+    }
     /// Kinetic plus potential energy [J].
     pub fn mechanical_energy(&self) -> f64 {
         self.kinetic + self.spring1 + self.spring2
@@ -116,9 +133,39 @@ impl ExactEngine {
         initial: State,
         track_energy: bool,
     ) -> Result<Self, ModelError> {
+        Self::with_base(plant, disturbance, None, ts, initial, track_energy)
+    }
+
+    /// [`ExactEngine::new`] with a base motion x0(t) (chapter 6). `initial` holds absolute
+    /// positions at t = 0, so u2(0) = x2(0) − x0(0) (the pre-storage γ x̂0 of Eq. 6.8 when
+    /// x0(0) = 0). Base motion needs a massless connection point and no Coulomb friction.
+    pub fn with_base(
+        plant: Plant,
+        disturbance: Disturbance,
+        base: Option<BaseMotion>,
+        ts: f64,
+        initial: State,
+        track_energy: bool,
+    ) -> Result<Self, ModelError> {
         plant.validate()?;
         disturbance.validate()?;
         positive("ts", ts)?;
+        if let Some(b) = &base {
+            b.validate()?;
+            for (field, v) in [
+                ("m2", plant.m2),
+                ("coulomb1", plant.coulomb1),
+                ("coulomb2", plant.coulomb2),
+            ] {
+                if v != 0.0 {
+                    return Err(ModelError::Range {
+                        field,
+                        value: v,
+                        allowed: "0 under base excitation",
+                    });
+                }
+            }
+        }
         for (field, v) in [("x1", initial.x1), ("v1", initial.v1), ("x2", initial.x2)] {
             if !v.is_finite() {
                 return Err(ModelError::Range {
@@ -128,10 +175,12 @@ impl ExactEngine {
                 });
             }
         }
-        Ok(ExactEngine(match disturbance.harmonics.len() {
-            0 => Cores::H0(Core::new(plant, disturbance, ts, initial, track_energy)),
-            1 => Cores::H1(Core::new(plant, disturbance, ts, initial, track_energy)),
-            _ => Cores::Any(Core::new(plant, disturbance, ts, initial, track_energy)),
+        let pairs = disturbance.harmonics.len() + base.as_ref().map_or(0, |b| b.harmonics.len());
+        let args = (plant, disturbance, base, ts, initial, track_energy);
+        Ok(ExactEngine(match pairs {
+            0 => Cores::H0(Core::new(args)),
+            1 => Cores::H1(Core::new(args)),
+            _ => Cores::Any(Core::new(args)),
         }))
     }
 
@@ -140,6 +189,14 @@ impl ExactEngine {
     }
     pub fn disturbance(&self) -> &Disturbance {
         with_core!(&self.0, c => &c.disturbance)
+    }
+    /// The base motion, if any.
+    pub fn base(&self) -> Option<&BaseMotion> {
+        with_core!(&self.0, c => c.base.as_ref())
+    }
+    /// Base displacement x0 at the current instant [m].
+    pub fn base_displacement(&self) -> f64 {
+        with_core!(&self.0, c => c.base_displacement())
     }
     /// Sampling period T_s [s].
     pub fn ts(&self) -> f64 {
@@ -186,9 +243,11 @@ impl ExactEngine {
 struct Core<W: Augmented> {
     plant: Plant,
     disturbance: Disturbance,
+    base: Option<BaseMotion>,
     ts: f64,
     track_energy: bool,
-    omegas: Vec<f64>,
+    /// Frequencies of the exosystem pairs: force harmonics, then base harmonics.
+    exo: Exo,
     /// The active subsystem per state (indexed by `SwitchState::index`).
     oscs: [Oscillator; 3],
     /// Full-period propagators of the frictionless subsystems per state, built on first use.
@@ -199,26 +258,44 @@ struct Core<W: Augmented> {
     /// t_n = n T_s, kept beside n because every sample reads it.
     t: f64,
     active: SwitchState,
-    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …]; u_active is u1 (K1), u2 (K2) or x1 (Both).
+    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …, base pairs]; u_active is u1 (K1), u2 (K2) or
+    /// u1 + u2 = x1 − x0 (Both).
     w: W,
     /// The held deformation: u2 while K1 is active, u1 while K2 is active.
     held: f64,
     books: EnergyBooks,
-    /// t_on while the step is still off, else +∞: the one breakpoint inside a period.
+    /// t_on while the step is still off, else +∞.
     step_on: f64,
+    /// t_off while the base motion is on, else +∞.
+    base_off: f64,
+    /// The constant part of x0 now (c0 while the base motion is on, else 0).
+    base_offset: f64,
+    /// min(step_on, base_off): the next breakpoint, where a period is split.
+    next_break: f64,
+    /// Whether there is a base motion (else x0 = ẋ0 = 0 without reading w).
+    has_base: bool,
 }
 
 impl<W: Augmented> Core<W> {
-    /// From validated arguments.
+    /// From validated arguments (plant, disturbance, base, ts, initial, track_energy).
     fn new(
-        plant: Plant,
-        disturbance: Disturbance,
-        ts: f64,
-        initial: State,
-        track_energy: bool,
+        (plant, disturbance, base, ts, initial, track_energy): (
+            Plant,
+            Disturbance,
+            Option<BaseMotion>,
+            f64,
+            State,
+            bool,
+        ),
     ) -> Self {
-        let omegas: Vec<f64> = disturbance.harmonics.iter().map(|h| h.omega).collect();
-        let mut w = W::zeros(linear::dim(omegas.len()));
+        let exo = Exo {
+            force: disturbance.harmonics.iter().map(|h| h.omega).collect(),
+            base: base
+                .iter()
+                .flat_map(|b| b.harmonics.iter().map(|h| h.omega))
+                .collect(),
+        };
+        let mut w = W::zeros(linear::dim(exo.len()));
         w.as_mut()[U] = initial.u1();
         w.as_mut()[V] = initial.v1;
         w.as_mut()[ONE] = 1.0;
@@ -228,12 +305,18 @@ impl<W: Augmented> Core<W> {
             Some(s) if s.t_on > 0.0 => s.t_on,
             _ => f64::INFINITY,
         };
+        let (base_off, base_offset) = match &base {
+            Some(b) if b.is_on(0.0) => (b.t_off, b.offset),
+            _ => (f64::INFINITY, 0.0),
+        };
+        let x0 = base.as_ref().map_or(0.0, |b| b.displacement(0.0));
         let mut e = Core {
             plant,
             disturbance,
+            base,
             ts,
             track_energy,
-            omegas,
+            exo,
             oscs,
             kernels: Default::default(),
             props: Default::default(),
@@ -241,10 +324,15 @@ impl<W: Augmented> Core<W> {
             t: 0.0,
             active: SwitchState::K1,
             w,
-            held: initial.u2(),
+            held: initial.x2 - x0,
             books: EnergyBooks::default(),
             step_on,
+            base_off,
+            base_offset,
+            next_break: step_on.min(base_off),
+            has_base: false,
         };
+        e.has_base = e.base.is_some();
         e.sync_exosystem();
         e.build_kernel();
         e
@@ -273,13 +361,38 @@ impl<W: Augmented> Core<W> {
         }
     }
 
+    /// x0 = c0 + Σ p_j over the base pairs.
+    #[inline(always)]
+    fn base_displacement(&self) -> f64 {
+        if !self.has_base {
+            return 0.0;
+        }
+        let w = self.w();
+        let nf = self.exo.force.len();
+        self.base_offset
+            + (0..self.exo.base.len())
+                .map(|j| w[p_index(nf + j)])
+                .sum::<f64>()
+    }
+
+    /// ẋ0 = Σ Ω_j q_j over the base pairs.
+    #[inline(always)]
+    fn base_velocity(&self) -> f64 {
+        if !self.has_base {
+            return 0.0;
+        }
+        let w = self.w();
+        self.exo.base_rates().map(|(q, om)| om * w[q]).sum()
+    }
+
     #[inline]
     fn state(&self) -> State {
         let (u1, u2) = self.deformations();
+        let x0 = self.base_displacement();
         State {
-            x1: u1 + u2,
+            x1: u1 + u2 + x0,
             v1: self.w()[V],
-            x2: u2,
+            x2: u2 + x0,
         }
     }
 
@@ -295,12 +408,17 @@ impl<W: Augmented> Core<W> {
         }
     }
 
-    /// F = F0 + Σ p_j.
+    /// F = F0 + Σ p_j over the force pairs.
     #[inline]
     fn forcing_now(&self) -> f64 {
         let w = self.w();
-        let harmonics = (w.len() - p_index(0)) / 2;
-        w[STEP] + (0..harmonics).map(|j| w[p_index(j)]).sum::<f64>()
+        // Without base pairs every pair is a force pair (a constant for array storage).
+        let pairs = if !self.has_base {
+            (w.len() - p_index(0)) / 2
+        } else {
+            self.exo.force.len()
+        };
+        w[STEP] + (0..pairs).map(|j| w[p_index(j)]).sum::<f64>()
     }
 
     #[inline]
@@ -309,16 +427,19 @@ impl<W: Augmented> Core<W> {
         let p = &self.plant;
         let osc = &self.oscs[self.active.index()];
         let v = self.w()[V];
+        let x0 = self.base_displacement();
         Sample {
             n: self.n,
             t: self.t,
             state: State {
-                x1: u1 + u2,
+                x1: u1 + u2 + x0,
                 v1: v,
-                x2: u2,
+                x2: u2 + x0,
             },
             u1,
             u2,
+            x0,
+            v0: self.base_velocity(),
             force: self.forcing_now(),
             spring_force: osc.stiffness * self.w()[U],
             kinetic: 0.5 * osc.mass * v * v,
@@ -340,6 +461,42 @@ impl<W: Augmented> Core<W> {
             w[p_index(j)] = h.amplitude * s;
             w[p_index(j) + 1] = h.amplitude * c;
         }
+        if let Some(b) = &self.base {
+            let nf = self.exo.force.len();
+            let on = self.base_off.is_finite() || b.t_off.is_infinite();
+            for (j, h) in b.harmonics.iter().enumerate() {
+                let (s, c) = if on {
+                    (h.omega * t + h.phase).sin_cos()
+                } else {
+                    (0.0, 0.0)
+                };
+                w[p_index(nf + j)] = h.amplitude * s;
+                w[p_index(nf + j) + 1] = h.amplitude * c;
+            }
+        }
+    }
+
+    /// Applies every breakpoint at or before t: the step switches on, the base motion
+    /// switches off (x0 → 0; the active deformation takes up any jump of x0).
+    #[inline(never)]
+    fn apply_breaks(&mut self, t: f64) {
+        if self.step_on <= t {
+            self.step_on = f64::INFINITY;
+            self.w_mut()[STEP] = self.disturbance.step_level(t);
+        }
+        if self.base_off <= t {
+            let before = self.base_displacement();
+            self.base_off = f64::INFINITY;
+            self.base_offset = 0.0;
+            let nf = self.exo.force.len();
+            for j in 0..self.exo.base.len() {
+                let i = p_index(nf + j);
+                self.w_mut()[i] = 0.0;
+                self.w_mut()[i + 1] = 0.0;
+            }
+            self.w_mut()[U] += before;
+        }
+        self.next_break = self.step_on.min(self.base_off);
     }
 
     /// Applies the law's command at a sampling instant: the clutch events of Sec. 4.2.
@@ -413,7 +570,7 @@ impl<W: Augmented> Core<W> {
         let i = self.active.index();
         let osc = self.oscs[i];
         if osc.coulomb == 0.0 && self.kernels[i].is_none() {
-            let p = Propagator::new(&osc, 0.0, &self.omegas, self.ts, self.track_energy);
+            let p = Propagator::new(&osc, 0.0, &self.exo, self.ts, self.track_energy);
             self.kernels[i] = Some(W::kernel(p));
         }
     }
@@ -423,7 +580,7 @@ impl<W: Augmented> Core<W> {
         let osc = self.oscs[self.active.index()];
         let slot = &mut self.props[self.active.index()][sigma_slot(sigma)];
         slot.get_or_insert_with(|| {
-            Propagator::new(&osc, sigma, &self.omegas, self.ts, self.track_energy)
+            Propagator::new(&osc, sigma, &self.exo, self.ts, self.track_energy)
         })
     }
 
@@ -435,8 +592,8 @@ impl<W: Augmented> Core<W> {
         }
         let i = self.active.index();
         match &self.kernels[i] {
-            // The common case, kept free of the friction and step branches.
-            Some(k) if self.t + self.ts <= self.step_on => {
+            // The common case, kept free of the friction and breakpoint branches.
+            Some(k) if self.t + self.ts <= self.next_break => {
                 let integrals = W::apply(k, &mut self.w);
                 if self.track_energy {
                     let osc = self.oscs[i];
@@ -451,10 +608,9 @@ impl<W: Augmented> Core<W> {
         if self.n % RESYNC_EVERY == 0 {
             self.sync_exosystem();
         }
-        if self.step_on <= self.t {
-            // A step on the sampling grid starts at the sample (no breakpoint inside).
-            self.step_on = f64::INFINITY;
-            self.w_mut()[STEP] = self.disturbance.step_level(self.t);
+        if self.next_break <= self.t {
+            // A breakpoint on the sampling grid acts at the sample (none inside the period).
+            self.apply_breaks(self.t);
         }
         let w = self.w();
         if !(w[U].is_finite() && w[V].is_finite() && self.held.is_finite()) {
@@ -474,17 +630,22 @@ impl<W: Augmented> Core<W> {
         }
     }
 
-    /// One period with friction or with the step switching on inside it.
+    /// One period with friction or with breakpoints inside it (the step switching on, the
+    /// base motion switching off), split at each.
     #[inline(never)]
     fn step_general(&mut self) {
-        let (t0, t_on) = (self.t, self.step_on);
-        if t_on > t0 && t_on < t0 + self.ts {
-            self.advance(t_on - t0);
-            self.step_on = f64::INFINITY;
-            self.w_mut()[STEP] = self.disturbance.step_level(t_on);
-            self.advance(t0 + self.ts - t_on);
-        } else {
+        let (t0, t1) = (self.t, self.t + self.ts);
+        let mut at = t0;
+        while self.next_break > at && self.next_break < t1 {
+            let tb = self.next_break;
+            self.advance(tb - at);
+            self.apply_breaks(tb);
+            at = tb;
+        }
+        if at == t0 {
             self.advance(self.ts);
+        } else {
+            self.advance(t1 - at);
         }
     }
 
@@ -508,6 +669,7 @@ impl<W: Augmented> Core<W> {
     #[inline]
     fn book(&mut self, osc: &Oscillator, i: linear::StepIntegrals) {
         self.books.work_disturbance += i.work;
+        self.books.work_base += i.work_base;
         self.books.viscous += osc.damping * i.vsq;
     }
 
@@ -522,7 +684,7 @@ impl<W: Augmented> Core<W> {
             let slot = &self.props[self.active.index()][sigma_slot(sigma)];
             slot.as_ref().expect("built above").apply(self.w.as_mut())
         } else {
-            Propagator::new(osc, sigma, &self.omegas, tau, self.track_energy).apply(self.w.as_mut())
+            Propagator::new(osc, sigma, &self.exo, tau, self.track_energy).apply(self.w.as_mut())
         };
         if self.track_energy {
             self.book(osc, i);
@@ -534,7 +696,7 @@ impl<W: Augmented> Core<W> {
     fn net_force_at_rest(&self, osc: &Oscillator, tau: f64) -> f64 {
         let w = self.w();
         let mut f = w[STEP];
-        for (j, om) in self.omegas.iter().enumerate() {
+        for (j, om) in self.exo.force.iter().enumerate() {
             let (s, c) = (om * tau).sin_cos();
             f += w[p_index(j)] * c + w[p_index(j) + 1] * s;
         }
@@ -546,7 +708,7 @@ impl<W: Augmented> Core<W> {
         let w0 = (osc.stiffness / osc.mass)
             .sqrt()
             .max(osc.damping / (2.0 * osc.mass));
-        let wmax = self.omegas.iter().fold(w0, |a, &b| a.max(b));
+        let wmax = self.exo.omegas().fold(w0, f64::max);
         std::f64::consts::PI / 4.0 / wmax
     }
 
@@ -585,8 +747,8 @@ impl<W: Augmented> Core<W> {
     /// At rest for τ: only the exosystem moves, the disturbance does no work.
     fn rest(&mut self, tau: f64) {
         let rot: Vec<(f64, f64)> = self
-            .omegas
-            .iter()
+            .exo
+            .omegas()
             .map(|om| ((om * tau).cos(), (om * tau).sin()))
             .collect();
         linear::rotate(&rot, self.w.as_mut());
@@ -604,7 +766,7 @@ impl<W: Augmented> Core<W> {
             if t == full.tau {
                 full.velocity_after(w0)
             } else {
-                Propagator::new(osc, sigma, &self.omegas, t, false).velocity_after(w0)
+                Propagator::new(osc, sigma, &self.exo, t, false).velocity_after(w0)
             }
         };
         let g = |t: f64| -sigma * v_at(t);
@@ -768,9 +930,36 @@ mod tests {
         law: fn() -> Box<dyn SwitchingLaw>,
         samples: u64,
     ) {
-        let fast = ExactEngine::new(plant.clone(), disturbance.clone(), ts, initial, true).unwrap();
+        same_on_both_storages_with_base(plant, disturbance, None, ts, initial, law, samples)
+    }
+
+    fn same_on_both_storages_with_base(
+        plant: Plant,
+        disturbance: Disturbance,
+        base: Option<BaseMotion>,
+        ts: f64,
+        initial: State,
+        law: fn() -> Box<dyn SwitchingLaw>,
+        samples: u64,
+    ) {
+        let fast = ExactEngine::with_base(
+            plant.clone(),
+            disturbance.clone(),
+            base.clone(),
+            ts,
+            initial,
+            true,
+        )
+        .unwrap();
         assert!(!matches!(fast.0, Cores::Any(_)), "the scene should unroll");
-        let generic = ExactEngine(Cores::Any(Core::new(plant, disturbance, ts, initial, true)));
+        let generic = ExactEngine(Cores::Any(Core::new((
+            plant,
+            disturbance,
+            base,
+            ts,
+            initial,
+            true,
+        ))));
         let a = record(fast, law().as_mut(), samples);
         let b = record(generic, law().as_mut(), samples);
         assert_eq!(a.len(), b.len());
@@ -782,6 +971,9 @@ mod tests {
                 ("x1", sa.state.x1, sb.state.x1),
                 ("v1", sa.state.v1, sb.state.v1),
                 ("x2", sa.state.x2, sb.state.x2),
+                ("x0", sa.x0, sb.x0),
+                ("v0", sa.v0, sb.v0),
+                ("work of the base", sa.books.work_base, sb.books.work_base),
                 ("force", sa.force, sb.force),
                 ("spring force", sa.spring_force, sb.spring_force),
                 ("kinetic", sa.kinetic, sb.kinetic),
@@ -894,6 +1086,70 @@ mod tests {
             || Box::new(VelocityZeroCrossing),
             500,
         );
+        // Base excitation: the versine shock of Eq. 6.6 ending inside a period, damped
+        // springs, pre-storage, PID law, and the series state.
+        let ts = TAU / 100.0 * 1.0013;
+        same_on_both_storages_with_base(
+            Plant::ideal(1.0, 1.0).with_damping_ratios(0.2, 0.1),
+            Disturbance::none(),
+            Some(BaseMotion::versine(1.0, 1.0)),
+            ts,
+            State {
+                x1: 0.0,
+                v1: 0.0,
+                x2: -0.5,
+            },
+            || Box::new(Pid::new(1.0, 0.05, 1.0, 0.0, TAU / 100.0 * 1.0013)),
+            20_000,
+        );
+        same_on_both_storages_with_base(
+            Plant::ideal(1.0, 2.0).with_damping_ratios(0.2, 0.1),
+            Disturbance::none(),
+            Some(BaseMotion::versine(1.0, 0.37)),
+            ts,
+            State::default(),
+            || Box::new(Cycle),
+            5_000,
+        );
+    }
+
+    #[test]
+    fn base_motion_is_reported_absolute_and_switches_off_inside_a_period() {
+        // Undamped, spring 1, at rest on a base held at 0.3 m until t_off = 1.25 s (inside the
+        // third period): x0 then jumps to 0, the spring takes up the jump, x1 is continuous.
+        let base = BaseMotion {
+            offset: 0.3,
+            harmonics: vec![],
+            t_off: 1.25,
+        };
+        let e = ExactEngine::with_base(
+            Plant::ideal(1.0, 1.0),
+            Disturbance::none(),
+            Some(base),
+            0.5,
+            State {
+                x1: 0.3,
+                v1: 0.0,
+                x2: 0.3,
+            },
+            false,
+        )
+        .unwrap();
+        let run = record(e, &mut Fixed(SwitchState::K1), 6);
+        for (s, _) in &run {
+            let t = s.t;
+            let x0 = if t < 1.25 { 0.3 } else { 0.0 };
+            // At rest on the base until t_off, then x1 = 0.3 cos(t − t_off).
+            let x1 = if t < 1.25 {
+                0.3
+            } else {
+                0.3 * (t - 1.25).cos()
+            };
+            close("x0", s.n, s.x0, x0);
+            close("x1", s.n, s.state.x1, x1);
+            close("x2", s.n, s.state.x2, x0);
+            close("u1", s.n, s.u1, x1 - x0);
+        }
     }
 
     #[test]

@@ -11,11 +11,11 @@ pub struct Observation {
     pub n: u64,
     /// Sampling instant t_n [s].
     pub t: f64,
-    /// Payload displacement x1(t_n) [m].
+    /// Payload displacement x1(t_n) [m], absolute (x1 = u1 + u2 + x0 under base motion).
     pub x1: f64,
-    /// Payload velocity ẋ1(t_n) [m/s].
+    /// Payload velocity ẋ1(t_n) [m/s], absolute.
     pub v1: f64,
-    /// Connection-point displacement x2(t_n) [m].
+    /// Connection-point displacement x2(t_n) [m], absolute (x2 = u2 + x0).
     pub x2: f64,
 }
 

@@ -12,7 +12,7 @@ mod linear;
 pub mod plant;
 pub mod sampler;
 
-pub use disturbance::{Disturbance, Harmonic, Step};
+pub use disturbance::{BaseMotion, Disturbance, Harmonic, Step};
 pub use engine::{simulate, EnergyBooks, ExactEngine, Sample};
 pub use law::{
     Decision, DutyCycle, Fixed, Observation, Pid, SwitchingLaw, SwitchingSurface,

@@ -4,13 +4,19 @@
 //! (u the active spring's deformation, σ the sign of the slip velocity), and F(t) is a
 //! step plus harmonics, itself the output of a linear exosystem. The augmented state
 //! w = [u, v, 1, F0, p_1, q_1, …] with p_j = F̂_j sin(Ω_j t + φ_j), q_j = F̂_j cos(Ω_j t + φ_j)
-//! obeys ẇ = A w, so w(t + τ) = e^{Aτ} w(t) exactly. The free 2×2 block is the closed-form
+//! obeys ẇ = A w, so w(t + τ) = e^{Aτ} w(t) exactly.
+//!
+//! Under base excitation (Eq. 6.1–6.4) u is the deformation of the active spring measured
+//! from the base, v stays the absolute payload velocity ẋ1, and the base harmonics
+//! x̂_j sin(Ω_j t + φ_j) follow the force harmonics in w as further pairs (p_j, q_j):
+//! u̇ = v − ẋ0 with ẋ0 = Σ Ω_j q_j, and the damper acts on the relative velocity,
+//! m v̇ = −k u − d (v − ẋ0) + F. The free (u, v) block is unchanged. The free 2×2 block is the closed-form
 //! oscillator transition (kept symplectic when undamped, so energy does not drift over 10⁸
 //! steps); the forced columns come from the matrix exponential; work and dissipation over
 //! the step are exact quadratic forms in w(t) (Van Loan's integral).
 
 use crate::plant::Oscillator;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 pub(crate) const U: usize = 0;
 pub(crate) const V: usize = 1;
@@ -24,6 +30,35 @@ pub(crate) const fn dim(harmonics: usize) -> usize {
     4 + 2 * harmonics
 }
 
+/// Angular frequencies of the exosystem's rotating pairs: the force harmonics first, then
+/// the base harmonics (pair index `force.len() + j`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub(crate) struct Exo {
+    /// Ω_j of the force harmonics [rad/s].
+    pub force: Vec<f64>,
+    /// Ω_j of the base-displacement harmonics [rad/s].
+    pub base: Vec<f64>,
+}
+
+impl Exo {
+    /// Number of rotating pairs.
+    pub fn len(&self) -> usize {
+        self.force.len() + self.base.len()
+    }
+    /// Every Ω in pair order.
+    pub fn omegas(&self) -> impl Iterator<Item = f64> + '_ {
+        self.force.iter().chain(&self.base).copied()
+    }
+    /// (index of q_j, Ω_j) of each base pair: ẋ0 = Σ Ω_j w[q_j].
+    pub fn base_rates(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let nf = self.force.len();
+        self.base
+            .iter()
+            .enumerate()
+            .map(move |(j, &w)| (p_index(nf + j) + 1, w))
+    }
+}
+
 /// e^{Aτ} of one subsystem for one slip sign, with optional energy integrals.
 #[derive(Clone, Debug)]
 pub(crate) struct Propagator {
@@ -34,21 +69,24 @@ pub(crate) struct Propagator {
     rot: Vec<(f64, f64)>,
     /// ∫₀^τ F v dt = wᵀ W w (packed as in `quadratic`).
     work: Option<Vec<f64>>,
-    /// ∫₀^τ v² dt = wᵀ Q w, only when the subsystem is damped.
+    /// ∫₀^τ (v − ẋ0)² dt = wᵀ Q w, only when the subsystem is damped.
     vsq: Option<Vec<f64>>,
+    /// Work of the base, −∫₀^τ (k u + d (v − ẋ0)) ẋ0 dt = wᵀ B w, only under base excitation.
+    work_base: Option<Vec<f64>>,
 }
 
-/// Work of F and ∫v² over one propagation.
+/// Work of F, ∫(v − ẋ0)² and the work of the base over one propagation.
 #[derive(Copy, Clone, Debug, Default)]
 pub(crate) struct StepIntegrals {
     pub work: f64,
     pub vsq: f64,
+    pub work_base: f64,
 }
 
 impl Propagator {
-    pub fn new(osc: &Oscillator, sigma: f64, omegas: &[f64], tau: f64, energy: bool) -> Self {
-        let n = dim(omegas.len());
-        let a = generator(osc, sigma, omegas);
+    pub fn new(osc: &Oscillator, sigma: f64, exo: &Exo, tau: f64, energy: bool) -> Self {
+        let n = dim(exo.len());
+        let a = generator(osc, sigma, exo);
         let e = (&a * tau).exp();
         let mut row_u: Vec<f64> = (0..n).map(|c| e[(U, c)]).collect();
         let mut row_v: Vec<f64> = (0..n).map(|c| e[(V, c)]).collect();
@@ -57,27 +95,37 @@ impl Propagator {
         row_u[V] = phi[0][1];
         row_v[U] = phi[1][0];
         row_v[V] = phi[1][1];
-        let rot = omegas
-            .iter()
+        let rot = exo
+            .omegas()
             .map(|w| ((w * tau).cos(), (w * tau).sin()))
             .collect();
-        let (work, vsq) = if energy {
-            let mut f = vec![0.0; n];
+        let (work, vsq, work_base) = if energy {
+            // F = fᵀ w, ẋ0 = bᵀ w, the relative velocity v − ẋ0 = rᵀ w.
+            let mut f = DVector::zeros(n);
             f[STEP] = 1.0;
-            for j in 0..omegas.len() {
+            for j in 0..exo.force.len() {
                 f[p_index(j)] = 1.0;
             }
-            let mut qw = DMatrix::zeros(n, n);
-            for c in 0..n {
-                qw[(V, c)] += 0.5 * f[c];
-                qw[(c, V)] += 0.5 * f[c];
+            let mut b = DVector::zeros(n);
+            for (q, w) in exo.base_rates() {
+                b[q] = w;
             }
-            let mut qv = DMatrix::zeros(n, n);
-            qv[(V, V)] = 1.0;
-            let vsq = (osc.damping > 0.0).then(|| pack_symmetric(&van_loan(&a, &qv, tau), n));
-            (Some(pack_symmetric(&van_loan(&a, &qw, tau), n)), vsq)
+            let mut r = -&b;
+            r[V] += 1.0;
+            let mut e_v = DVector::zeros(n);
+            e_v[V] = 1.0;
+            let sym =
+                |x: &DVector<f64>, y: &DVector<f64>| (x * y.transpose() + y * x.transpose()) * 0.5;
+            let form = |q: DMatrix<f64>| pack_symmetric(&van_loan(&a, &q, tau), n);
+            let vsq = (osc.damping > 0.0).then(|| form(&r * r.transpose()));
+            let work_base = (!exo.base.is_empty()).then(|| {
+                let mut ku = DVector::zeros(n);
+                ku[U] = osc.stiffness;
+                form(-sym(&(ku + &r * osc.damping), &b))
+            });
+            (Some(form(sym(&e_v, &f))), vsq, work_base)
         } else {
-            (None, None)
+            (None, None, None)
         };
         Propagator {
             tau,
@@ -86,6 +134,7 @@ impl Propagator {
             rot,
             work,
             vsq,
+            work_base,
         }
     }
 
@@ -98,6 +147,7 @@ impl Propagator {
             &self.rot,
             self.work.as_deref(),
             self.vsq.as_deref(),
+            self.work_base.as_deref(),
             w,
         )
     }
@@ -117,15 +167,19 @@ fn advance(
     rot: &[(f64, f64)],
     work: Option<&[f64]>,
     vsq: Option<&[f64]>,
+    work_base: Option<&[f64]>,
     w: &mut [f64],
 ) -> StepIntegrals {
     let mut out = StepIntegrals::default();
-    // F depends on (F0, p, q) only, so W vanishes on the (u, v, 1) block.
+    // F and ẋ0 depend on (F0, p, q) only, so W and B vanish on the (u, v, 1) block.
     if let Some(q) = work {
         out.work = quadratic(q, w, STEP);
     }
     if let Some(q) = vsq {
         out.vsq = quadratic(q, w, 0);
+    }
+    if let Some(q) = work_base {
+        out.work_base = quadratic(q, w, STEP);
     }
     let u = dot(row_u, w);
     let v = dot(row_v, w);
@@ -231,6 +285,7 @@ pub(crate) struct Unrolled<const H: usize, const D: usize> {
     rot: [(f64, f64); H],
     work: Option<[[f64; D]; D]>,
     vsq: Option<[[f64; D]; D]>,
+    work_base: Option<[[f64; D]; D]>,
 }
 
 impl<const H: usize, const D: usize> Unrolled<H, D> {
@@ -243,6 +298,7 @@ impl<const H: usize, const D: usize> Unrolled<H, D> {
             rot: p.rot[..].try_into().expect("dimension"),
             work: p.work.as_ref().map(square),
             vsq: p.vsq.as_ref().map(square),
+            work_base: p.work_base.as_ref().map(square),
         }
     }
 
@@ -254,14 +310,15 @@ impl<const H: usize, const D: usize> Unrolled<H, D> {
             &self.rot,
             self.work.as_ref().map(|q| q.as_flattened()),
             self.vsq.as_ref().map(|q| q.as_flattened()),
+            self.work_base.as_ref().map(|q| q.as_flattened()),
             w,
         )
     }
 }
 
 /// The generator A of ẇ = A w for the subsystem `osc` slipping with sign `sigma`.
-fn generator(osc: &Oscillator, sigma: f64, omegas: &[f64]) -> DMatrix<f64> {
-    let n = dim(omegas.len());
+fn generator(osc: &Oscillator, sigma: f64, exo: &Exo) -> DMatrix<f64> {
+    let n = dim(exo.len());
     let m = osc.mass;
     let mut a = DMatrix::zeros(n, n);
     a[(U, V)] = 1.0;
@@ -269,11 +326,18 @@ fn generator(osc: &Oscillator, sigma: f64, omegas: &[f64]) -> DMatrix<f64> {
     a[(V, V)] = -osc.damping / m;
     a[(V, ONE)] = -sigma * osc.coulomb / m;
     a[(V, STEP)] = 1.0 / m;
-    for (j, &w) in omegas.iter().enumerate() {
+    for (j, w) in exo.omegas().enumerate() {
         let i = p_index(j);
-        a[(V, i)] = 1.0 / m;
         a[(i, i + 1)] = w;
         a[(i + 1, i)] = -w;
+    }
+    for j in 0..exo.force.len() {
+        a[(V, p_index(j))] = 1.0 / m;
+    }
+    // u̇ = v − ẋ0 and the damper on v − ẋ0 (Eq. 6.1–6.4).
+    for (q, w) in exo.base_rates() {
+        a[(U, q)] = -w;
+        a[(V, q)] = osc.damping / m * w;
     }
     a
 }
@@ -365,7 +429,7 @@ mod tests {
             9.0,
         ] {
             let o = osc(d);
-            let e = (generator(&o, 0.0, &[]) * 0.7).exp();
+            let e = (generator(&o, 0.0, &Exo::default()) * 0.7).exp();
             let phi = free_transition(&o, 0.7);
             for r in 0..2 {
                 for c in 0..2 {

@@ -187,7 +187,8 @@ impl State {
     pub fn u1(&self) -> f64 {
         self.x1 - self.x2
     }
-    /// Deformation of spring 2, u2 = x2 (Eq. 2.13).
+    /// Deformation of spring 2, u2 = x2 (Eq. 2.13) on a fixed base; under base motion
+    /// u2 = x2 − x0 (Eq. 6.4), see [`crate::engine::Sample::u2`].
     pub fn u2(&self) -> f64 {
         self.x2
     }

@@ -4,4 +4,5 @@ pub mod closed_form;
 pub mod identification;
 pub mod metrics;
 pub mod power;
+pub mod shock;
 pub mod spectrum;

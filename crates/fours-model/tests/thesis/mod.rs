@@ -7,6 +7,7 @@ mod new_law;
 mod open_loop;
 mod reduced_rig;
 mod reference;
+mod shock;
 
 use fours_model::{
     simulate, Decision, Disturbance, ExactEngine, Plant, Sample, State, SwitchingLaw,
