@@ -26,7 +26,7 @@ pub struct Signal {
     pub unit: &'static str,
 }
 
-/// A rigid body drawn in 3D as a box moving along x (its translation comes with each frame).
+/// A rigid body drawn in 3D as a box; its [`Pose`] comes with each frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
     pub name: &'static str,
@@ -74,8 +74,23 @@ pub struct Frame<'a> {
     /// Simulation time [s].
     pub t: f64,
     pub values: &'a [f64],
-    /// Translation of each body along x [m].
-    pub bodies: &'a [f64],
+    /// Pose of each body of the layout, in order.
+    pub bodies: &'a [Pose],
+}
+
+/// Where a body is: a translation [m] and a rotation about the rig axis y [rad].
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct Pose {
+    pub translation: [f64; 3],
+    pub angle: f64,
+}
+
+impl Pose {
+    /// The rotation as a unit quaternion (x, y, z, w).
+    pub fn quaternion(&self) -> [f64; 4] {
+        let (s, c) = (0.5 * self.angle).sin_cos();
+        [0.0, s, 0.0, c]
+    }
 }
 
 /// Severity of an event.

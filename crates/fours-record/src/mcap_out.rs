@@ -168,22 +168,24 @@ impl McapRecorder {
             let bytes = serde_json::to_vec(&msg).map_err(|e| RecordError::write(&self.path, e))?;
             ch.log_with_meta(&bytes, meta);
         }
-        for (b, x) in self.layout.bodies.iter().zip(f.bodies) {
+        for (b, p) in self.layout.bodies.iter().zip(f.bodies) {
+            let [tx, ty, tz] = p.translation;
+            let [qx, qy, qz, qw] = p.quaternion();
             self.tf.log_with_time(
                 &FrameTransform {
                     timestamp: Some(stamp(f.t)),
                     parent_frame_id: WORLD.into(),
                     child_frame_id: b.name.into(),
                     translation: Some(Vector3 {
-                        x: *x,
-                        y: 0.0,
-                        z: 0.0,
+                        x: tx,
+                        y: ty,
+                        z: tz,
                     }),
                     rotation: Some(Quaternion {
-                        x: 0.0,
-                        y: 0.0,
-                        z: 0.0,
-                        w: 1.0,
+                        x: qx,
+                        y: qy,
+                        z: qz,
+                        w: qw,
                     }),
                 },
                 nanos(f.t),

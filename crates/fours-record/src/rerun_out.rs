@@ -2,7 +2,7 @@
 //! signal under `/signals/<group>/<name>`, events under `/events`, bodies under `/rig`, the
 //! scene under `/scene`, and a blueprint of time-series views.
 
-use crate::{scene_markdown, Event, Frame, Layout, Level, RecordError, RunInfo, FLUSH_EVERY};
+use crate::{scene_markdown, Event, Frame, Layout, Level, Pose, RecordError, RunInfo, FLUSH_EVERY};
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Spatial3DView,
     TextDocumentView, TextLogView, TimeSeriesView, Vertical,
@@ -22,7 +22,7 @@ pub struct RerunRecorder {
     n: Vec<i64>,
     t: Vec<f64>,
     values: Vec<Vec<f64>>,
-    bodies: Vec<Vec<[f32; 3]>>,
+    bodies: Vec<Vec<Pose>>,
 }
 
 impl RerunRecorder {
@@ -81,8 +81,8 @@ impl RerunRecorder {
         for (col, v) in self.values.iter_mut().zip(f.values) {
             col.push(*v);
         }
-        for (col, x) in self.bodies.iter_mut().zip(f.bodies) {
-            col.push([*x as f32, 0.0, 0.0]);
+        for (col, p) in self.bodies.iter_mut().zip(f.bodies) {
+            col.push(*p);
         }
         if self.n.len() >= FLUSH_EVERY {
             self.flush()?;
@@ -128,7 +128,16 @@ impl RerunRecorder {
         }
         for (b, col) in self.layout.bodies.iter().zip(&self.bodies) {
             let columns = rerun::Transform3D::update_fields()
-                .with_many_translation(col.iter().copied())
+                .with_many_translation(col.iter().map(|p| p.translation.map(|v| v as f32)))
+                .with_many_quaternion(col.iter().map(|p| {
+                    let q = p.quaternion();
+                    rerun::Quaternion::from_xyzw([
+                        q[0] as f32,
+                        q[1] as f32,
+                        q[2] as f32,
+                        q[3] as f32,
+                    ])
+                }))
                 .columns_of_unit_batches()
                 .map_err(|e| RecordError::write(&self.path, e))?;
             self.rec

@@ -774,6 +774,24 @@ pub fn run_rig(
     config: RigConfig,
     law: Box<dyn SwitchingLaw>,
     mut on_sample: impl FnMut(&RigSample),
+    on_event: impl FnMut(&RigEvent),
+) -> Result<RigBooks, RigError> {
+    run_rig_while(
+        config,
+        law,
+        |s| {
+            on_sample(s);
+            true
+        },
+        on_event,
+    )
+}
+
+/// [`run_rig`] that stops after the first sample for which `on_sample` returns false.
+pub fn run_rig_while(
+    config: RigConfig,
+    law: Box<dyn SwitchingLaw>,
+    mut on_sample: impl FnMut(&RigSample) -> bool,
     mut on_event: impl FnMut(&RigEvent),
 ) -> Result<RigBooks, RigError> {
     let steps = (config.duration / config.dt() * (1.0 + 1e-12)).floor() as u64;
@@ -796,7 +814,9 @@ pub fn run_rig(
             on_event(e);
         }
         for s in &samples {
-            on_sample(s);
+            if !on_sample(s) {
+                return Ok(app.world().resource::<Books>().0);
+            }
         }
     }
     Ok(app.world().resource::<Books>().0)

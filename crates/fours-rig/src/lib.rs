@@ -10,7 +10,7 @@ pub mod config;
 pub mod elements;
 pub mod physics;
 
-pub use app::{build_app, run_rig, RigBooks, RigError, RigEvent, RigSample, Stage};
+pub use app::{build_app, run_rig, run_rig_while, RigBooks, RigError, RigEvent, RigSample, Stage};
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,
     SpiralSpringConfig,

@@ -1,6 +1,7 @@
 //! The `fours` simulator: scenes, runs and their outputs. The binary is a thin CLI over this.
 
 pub mod plot;
+pub mod rig;
 pub mod runner;
 pub mod scene;
 

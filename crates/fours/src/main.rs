@@ -175,6 +175,9 @@ fn run(
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
+    for w in &loaded.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
     // --plot needs a CSV: without --csv it goes beside the recordings (recordings/ by default).
     let csv = match csv {
         None if with_plot => Some(
@@ -219,6 +222,7 @@ fn run(
             EXIT_INPUT,
             &format!("cannot write {}: {message}", path.display()),
         ),
+        Err(e @ runner::RunError::Rig(_)) => fail(EXIT_RUN, &format!("{}: {e}", path.display())),
         Err(e) => fail(EXIT_INPUT, &format!("{}: {e}", path.display())),
     }
 }

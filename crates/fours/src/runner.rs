@@ -1,7 +1,7 @@
 //! Runs a scene on the exact engine: builds the plant, law and disturbance from the scene,
 //! streams samples into the outputs and the summary metrics.
 
-use crate::scene::{DisturbanceKind, FixedState, LawKind, LoadedScene, Scene};
+use crate::scene::{DisturbanceKind, FixedState, LawKind, LoadedScene, PlantKind, Scene};
 use fours_model::analysis::metrics::{SwitchCounter, WindowExtremes};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::decimate::MinMaxDecimator;
@@ -10,7 +10,7 @@ use fours_model::{
     Sampler, State, Step, SwitchState, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
 use fours_record::{
-    Body, Event, Frame, Layout, Level, RecordError, Recorders, RunInfo, Signal, View,
+    Body, Event, Frame, Layout, Level, Pose, RecordError, Recorders, RunInfo, Signal, View,
 };
 use std::io::Write;
 use std::path::PathBuf;
@@ -119,6 +119,8 @@ pub enum RunError {
     Model(#[from] ModelError),
     #[error("{path}: {message}")]
     Output { path: PathBuf, message: String },
+    #[error("the rig: {0}")]
+    Rig(String),
 }
 
 impl From<RecordError> for RunError {
@@ -148,12 +150,14 @@ pub struct Summary {
     pub interrupted: bool,
     /// Set when the state diverged: the rest of the summary is up to that point.
     pub diverged: Option<ModelError>,
+    /// Engine-specific lines for the summary.
+    pub notes: Vec<String>,
 }
 
 /// Set by Ctrl-C; the run stops at the next check and finishes its outputs.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-const CSV_HEADER: [&str; 8] = ["t", "x1", "v1", "x2", "u1", "u2", "s1", "s2"];
+pub(crate) const CSV_HEADER: [&str; 8] = ["t", "x1", "v1", "x2", "u1", "u2", "s1", "s2"];
 
 /// Switch events logged one by one; past this a run logs that it stopped logging them.
 const MAX_SWITCH_EVENTS: u64 = 10_000;
@@ -281,19 +285,21 @@ fn values(r: &Row, k_active: f64, mean: Option<MeanPowers>) -> [f64; 23] {
 }
 
 /// Everything a run writes: the CSV, the recordings, and their first error.
-struct Outputs {
+pub(crate) struct Outputs {
     csv: Option<(PathBuf, csv::Writer<std::fs::File>)>,
     recorders: Option<Recorders>,
-    powers: PowerAverages,
-    plant: Plant,
-    rows: u64,
+    pub(crate) rows: u64,
     switch_events: u64,
-    error: Option<RunError>,
+    pub(crate) error: Option<RunError>,
 }
 
 impl Outputs {
     /// Opens every output before the run starts, so an unwritable path fails first.
-    fn open(loaded: &LoadedScene, opts: &RunOptions, plant: &Plant) -> Result<Self, RunError> {
+    pub(crate) fn open(
+        loaded: &LoadedScene,
+        opts: &RunOptions,
+        layout: &Layout,
+    ) -> Result<Self, RunError> {
         let csv = match &opts.csv {
             None => None,
             Some(path) => {
@@ -320,37 +326,49 @@ impl Outputs {
                     program: format!("fours {}", env!("CARGO_PKG_VERSION")),
                     git_revision: crate::GIT_REVISION.to_string(),
                 };
-                Some(Recorders::create(
-                    dir,
-                    &info,
-                    &layout(loaded.scene.plant.rotational),
-                )?)
+                Some(Recorders::create(dir, &info, layout)?)
             }
         };
         Ok(Outputs {
             csv,
             recorders,
-            powers: PowerAverages::new(std::f64::consts::TAU / plant.omega0()),
-            plant: plant.clone(),
             rows: 0,
             switch_events: 0,
             error: None,
         })
     }
 
-    fn row(&mut self, r: &Row) {
+    /// Whether anything is written at all (else rows need not be computed).
+    pub(crate) fn writes(&self) -> bool {
+        self.csv.is_some() || self.recorders.is_some()
+    }
+
+    /// Whether the recorders want the layout's values.
+    pub(crate) fn records(&self) -> bool {
+        self.recorders.is_some()
+    }
+
+    /// One kept row: the CSV's columns `t,x1,v1,x2,u1,u2` and switch bits, and the layout's
+    /// values and body poses for the recorders.
+    pub(crate) fn row(
+        &mut self,
+        n: u64,
+        csv: [f64; 6],
+        bits: [u8; 2],
+        values: &[f64],
+        bodies: &[Pose],
+    ) {
         if self.error.is_some() {
             return;
         }
         self.rows += 1;
         if let Some((path, w)) = &mut self.csv {
-            let [s1, s2] = r.state.bits();
-            let s = &r.s;
-            let rec = [s.t, s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2].map(|v| v.to_string());
+            let rec = csv.map(|v| v.to_string());
+            let [s1, s2] = bits.map(|b| b.to_string());
             if let Err(e) = w.write_record(
                 rec.iter()
                     .map(String::as_str)
-                    .chain([s1.to_string().as_str(), s2.to_string().as_str()]),
+                    .chain([s1.as_str(), s2.as_str()]),
             ) {
                 self.error = Some(RunError::Output {
                     path: path.clone(),
@@ -358,23 +376,19 @@ impl Outputs {
                 });
             }
         }
-        let mean = self.powers.push(&r.s);
         if let Some(rec) = &mut self.recorders {
-            let k = self.plant.subsystem(r.state).stiffness;
-            let v = values(r, k, mean);
-            let bodies = [r.s.state.x2, r.s.state.x1];
             if let Err(e) = rec.frame(&Frame {
-                n: r.s.n,
-                t: r.s.t,
-                values: &v,
-                bodies: &bodies,
+                n,
+                t: csv[0],
+                values,
+                bodies,
             }) {
                 self.error = Some(e.into());
             }
         }
     }
 
-    fn event(&mut self, n: u64, t: f64, level: Level, text: String) {
+    pub(crate) fn event(&mut self, n: u64, t: f64, level: Level, text: String) {
         if let (Some(rec), None) = (&mut self.recorders, &self.error) {
             if let Err(e) = rec.event(&Event { n, t, level, text }) {
                 self.error = Some(e.into());
@@ -382,7 +396,7 @@ impl Outputs {
         }
     }
 
-    fn switch(&mut self, n: u64, t: f64, state: SwitchState) {
+    pub(crate) fn switch(&mut self, n: u64, t: f64, state: SwitchState) {
         self.switch_events += 1;
         if self.switch_events <= MAX_SWITCH_EVENTS {
             let [s1, s2] = state.bits();
@@ -399,7 +413,7 @@ impl Outputs {
         }
     }
 
-    fn finish(self) -> Result<Vec<PathBuf>, RunError> {
+    pub(crate) fn finish(self) -> Result<Vec<PathBuf>, RunError> {
         if let Some(e) = self.error {
             return Err(e);
         }
@@ -416,11 +430,43 @@ impl Outputs {
     }
 }
 
-/// Runs the scene; the outputs are complete and flushed whether it ends, diverges or is
-/// interrupted.
+/// Runs the scene on the engine its plant asks for; the outputs are complete and flushed
+/// whether it ends, diverges or is interrupted.
 pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
+    match loaded.scene.plant.kind {
+        PlantKind::Ideal => run_exact(loaded, opts),
+        PlantKind::Rig => crate::rig::run(loaded, opts),
+    }
+}
+
+/// The progress bar of a long run (drawn only on a terminal).
+pub(crate) fn progress(opts: &RunOptions, total: u64) -> Option<indicatif::ProgressBar> {
+    (opts.progress && total > 2_000_000).then(|| {
+        let b = indicatif::ProgressBar::new(total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% {human_pos}/{human_len} samples, eta {eta}",
+            )
+            .expect("a valid template"),
+        );
+        b
+    })
+}
+
+/// The bucket size for the scene's `[record]` rate and row cap.
+pub(crate) fn bucket(loaded: &LoadedScene, ts: f64, total: u64) -> u64 {
+    let record = &loaded.scene.record;
+    let every = MinMaxDecimator::<()>::every_for_rate(record.rate, ts);
+    if record.max_rows > 0 {
+        every.max((2 * (total + 1)).div_ceil(record.max_rows))
+    } else {
+        every
+    }
+}
+
+fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
     let mut model = Model::from_scene(&loaded.scene)?;
-    let mut out = Outputs::open(loaded, opts, &model.plant)?;
+    let mut out = Outputs::open(loaded, opts, &layout(loaded.scene.plant.rotational))?;
     let ts = model.sampler.ts;
     let mut engine = ExactEngine::new(
         model.plant.clone(),
@@ -430,23 +476,26 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         true,
     )?;
     let total = model.samples;
-    let bar = (opts.progress && total > 2_000_000).then(|| {
-        let b = indicatif::ProgressBar::new(total);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {percent:>3}% {human_pos}/{human_len} samples, eta {eta}",
-            )
-            .expect("a valid template"),
-        );
-        b
-    });
-    let record = &loaded.scene.record;
-    let mut every = MinMaxDecimator::<Row>::every_for_rate(record.rate, ts);
-    if record.max_rows > 0 {
-        every = every.max((2 * (total + 1)).div_ceil(record.max_rows));
-    }
-    let mut decimator = MinMaxDecimator::new(every);
-    let writes = out.csv.is_some() || out.recorders.is_some();
+    let bar = progress(opts, total);
+    let mut decimator = MinMaxDecimator::new(bucket(loaded, ts, total));
+    let writes = out.writes();
+    let mut powers = PowerAverages::new(std::f64::consts::TAU / model.plant.omega0());
+    let plant = model.plant.clone();
+    let mut keep = |out: &mut Outputs, r: &Row| {
+        let s = &r.s;
+        let csv = [s.t, s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2];
+        let mean = powers.push(s);
+        let v = if out.records() {
+            values(r, plant.subsystem(r.state).stiffness, mean)
+        } else {
+            [0.0; 23]
+        };
+        let bodies = [s.state.x2, s.state.x1].map(|x| Pose {
+            translation: [x, 0.0, 0.0],
+            angle: 0.0,
+        });
+        out.row(s.n, csv, r.state.bits(), &v, &bodies);
+    };
     let mut switches = SwitchCounter::default();
     let late_from = model.sampler.instant(total) * 0.9;
     let mut late = WindowExtremes::new(late_from, f64::INFINITY);
@@ -470,7 +519,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
                     state: d.state,
                     decision: d.variable,
                 },
-                |r| out.row(r),
+                |r| keep(&mut out, r),
             );
         }
         if s.n & 0xFFFF == 0 {
@@ -487,7 +536,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    decimator.flush(|r| out.row(r));
+    decimator.flush(|r| keep(&mut out, r));
     let last = engine.sample();
     if let Err(e) = &result {
         out.event(last.n, last.t, Level::Error, e.to_string());
@@ -510,6 +559,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
         diverged: result.err(),
+        notes: vec![],
     })
 }
 
@@ -571,6 +621,9 @@ pub fn print_summary(
     )?;
     if s.rows_written > 0 {
         writeln!(out, "csv        {} rows", s.rows_written)?;
+    }
+    for n in &s.notes {
+        writeln!(out, "{n}")?;
     }
     for r in &s.recordings {
         writeln!(out, "recording  {}", r.display())?;

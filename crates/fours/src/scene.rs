@@ -23,6 +23,75 @@ pub struct Scene {
     pub run: RunSection,
     #[serde(default)]
     pub record: RecordSection,
+    /// The rig's elements, for `plant.kind = "rig"` only.
+    pub rig: Option<RigSection>,
+}
+
+/// `[rig]`: how the multibody rig models its elements (Sec. 4.2–4.3).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigSection {
+    /// "electromagnetic" (coil, H-bridge, armature ring, friction clamp) or "ideal" (instant
+    /// lock) (default electromagnetic).
+    #[serde(default)]
+    pub clutch: RigClutch,
+    /// Clamping torque M_c of a seated clutch [N·m], > 0 (Table 4.1: 1.85, the default).
+    #[serde(default = "default_clamping")]
+    pub clamping_torque: f64,
+    /// Working air gap δ [m], 0 < δ ≤ 5e-3 (default 0.6e-3, Sec. 4.3.1).
+    #[serde(default = "default_gap")]
+    pub air_gap: f64,
+    /// "current_loop" (DC motor with PI current control, Eq. 4.24–4.25) or "ideal" (M_d as
+    /// demanded) (default current_loop).
+    #[serde(default)]
+    pub motor: RigMotor,
+    /// Quantised encoders (16384 and 10000 counts per turn) (default true).
+    #[serde(default = "yes")]
+    pub encoders: bool,
+    /// Physics steps per sampling period, 1 ≤ n ≤ 10000 (default 56: dt ≈ 1 ms at η_s = 100).
+    #[serde(default = "default_steps")]
+    pub steps_per_sample: u32,
+    /// Rapier solver iterations per step, 1 ≤ n ≤ 100 (default 4).
+    #[serde(default = "default_iterations")]
+    pub solver_iterations: u32,
+}
+
+#[derive(Copy, Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum RigClutch {
+    #[default]
+    Electromagnetic,
+    Ideal,
+}
+
+#[derive(Copy, Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum RigMotor {
+    #[default]
+    CurrentLoop,
+    Ideal,
+}
+
+fn default_clamping() -> f64 {
+    1.85
+}
+fn default_gap() -> f64 {
+    0.6e-3
+}
+fn yes() -> bool {
+    true
+}
+fn default_steps() -> u32 {
+    56
+}
+fn default_iterations() -> u32 {
+    4
+}
+
+impl Default for RigSection {
+    fn default() -> Self {
+        toml::from_str("").expect("every key has a default")
+    }
 }
 
 /// `[plant] kind`: which engine runs the scene.
@@ -32,6 +101,10 @@ pub enum PlantKind {
     /// The lumped model run by the exact engine: the ideal 4S of chapter 2 and the reduced
     /// rig of chapter 4 (connection-point inertia, damping and friction per subsystem).
     Ideal,
+    /// The rotary rig as a multibody model (rapier3d-f64 bodies and joints, clutches, motor and
+    /// encoders in a headless bevy schedule); the plant keys give J1, J2, kθ1, kθ2, D1, D2 and
+    /// the Coulomb torques, `[rig]` the elements.
+    Rig,
 }
 
 /// Parameters of the lumped plant; rotational scenes read kg as kg·m², m as rad, N as N·m.
@@ -257,6 +330,8 @@ pub struct LoadedScene {
     /// The TOML as run, with every `--set` applied.
     pub text: String,
     pub scene: Scene,
+    /// Things that are allowed but probably not meant, to print before running.
+    pub warnings: Vec<String>,
 }
 
 impl LoadedScene {
@@ -296,11 +371,8 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedScene, SceneError
         };
         err(line, Some(v.key), message)
     })?;
-    Ok(LoadedScene {
-        path: path.to_path_buf(),
-        text,
-        scene,
-    })
+    let warnings = scene.warnings();
+    Ok(LoadedScene { path: path.to_path_buf(), text, scene, warnings })
 }
 
 fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String, (String, String)> {
@@ -480,6 +552,7 @@ impl Scene {
         c.non_negative("record.rate", self.record.rate);
         self.validate_law(&mut c);
         self.validate_disturbance(&mut c);
+        self.validate_rig(&mut c);
         if c.0.is_empty() {
             let omega0 = (p.k1 / p.m1).sqrt();
             let samples = self.run.t_end * eta_s * omega0 / std::f64::consts::TAU;
@@ -618,6 +691,60 @@ impl Scene {
                     check_harmonic(c, &format!("disturbance.components.{i}"), h);
                 }
             }
+        }
+    }
+
+    fn validate_rig(&self, c: &mut Checker) {
+        match (self.plant.kind, &self.rig) {
+            (PlantKind::Ideal, Some(_)) => c.fail("rig", "is only for plant kind rig".into()),
+            (PlantKind::Rig, rig) => {
+                c.positive("plant.m2", self.plant.m2);
+                let r = rig.clone().unwrap_or_default();
+                c.positive("rig.clamping_torque", r.clamping_torque);
+                c.check(
+                    "rig.air_gap",
+                    r.air_gap,
+                    r.air_gap > 0.0 && r.air_gap <= 5e-3,
+                    "0 < air_gap <= 5e-3 m",
+                );
+                let s = r.steps_per_sample as f64;
+                c.check(
+                    "rig.steps_per_sample",
+                    s,
+                    (1.0..=1e4).contains(&s),
+                    "1 <= steps_per_sample <= 10000",
+                );
+                let i = r.solver_iterations as f64;
+                c.check(
+                    "rig.solver_iterations",
+                    i,
+                    (1.0..=100.0).contains(&i),
+                    "1 <= solver_iterations <= 100",
+                );
+            }
+            _ => {}
+        }
+    }
+
+    /// Allowed values that are probably not meant: a clamping torque below what the two
+    /// springs can reach together (Eq. 4.15 with M_kmax of Eq. 4.23, Table 4.1: 0.677 N·m).
+    pub fn warnings(&self) -> Vec<String> {
+        const M_KMAX: f64 = 0.677;
+        match (&self.plant.kind, &self.rig) {
+            (PlantKind::Rig, rig) => {
+                let m_c = rig
+                    .as_ref()
+                    .map_or(default_clamping(), |r| r.clamping_torque);
+                if m_c < 2.0 * M_KMAX {
+                    vec![format!(
+                        "rig.clamping_torque = {m_c} N·m is below the springs' reachable torque 2 M_kmax = {} N·m (Eq. 4.15): the clutches will slip before the springs are full",
+                        2.0 * M_KMAX
+                    )]
+                } else {
+                    vec![]
+                }
+            }
+            _ => vec![],
         }
     }
 

@@ -450,3 +450,86 @@ fn plot_rejects_a_missing_file_and_a_foreign_csv() {
         "no figure for bad input"
     );
 }
+
+const RIG: &str = "scenes/rig/fig-4.20-harmonic.toml";
+
+#[test]
+fn rig_scenes_run_through_the_same_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("rig.csv");
+    let o = fours(&[
+        "run",
+        RIG,
+        "--set",
+        "run.t_end=3",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("clutch locks"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("t,x1,v1,x2,u1,u2,s1,s2\n"));
+    // 3 s at T_s = 2π/(100 ω01) ≈ 56.4 ms: 53 whole periods, 54 instants.
+    assert_eq!(text.lines().count() - 1, 54);
+    let topics =
+        fours_record::read::mcap_topics(&dir.path().join("fig-4.20-harmonic.mcap")).unwrap();
+    for t in [
+        "/signals/clutch",
+        "/signals/torque",
+        "/signals/energy",
+        "/tf",
+        "/events",
+    ] {
+        assert!(topics.contains_key(t), "{t} in {topics:?}");
+    }
+}
+
+#[test]
+fn rig_keys_are_validated() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../",
+        "scenes/rig/fig-4.20-harmonic.toml"
+    ))
+    .unwrap();
+    rejects(&text, &["rig.air_gap=0"], &["rig.air_gap", "0 < air_gap"]);
+    rejects(&text, &["plant.m2=0"], &["plant.m2", "> 0"]);
+    rejects(
+        &text,
+        &["rig.steps_per_sample=0"],
+        &["rig.steps_per_sample"],
+    );
+    rejects(
+        &text,
+        &["rig.clutch=\"magic\""],
+        &["electromagnetic", "ideal"],
+    );
+    rejects(
+        &GOOD.replace("[run]", "[rig]\nclutch = \"ideal\"\n\n[run]"),
+        &[],
+        &["rig", "only for plant kind rig"],
+    );
+}
+
+#[test]
+fn a_weak_clamping_torque_is_warned_about_with_both_numbers() {
+    let o = fours(&["check", RIG, "--set", "rig.clamping_torque=1.0"]);
+    assert!(o.status.success());
+    let o = fours(&[
+        "run",
+        RIG,
+        "--set",
+        "rig.clamping_torque=1.0",
+        "--set",
+        "run.t_end=0.2",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning") && err.contains("1 N·m") && err.contains("1.354"),
+        "{err}"
+    );
+}
