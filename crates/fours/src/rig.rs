@@ -236,7 +236,8 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     let (mut locks, mut delay_sum, mut slips, mut overloads) = (0u64, 0.0, 0u64, 0u64);
     let mut interrupted = false;
     let mut last: Option<RigSample> = None;
-    let events: std::cell::RefCell<Vec<(f64, Level, String, Option<SwitchState>)>> = Default::default();
+    let events: std::cell::RefCell<Vec<(f64, Level, String, Option<SwitchState>)>> =
+        Default::default();
     let start = Instant::now();
     let result = fours_rig::run_rig_while(
         config.clone(),
@@ -264,7 +265,9 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         },
         |e| match *e {
             RigEvent::Command { t, state } => {
-                events.borrow_mut().push((t, Level::Info, String::new(), Some(state)))
+                events
+                    .borrow_mut()
+                    .push((t, Level::Info, String::new(), Some(state)))
             }
             RigEvent::Locked { t, clutch, delay } => {
                 locks += 1;
@@ -293,9 +296,12 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
                     None,
                 ));
             }
-            RigEvent::SlipEnd { t, clutch } => {
-                events.borrow_mut().push((t, Level::Info, format!("clutch {clutch} holds again"), None))
-            }
+            RigEvent::SlipEnd { t, clutch } => events.borrow_mut().push((
+                t,
+                Level::Info,
+                format!("clutch {clutch} holds again"),
+                None,
+            )),
             RigEvent::SpringOverload { t, spring, torque } => {
                 overloads += 1;
                 events.borrow_mut().push((

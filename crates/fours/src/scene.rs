@@ -372,7 +372,12 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedScene, SceneError
         err(line, Some(v.key), message)
     })?;
     let warnings = scene.warnings();
-    Ok(LoadedScene { path: path.to_path_buf(), text, scene, warnings })
+    Ok(LoadedScene {
+        path: path.to_path_buf(),
+        text,
+        scene,
+        warnings,
+    })
 }
 
 fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String, (String, String)> {

@@ -226,3 +226,49 @@ fn viscous_damping_adds_its_mean_torque_to_the_coulomb_estimate() {
         "M_fc = {fc}, 0.0087 + {viscous}"
     );
 }
+
+/// Fig. 4.18, 4.19 on the reduced rig (Table 4.2 damping and friction, J2 = 0.008, ideal
+/// clutches, velocity law, η_s = 100): step M_d = 0.0585 N·m. θ1 reaches its first peak
+/// within half a damped period and never falls more than 2 % below it; u1 peaks between 25
+/// and 45 s (the thesis: near 35 s).
+#[test]
+fn step_torque_has_no_overshoot_and_u1_peaks_late_fig_4_18() {
+    let p = rig();
+    let ts = ts_of(100.0, p.omega0());
+    let td = closed_form::damped_period(p.m1, p.k1, 0.023);
+    let mut s = vec![];
+    run(
+        p,
+        Disturbance::step(0.0585, 0.0),
+        ts,
+        State::default(),
+        false,
+        &mut fours_model::VelocityZeroCrossing,
+        (120.0 / ts).round() as u64,
+        |x, _| s.push((x.t, x.state.x1, x.u1)),
+    );
+    let first = s
+        .windows(3)
+        .find(|w| w[1].1 >= w[0].1 && w[1].1 > w[2].1)
+        .map(|w| w[1])
+        .unwrap();
+    let lowest = s
+        .iter()
+        .filter(|x| x.0 > first.0)
+        .map(|x| x.1)
+        .fold(f64::INFINITY, f64::min);
+    let u1_peak = s
+        .iter()
+        .cloned()
+        .max_by(|a, b| a.2.total_cmp(&b.2))
+        .unwrap();
+    println!("first peak {:.4} rad at {:.3} s (T_d/2 = {:.3} s), lowest after {lowest:.4}, u1 peak {:.4} rad at {:.2} s", first.1, first.0, td / 2.0, u1_peak.2, u1_peak.0);
+    // One sampling period of slack: the peak is seen at the samples.
+    assert!(first.0 <= td / 2.0 + ts, "first peak at {}", first.0);
+    assert!(lowest >= 0.98 * first.1, "{lowest} vs {}", first.1);
+    assert!(
+        (25.0..=45.0).contains(&u1_peak.0),
+        "u1 peaks at {} s",
+        u1_peak.0
+    );
+}

@@ -1,3 +1,4 @@
+mod acceptance;
 mod clutch;
 mod decay;
 mod energy;
