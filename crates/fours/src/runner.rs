@@ -1,13 +1,15 @@
 //! Runs a scene on the exact engine: builds the plant, law and disturbance from the scene,
 //! streams samples into the outputs and the summary metrics.
 
-use crate::scene::{DisturbanceKind, FixedState, LawKind, LoadedScene, PlantKind, Scene};
+use crate::scene::{BaseKind, DisturbanceKind, FixedState, LawKind, LoadedScene, PlantKind, Scene};
 use fours_model::analysis::metrics::{SwitchCounter, WindowExtremes};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
+use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{
-    simulate, Disturbance, DutyCycle, ExactEngine, Fixed, Harmonic, ModelError, Pid, Plant, Sample,
-    Sampler, State, Step, SwitchState, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
+    simulate, BaseMotion, Disturbance, DutyCycle, ExactEngine, Fixed, Harmonic, ModelError, Pid,
+    Plant, Sample, Sampler, State, Step, SwitchState, SwitchingLaw, SwitchingSurface,
+    VelocityZeroCrossing,
 };
 use fours_record::{
     Body, Event, Frame, Layout, Level, Pose, RecordError, Recorders, RunInfo, Signal, View,
@@ -26,6 +28,10 @@ pub struct Model {
     pub law: Box<dyn SwitchingLaw>,
     /// Whole sampling periods to run.
     pub samples: u64,
+    /// Base excitation, if any.
+    pub base: Option<BaseMotion>,
+    /// Shock duration τ [s] and n of Eq. 6.10 for a versine base.
+    pub shock: Option<(f64, f64, u32)>,
 }
 
 impl Model {
@@ -90,6 +96,24 @@ impl Model {
             v1: scene.initial.v1,
             x2: scene.initial.x2,
         };
+        let (base, shock) = match &scene.base {
+            None => (None, None),
+            Some(b) => match b.kind {
+                BaseKind::Harmonic => {
+                    let omega = b.omega.unwrap_or_else(|| b.eta_d.unwrap_or(0.0) * omega0);
+                    (Some(BaseMotion::harmonic(b.amplitude, omega)), None)
+                }
+                BaseKind::Versine => {
+                    let t0 = std::f64::consts::TAU / omega0;
+                    let tau = b.tau.unwrap_or_else(|| t0 / b.eta_d.unwrap_or(1.0)); // Eq. 6.7
+                    let n = b.residual_period.unwrap_or(RESIDUAL_PERIOD);
+                    (
+                        Some(BaseMotion::versine(b.amplitude, tau)),
+                        Some((b.amplitude, tau, n)),
+                    )
+                }
+            },
+        };
         Ok(Model {
             plant,
             sampler,
@@ -97,6 +121,8 @@ impl Model {
             initial,
             law,
             samples: sampler.periods_in(scene.run.t_end),
+            base,
+            shock,
         })
     }
 }
@@ -203,6 +229,7 @@ fn layout(rotational: bool) -> Layout {
             sig("power_mean", "P_k", power),
             sig("power_mean", "P_F", power),
             sig("power_mean", "P_res", power),
+            sig("displacement", "x0", len),
         ],
         bodies: vec![
             Body {
@@ -246,10 +273,10 @@ fn layout(rotational: bool) -> Layout {
     }
 }
 
-fn values(r: &Row, k_active: f64, mean: Option<MeanPowers>) -> [f64; 23] {
+fn values(r: &Row, k_active: f64, mean: Option<MeanPowers>) -> [f64; 24] {
     let s = &r.s;
     let [s1, s2] = r.state.bits();
-    let process = k_active * s.state.x1 - s.spring_force; // F_p = k x1 − F_k (Eq. 2.17)
+    let process = k_active * (s.state.x1 - s.x0) - s.spring_force; // F_p = k (x1 − x0) − F_k (Eq. 2.17, 6.1)
     let nan = f64::NAN;
     let m = mean.unwrap_or(MeanPowers {
         springs: nan,
@@ -281,6 +308,7 @@ fn values(r: &Row, k_active: f64, mean: Option<MeanPowers>) -> [f64; 23] {
         m.springs,
         m.disturbance,
         m.resultant,
+        s.x0,
     ]
 }
 
@@ -468,9 +496,10 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let mut model = Model::from_scene(&loaded.scene)?;
     let mut out = Outputs::open(loaded, opts, &layout(loaded.scene.plant.rotational))?;
     let ts = model.sampler.ts;
-    let mut engine = ExactEngine::new(
+    let mut engine = ExactEngine::with_base(
         model.plant.clone(),
         model.disturbance.clone(),
+        model.base.clone(),
         ts,
         model.initial,
         true,
@@ -488,7 +517,7 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         let v = if out.records() {
             values(r, plant.subsystem(r.state).stiffness, mean)
         } else {
-            [0.0; 23]
+            [0.0; 24]
         };
         let bodies = [s.state.x2, s.state.x1].map(|x| Pose {
             translation: [x, 0.0, 0.0],
@@ -496,6 +525,9 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         });
         out.row(s.n, csv, r.state.bits(), &v, &bodies);
     };
+    let mut shock = model.shock.map(|(x_hat0, tau, n)| {
+        ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / model.plant.omega0(), n)
+    });
     let mut switches = SwitchCounter::default();
     let late_from = model.sampler.instant(total) * 0.9;
     let mut late = WindowExtremes::new(late_from, f64::INFINITY);
@@ -503,6 +535,9 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let mut previous: Option<SwitchState> = None;
     let start = Instant::now();
     let result = simulate(&mut engine, model.law.as_mut(), total, |s, d| {
+        if let Some(c) = shock.as_mut() {
+            c.push(s.t, s.state.x1);
+        }
         switches.push(d.state);
         late.push(s.t, s.state.x1);
         if writes {
@@ -559,8 +594,26 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
         diverged: result.err(),
-        notes: vec![],
+        notes: shock.map(|c| shock_note(&c, last.t)).into_iter().collect(),
     })
+}
+
+/// The shock criteria of a versine-base run, and whether the run covered their windows.
+fn shock_note(c: &ShockCriteria, t_end: f64) -> String {
+    let short = if t_end < c.end() {
+        format!(
+            " (the run ends at {t_end:.3} s, before the residual window ends at {:.3} s)",
+            c.end()
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "shock      x_S,max/x̂0 = {:.4} over 0…{:.3} s (Eq. 6.9), x_R,max/x̂0 = {:.4e} (Eq. 6.10){short}",
+        c.shock_ratio(),
+        c.shock_end(),
+        c.residual_ratio()
+    )
 }
 
 /// Writes the human summary of a run.

@@ -25,6 +25,37 @@ pub struct Scene {
     pub record: RecordSection,
     /// The rig's elements, for `plant.kind = "rig"` only.
     pub rig: Option<RigSection>,
+    /// Base excitation x0(t) (Sec. 6.2–6.3), for `plant.kind = "ideal"`.
+    pub base: Option<BaseSection>,
+}
+
+/// `[base] kind`.
+#[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum BaseKind {
+    /// x0 = x̂0 sin Ω t (Eq. 6.5). Keys: amplitude, eta_d or omega.
+    Harmonic,
+    /// x0 = x̂0/2 (1 − cos 2πt/τ) for t ≤ τ, 0 after (Eq. 6.6). Keys: amplitude, eta_d or tau,
+    /// residual_period.
+    Versine,
+}
+
+/// `[base]`: the base moves, the springs are measured from it: u2 = x2 − x0 (Eq. 6.4); the
+/// initial x2 is the pre-storage γ x̂0 (Eq. 6.8).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseSection {
+    pub kind: BaseKind,
+    /// x̂0 [m], finite > 0.
+    pub amplitude: f64,
+    /// η_d: Ω = η_d ω0 (harmonic), τ = T0/η_d (versine, Eq. 6.7) [-], > 0.
+    pub eta_d: Option<f64>,
+    /// Ω [rad/s], > 0 (harmonic; instead of eta_d).
+    pub omega: Option<f64>,
+    /// τ [s], > 0 (versine; instead of eta_d).
+    pub tau: Option<f64>,
+    /// n of Eq. 6.10 (versine), 1 ≤ n ≤ 10⁶ (default 10).
+    pub residual_period: Option<u32>,
 }
 
 /// `[rig]`: how the multibody rig models its elements (Sec. 4.2–4.3).
@@ -558,6 +589,7 @@ impl Scene {
         self.validate_law(&mut c);
         self.validate_disturbance(&mut c);
         self.validate_rig(&mut c);
+        self.validate_base(&mut c);
         if c.0.is_empty() {
             let omega0 = (p.k1 / p.m1).sqrt();
             let samples = self.run.t_end * eta_s * omega0 / std::f64::consts::TAU;
@@ -695,6 +727,55 @@ impl Scene {
                 for (i, h) in components.iter().enumerate() {
                     check_harmonic(c, &format!("disturbance.components.{i}"), h);
                 }
+            }
+        }
+    }
+
+    fn validate_base(&self, c: &mut Checker) {
+        let Some(b) = &self.base else { return };
+        if self.plant.kind != PlantKind::Ideal {
+            return c.fail("base", "is only for plant kind ideal".into());
+        }
+        // The engine measures the springs from the base for a massless connection point and
+        // without Coulomb friction.
+        for (key, v) in [
+            ("plant.m2", self.plant.m2),
+            ("plant.coulomb1", self.plant.coulomb1),
+            ("plant.coulomb2", self.plant.coulomb2),
+        ] {
+            c.check(key, v, v == 0.0, "0 with a [base] (base excitation needs a massless connection point and no Coulomb friction)");
+        }
+        c.positive("base.amplitude", b.amplitude);
+        let other = match b.kind {
+            BaseKind::Harmonic => ("omega", b.omega, b.tau.map(|_| "tau")),
+            BaseKind::Versine => ("tau", b.tau, b.omega.map(|_| "omega")),
+        };
+        if let Some(wrong) = other.2 {
+            c.fail(
+                &format!("base.{wrong}"),
+                format!("is not a key of base kind {:?}", b.kind),
+            );
+        }
+        match (b.eta_d, other.1) {
+            (Some(e), None) => c.positive("base.eta_d", e),
+            (None, Some(v)) => c.positive(&format!("base.{}", other.0), v),
+            _ => c.fail(
+                "base.eta_d",
+                format!("give exactly one of eta_d and {}", other.0),
+            ),
+        }
+        if let Some(n) = b.residual_period {
+            c.check(
+                "base.residual_period",
+                n as f64,
+                (1..=1_000_000).contains(&n),
+                "1 <= residual_period <= 1e6",
+            );
+            if b.kind == BaseKind::Harmonic {
+                c.fail(
+                    "base.residual_period",
+                    "is only for base kind versine".into(),
+                );
             }
         }
     }

@@ -533,3 +533,37 @@ fn a_weak_clamping_torque_is_warned_about_with_both_numbers() {
         "{err}"
     );
 }
+
+#[test]
+fn shock_scenes_report_the_criteria_of_chapter_6() {
+    // Sec. 6.3.3 with γ = −0.5 at η_d = 4: the model crate's shock tests give 0.0507.
+    let o = fours(&["run", "scenes/thesis/fig-6.5-eta4-4s-sis.toml"]);
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("x_S,max/x̂0 = 0.0507"), "{out}");
+}
+
+#[test]
+fn base_keys_are_validated() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/thesis/fig-6.5-eta4-4s-sis.toml"
+    ))
+    .unwrap();
+    rejects(&text, &["base.amplitude=0"], &["base.amplitude", "> 0"]);
+    rejects(
+        &text,
+        &["base.omega=3"],
+        &["base.omega", "not a key of base kind Versine"],
+    );
+    rejects(
+        &text,
+        &["plant.m2=0.1"],
+        &["plant.m2", "massless connection point"],
+    );
+    rejects(
+        &text,
+        &["base.eta_d=4"],
+        &["base.eta_d", "exactly one of eta_d and tau"],
+    );
+}
