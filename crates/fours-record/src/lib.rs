@@ -35,11 +35,30 @@ pub struct Body {
     pub color: [u8; 3],
 }
 
+impl Body {
+    pub fn new(name: &'static str, half_size: [f32; 3], color: [u8; 3]) -> Self {
+        Body {
+            name,
+            half_size,
+            color,
+        }
+    }
+}
+
 /// A time-series view of the blueprint: a title and the groups it shows.
 #[derive(Clone, Debug, PartialEq)]
 pub struct View {
     pub title: &'static str,
     pub groups: Vec<&'static str>,
+}
+
+impl View {
+    pub fn new(title: &'static str, groups: &[&'static str]) -> Self {
+        View {
+            title,
+            groups: groups.to_vec(),
+        }
+    }
 }
 
 /// What a run records.

@@ -86,52 +86,21 @@ fn layout() -> Layout {
             sig("energy", "slip", "J"),
         ],
         bodies: vec![
-            Body {
-                name: "base",
-                half_size: [0.25, 0.02, 0.25],
-                color: [90, 90, 90],
-            },
-            Body {
-                name: "shaft",
-                half_size: [0.02, 0.15, 0.02],
-                color: [150, 150, 150],
-            },
-            Body {
-                name: "ring",
-                half_size: [0.08, 0.005, 0.08],
-                color: [200, 120, 40],
-            },
-            Body {
-                name: "plate",
-                half_size: [0.2, 0.01, 0.2],
-                color: [40, 110, 200],
-            },
+            Body::new("base", [0.25, 0.02, 0.25], [90, 90, 90]),
+            Body::new("shaft", [0.02, 0.15, 0.02], [150, 150, 150]),
+            Body::new("ring", [0.08, 0.005, 0.08], [200, 120, 40]),
+            Body::new("plate", [0.2, 0.01, 0.2], [40, 110, 200]),
         ],
         views: vec![
-            View {
-                title: "Plate angle and spring deformations",
-                groups: vec!["displacement"],
-            },
-            View {
-                title: "Velocities",
-                groups: vec!["velocity"],
-            },
-            View {
-                title: "Switch state",
-                groups: vec!["switch"],
-            },
-            View {
-                title: "Clutches: coil currents, ring position, clamping capacity",
-                groups: vec!["clutch"],
-            },
-            View {
-                title: "Torques",
-                groups: vec!["torque"],
-            },
-            View {
-                title: "Energies",
-                groups: vec!["energy"],
-            },
+            View::new("Plate angle and spring deformations", &["displacement"]),
+            View::new("Velocities", &["velocity"]),
+            View::new("Switch state", &["switch"]),
+            View::new(
+                "Clutches: coil currents, ring position, clamping capacity",
+                &["clutch"],
+            ),
+            View::new("Torques", &["torque"]),
+            View::new("Energies", &["energy"]),
         ],
         phase_plane: Some((0, 4)),
     }

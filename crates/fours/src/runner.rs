@@ -232,42 +232,16 @@ fn layout(rotational: bool) -> Layout {
             sig("displacement", "x0", len),
         ],
         bodies: vec![
-            Body {
-                name: "connection_point",
-                half_size: [0.05, 0.2, 0.2],
-                color: [120, 120, 120],
-            },
-            Body {
-                name: "payload",
-                half_size: [0.2, 0.3, 0.3],
-                color: [40, 110, 200],
-            },
+            Body::new("connection_point", [0.05, 0.2, 0.2], [120, 120, 120]),
+            Body::new("payload", [0.2, 0.3, 0.3], [40, 110, 200]),
         ],
         views: vec![
-            View {
-                title: "Displacement and spring deformations",
-                groups: vec!["displacement"],
-            },
-            View {
-                title: "Velocity",
-                groups: vec!["velocity"],
-            },
-            View {
-                title: "Switch state",
-                groups: vec!["switch"],
-            },
-            View {
-                title: "Forces",
-                groups: vec!["force"],
-            },
-            View {
-                title: "Powers and their moving averages",
-                groups: vec!["power", "power_mean"],
-            },
-            View {
-                title: "Energies",
-                groups: vec!["energy"],
-            },
+            View::new("Displacement and spring deformations", &["displacement"]),
+            View::new("Velocity", &["velocity"]),
+            View::new("Switch state", &["switch"]),
+            View::new("Forces", &["force"]),
+            View::new("Powers and their moving averages", &["power", "power_mean"]),
+            View::new("Energies", &["energy"]),
         ],
         phase_plane: Some((0, 4)),
     }
