@@ -20,10 +20,12 @@ def read_csv(path):
     return {round(float(r["t"]) * 1e9): r for r in rows}
 
 
-def check_rrd(rrd, rows):
-    subprocess.run([str(pathlib.Path(sys.executable).with_name("rerun")), "rrd", "verify", str(rrd)], check=True, capture_output=True)
+def check_rrd(rrd, rows, verify=True):
+    if verify:
+        subprocess.run([str(pathlib.Path(sys.executable).with_name("rerun")), "rrd", "verify", str(rrd)], check=True, capture_output=True)
     with rr.server.Server(host="127.0.0.1", datasets={"runs": [str(rrd)]}) as srv:
-        ds = srv.client().get_dataset("runs")
+        client = srv.client()
+        ds = client.get_dataset("runs")
         table = ds.filter_contents(["/signals/displacement/x1"]).reader(index="sim_time").to_arrow_table()
     cols = [c for c in table.column_names if c.startswith("/signals/displacement/x1")]
     assert cols, f"{rrd}: no x1 column in {table.column_names}"
@@ -88,9 +90,15 @@ def check_killed(path):
     return messages
 
 
-def main(folder, killed=None):
+def main(folder, killed=None, live=None):
     folder = pathlib.Path(folder)
     checked = 0
+    if live:
+        # Saved by a viewer's gRPC server that was stopped, so it has no footer to verify.
+        live_rrd, live_csv = pathlib.Path(live), pathlib.Path(live).with_suffix(".csv")
+        n = check_rrd(live_rrd, read_csv(live_csv), verify=False)
+        print(f"ok live stream: {n} x1 values received by the viewer match the CSV")
+        checked += 1
     if killed:
         n = check_killed(pathlib.Path(killed))
         print(f"ok killed run: {n} MCAP messages readable")
@@ -106,4 +114,4 @@ def main(folder, killed=None):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2] if len(sys.argv) > 2 else None)
+    main(*sys.argv[1:])

@@ -163,13 +163,18 @@ pub struct Recorders {
 
 impl Recorders {
     /// Opens `<dir>/<scene>.rrd` and `<dir>/<scene>.mcap`, failing before anything runs if
-    /// either cannot be created.
-    pub fn create(dir: &Path, info: &RunInfo, layout: &Layout) -> Result<Self, RecordError> {
+    /// either cannot be created; `viewer` also streams the Rerun recording live to it.
+    pub fn create(
+        dir: &Path,
+        info: &RunInfo,
+        layout: &Layout,
+        viewer: Option<&str>,
+    ) -> Result<Self, RecordError> {
         std::fs::create_dir_all(dir).map_err(|e| RecordError::open(dir, e))?;
         let rrd = dir.join(format!("{}.rrd", info.scene_name));
         let mcap = dir.join(format!("{}.mcap", info.scene_name));
         Ok(Recorders {
-            rerun: Some(RerunRecorder::create(&rrd, info, layout)?),
+            rerun: Some(RerunRecorder::create(&rrd, info, layout, viewer)?),
             mcap: Some(McapRecorder::create(&mcap, info, layout)?),
         })
     }

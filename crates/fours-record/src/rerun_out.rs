@@ -7,6 +7,8 @@ use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Spatial3DView,
     TextDocumentView, TextLogView, TimeSeriesView, Vertical,
 };
+use rerun::external::re_uri::RedapUri;
+use rerun::sink::{FileSink, GrpcSink, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
 use std::path::{Path, PathBuf};
 
@@ -26,13 +28,36 @@ pub struct RerunRecorder {
 }
 
 impl RerunRecorder {
-    pub fn create(path: &Path, info: &RunInfo, layout: &Layout) -> Result<Self, RecordError> {
+    /// Records into `path`, and streams live to the viewer at `viewer` (a gRPC proxy URL such
+    /// as `rerun+http://127.0.0.1:9876/proxy`) when given.
+    pub fn create(
+        path: &Path,
+        info: &RunInfo,
+        layout: &Layout,
+        viewer: Option<&str>,
+    ) -> Result<Self, RecordError> {
         // Fail on an unwritable path now, not in the sink's thread later.
         std::fs::File::create(path).map_err(|e| RecordError::open(path, e))?;
-        let rec = RecordingStreamBuilder::new("fours")
-            .recording_name(info.scene_name.clone())
-            .save(path)
-            .map_err(|e| RecordError::open(path, e))?;
+        let builder = RecordingStreamBuilder::new("fours").recording_name(info.scene_name.clone());
+        let rec = match viewer {
+            None => builder.save(path),
+            Some(url) => {
+                let bad = |m: String| RecordError::open(Path::new(url), m);
+                let uri: RedapUri = url
+                    .parse()
+                    .map_err(|e| bad(format!("not a viewer URL: {e}")))?;
+                let RedapUri::Proxy(proxy) = uri else {
+                    return Err(bad(
+                        "not a viewer's proxy URL (rerun+http://HOST:PORT/proxy)".into(),
+                    ));
+                };
+                let file = FileSink::new(path).map_err(|e| RecordError::open(path, e))?;
+                let sinks: Vec<Box<dyn LogSink>> =
+                    vec![Box::new(file), Box::new(GrpcSink::new(proxy))];
+                builder.set_sinks(sinks)
+            }
+        }
+        .map_err(|e| RecordError::open(path, e))?;
         let w = |e: rerun::RecordingStreamError| RecordError::write(path, e);
         rec.log_static(
             "scene",

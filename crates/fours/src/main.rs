@@ -39,6 +39,10 @@ enum Command {
         /// Write no recordings.
         #[arg(long)]
         no_record: bool,
+        /// Also stream the run live into an open Rerun viewer (default URL: the viewer's
+        /// default gRPC proxy on this machine).
+        #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
+        viewer: Option<String>,
     },
     /// Draw a run's CSV as PNG and SVG figures: <stem>-signals and <stem>-phase.
     Plot {
@@ -81,6 +85,7 @@ fn main() -> ExitCode {
         plot: false,
         out: PathBuf::from("recordings"),
         no_record: false,
+        viewer: None,
     });
     match command {
         Command::Run {
@@ -90,7 +95,8 @@ fn main() -> ExitCode {
             plot,
             out,
             no_record,
-        } => run(&scene, &set, csv, plot, (!no_record).then_some(out)),
+            viewer,
+        } => run(&scene, &set, csv, plot, (!no_record).then_some(out), viewer),
         Command::Plot {
             csv,
             out,
@@ -170,6 +176,7 @@ fn run(
     csv: Option<PathBuf>,
     with_plot: bool,
     record_dir: Option<PathBuf>,
+    viewer: Option<String>,
 ) -> ExitCode {
     let loaded = match scene::load(path, set) {
         Ok(s) => s,
@@ -195,6 +202,7 @@ fn run(
         csv: csv.clone(),
         record_dir,
         progress: true,
+        viewer,
     };
     match runner::run(&loaded, &opts) {
         Ok(summary) => {

@@ -136,6 +136,8 @@ pub struct RunOptions {
     pub record_dir: Option<PathBuf>,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
+    /// Stream the Rerun recording live to this viewer (gRPC proxy URL) as well.
+    pub viewer: Option<String>,
 }
 
 /// Why a run stopped early.
@@ -328,7 +330,12 @@ impl Outputs {
                     program: format!("fours {}", env!("CARGO_PKG_VERSION")),
                     git_revision: crate::GIT_REVISION.to_string(),
                 };
-                Some(Recorders::create(dir, &info, layout)?)
+                Some(Recorders::create(
+                    dir,
+                    &info,
+                    layout,
+                    opts.viewer.as_deref(),
+                )?)
             }
         };
         Ok(Outputs {
