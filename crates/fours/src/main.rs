@@ -44,9 +44,9 @@ enum Command {
         #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
         viewer: Option<String>,
     },
-    /// Draw a run's CSV as PNG and SVG figures: <stem>-signals and <stem>-phase.
+    /// Draw a run's CSV or MCAP recording as PNG and SVG figures: <stem>-signals and <stem>-phase.
     Plot {
-        /// The CSV written by `run --csv`.
+        /// The CSV written by `run --csv`, or the .mcap recording of a run.
         csv: PathBuf,
         /// The folder for the figures (default: the CSV's folder).
         #[arg(long)]
@@ -109,6 +109,7 @@ fn main() -> ExitCode {
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_default()
             });
+            let rotational = rotational || fours::plot::mcap_is_rotational(&csv);
             match plot(&csv, &out, &title, rotational) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(code) => code,

@@ -274,11 +274,97 @@ struct Data {
     start: Option<(f64, f64)>,
 }
 
-fn read(csv: &Path) -> Result<Data, PlotError> {
+/// The rows of a run's CSV, or of its MCAP recording (the `/signals/displacement`,
+/// `velocity` and `switch` channels joined by sample index).
+enum Source {
+    Csv(PathBuf),
+    Rows(Vec<Row>),
+}
+
+impl Source {
+    fn open(path: &Path) -> Result<Self, PlotError> {
+        if path.extension().is_some_and(|e| e == "mcap") {
+            return mcap_rows(path).map(Source::Rows);
+        }
+        Ok(Source::Csv(path.to_path_buf()))
+    }
+
+    /// One pass over the rows.
+    fn rows(&self) -> Result<Box<dyn Iterator<Item = Result<Row, PlotError>> + '_>, PlotError> {
+        match self {
+            Source::Csv(path) => {
+                let mut rows = CsvRows::open(path)?;
+                Ok(Box::new(std::iter::from_fn(move || {
+                    rows.next_row().transpose()
+                })))
+            }
+            Source::Rows(rows) => Ok(Box::new(rows.iter().map(|r| Ok(*r)))),
+        }
+    }
+}
+
+fn mcap_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
+    let format = |message: String| PlotError::Format {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    };
+    let messages = fours_record::read::mcap_signals(path).map_err(format)?;
+    let mut rows: std::collections::BTreeMap<u64, Row> = Default::default();
+    let num = |m: &serde_json::Map<String, serde_json::Value>, k: &str| {
+        m.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN)
+    };
+    for (group, _, m) in &messages {
+        let n = m.get("n").and_then(|v| v.as_u64()).unwrap_or(0);
+        let row = rows.entry(n).or_insert([f64::NAN; 6]);
+        row[0] = num(m, "t");
+        match group.as_str() {
+            "displacement" => {
+                row[1] = num(m, "x1");
+                row[3] = num(m, "u1");
+                row[4] = num(m, "u2");
+            }
+            "velocity" => row[2] = num(m, "v1"),
+            "switch" => row[5] = num(m, "s1"),
+            _ => {}
+        }
+    }
+    if rows.is_empty() {
+        return Err(format(
+            "no /signals/displacement messages: not a recording of fours".into(),
+        ));
+    }
+    Ok(rows.into_values().collect())
+}
+
+/// Whether an MCAP recording is of a rotational scene (from the scene it carries).
+pub fn mcap_is_rotational(path: &Path) -> bool {
+    let Ok(bytes) = std::fs::read(path) else {
+        return false;
+    };
+    let Ok(Some(summary)) = mcap::Summary::read(&bytes) else {
+        return false;
+    };
+    summary.attachment_indexes.iter().any(|a| {
+        mcap::read::attachment(&bytes, a)
+            .ok()
+            .and_then(|a| String::from_utf8(a.data.into_owned()).ok())
+            .and_then(|t| t.parse::<toml::Table>().ok())
+            .and_then(|t| t.get("plant").and_then(|p| p.as_table()).cloned())
+            .is_some_and(|p| {
+                p.get("rotational").and_then(|r| r.as_bool()) == Some(true)
+                    || p.get("kind").and_then(|k| k.as_str()) == Some("rig")
+            })
+    })
+}
+
+fn read(path: &Path) -> Result<Data, PlotError> {
+    let csv = path;
+    let source = Source::open(path)?;
     // Pass 1: validate every row and find the time span.
-    let mut rows = CsvRows::open(csv)?;
     let (mut n, mut t0, mut t1) = (0u64, f64::INFINITY, f64::NEG_INFINITY);
-    while let Some(r) = rows.next_row()? {
+    for r in source.rows()? {
+        let r = r?;
         n += 1;
         if r[0].is_finite() {
             t0 = t0.min(r[0]);
@@ -298,8 +384,8 @@ fn read(csv: &Path) -> Result<Data, PlotError> {
     let mut phase = Phase::new(keep_all);
     let mut start = None;
     let span = (t1 - t0).max(f64::MIN_POSITIVE);
-    let mut rows = CsvRows::open(csv)?;
-    while let Some([t, x, v, a, b, s]) = rows.next_row()? {
+    for r in source.rows()? {
+        let [t, x, v, a, b, s] = r?;
         if !t.is_finite() {
             continue;
         }

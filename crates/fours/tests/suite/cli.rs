@@ -567,3 +567,26 @@ fn base_keys_are_validated() {
         &["base.eta_d", "exactly one of eta_d and tau"],
     );
 }
+
+#[test]
+fn plot_draws_a_recording_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let o = fours(&[
+        "run",
+        "scenes/thesis/table-5.1-surface-law.toml",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mcap = dir.path().join("table-5.1-surface-law.mcap");
+    let o = fours(&["plot", mcap.to_str().unwrap(), "--out", d]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg =
+        std::fs::read_to_string(dir.path().join("table-5.1-surface-law-signals.svg")).unwrap();
+    assert!(
+        svg.contains("rad"),
+        "a rotational scene is labelled in rad, from the scene the recording carries"
+    );
+    assert!(dir.path().join("table-5.1-surface-law-phase.png").exists());
+}
