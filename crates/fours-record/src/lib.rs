@@ -26,13 +26,23 @@ pub struct Signal {
     pub unit: &'static str,
 }
 
-/// A rigid body drawn in 3D as a box; its [`Pose`] comes with each frame.
+/// A rigid body drawn in 3D, as a box or as a triangle mesh; its [`Pose`] comes with each
+/// frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Body {
     pub name: &'static str,
-    /// Half extents [m].
+    /// Half extents of the box [m] (when there is no mesh).
     pub half_size: [f32; 3],
     pub color: [u8; 3],
+    /// A triangle mesh in the body's frame, drawn instead of the box.
+    pub mesh: Option<Mesh>,
+}
+
+/// Vertices [m] and triangles (indices into the vertices).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub vertices: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
 }
 
 impl Body {
@@ -41,7 +51,12 @@ impl Body {
             name,
             half_size,
             color,
+            mesh: None,
         }
+    }
+    pub fn with_mesh(mut self, mesh: Mesh) -> Self {
+        self.mesh = Some(mesh);
+        self
     }
 }
 

@@ -5,8 +5,8 @@
 
 use crate::{Event, Frame, Layout, Level, RecordError, RunInfo, FLUSH_EVERY};
 use foxglove::schemas::{
-    log, Color, CubePrimitive, FrameTransform, Log, Pose, Quaternion, SceneEntity, SceneUpdate,
-    Timestamp, Vector3,
+    log, Color, CubePrimitive, FrameTransform, Log, Point3, Pose, Quaternion, SceneEntity,
+    SceneUpdate, Timestamp, TriangleListPrimitive, Vector3,
 };
 use foxglove::{
     Channel, Context, McapAttachment, McapWriterHandle, PartialMetadata, RawChannel, Schema,
@@ -106,32 +106,37 @@ impl McapRecorder {
                 frame_id: b.name.into(),
                 id: b.name.into(),
                 frame_locked: true,
-                cubes: vec![CubePrimitive {
-                    pose: Some(Pose {
-                        position: Some(Vector3 {
-                            x: 0.0,
-                            y: 0.0,
-                            z: 0.0,
+                cubes: match b.mesh {
+                    Some(_) => vec![],
+                    None => vec![CubePrimitive {
+                        pose: Some(identity()),
+                        size: Some(Vector3 {
+                            x: 2.0 * b.half_size[0] as f64,
+                            y: 2.0 * b.half_size[1] as f64,
+                            z: 2.0 * b.half_size[2] as f64,
                         }),
-                        orientation: Some(Quaternion {
-                            x: 0.0,
-                            y: 0.0,
-                            z: 0.0,
-                            w: 1.0,
-                        }),
-                    }),
-                    size: Some(Vector3 {
-                        x: 2.0 * b.half_size[0] as f64,
-                        y: 2.0 * b.half_size[1] as f64,
-                        z: 2.0 * b.half_size[2] as f64,
-                    }),
-                    color: Some(Color {
-                        r: b.color[0] as f64 / 255.0,
-                        g: b.color[1] as f64 / 255.0,
-                        b: b.color[2] as f64 / 255.0,
-                        a: 1.0,
-                    }),
-                }],
+                        color: Some(color(b.color)),
+                    }],
+                },
+                triangles: b
+                    .mesh
+                    .iter()
+                    .map(|m| TriangleListPrimitive {
+                        pose: Some(identity()),
+                        points: m
+                            .triangles
+                            .iter()
+                            .flatten()
+                            .map(|&i| {
+                                let [x, y, z] = m.vertices[i as usize].map(f64::from);
+                                Point3 { x, y, z }
+                            })
+                            .collect(),
+                        color: Some(color(b.color)),
+                        colors: vec![],
+                        indices: vec![],
+                    })
+                    .collect(),
                 ..Default::default()
             })
             .collect();
@@ -226,6 +231,31 @@ impl McapRecorder {
             .close()
             .map_err(|e| RecordError::write(&self.path, e))?;
         Ok(self.path)
+    }
+}
+
+fn identity() -> Pose {
+    Pose {
+        position: Some(Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        }),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }),
+    }
+}
+
+fn color(c: [u8; 3]) -> Color {
+    Color {
+        r: c[0] as f64 / 255.0,
+        g: c[1] as f64 / 255.0,
+        b: c[2] as f64 / 255.0,
+        a: 1.0,
     }
 }
 

@@ -77,3 +77,25 @@ pub fn rrd_scalars(path: &Path, entity: &str) -> (Vec<(i64, f64)>, Option<String
     }
     (out, None)
 }
+
+/// The bodies drawn by the `/scene` channel of an MCAP file: entity id and the number of
+/// triangles of its mesh (0 for a box).
+pub fn mcap_scene_bodies(path: &Path) -> Result<Vec<(String, usize)>, String> {
+    use foxglove::Decode;
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = vec![];
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| format!("{}: {e}", path.display()))? {
+        let m = m.map_err(|e| format!("{}: {e}", path.display()))?;
+        if m.channel.topic == "/scene" {
+            let update = foxglove::schemas::SceneUpdate::decode(&m.data[..])
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            for e in update.entities {
+                out.push((
+                    e.id.clone(),
+                    e.triangles.iter().map(|t| t.points.len() / 3).sum(),
+                ));
+            }
+        }
+    }
+    Ok(out)
+}

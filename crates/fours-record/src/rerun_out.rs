@@ -73,11 +73,24 @@ impl RerunRecorder {
             .map_err(w)?;
         }
         for b in &layout.bodies {
-            rec.log_static(
-                format!("rig/{}", b.name),
-                &rerun::Boxes3D::from_half_sizes([b.half_size])
-                    .with_colors([rerun::Color::from_rgb(b.color[0], b.color[1], b.color[2])]),
-            )
+            let color = rerun::Color::from_rgb(b.color[0], b.color[1], b.color[2]);
+            let path = format!("rig/{}", b.name);
+            match &b.mesh {
+                Some(m) => rec.log_static(
+                    path,
+                    &rerun::Mesh3D::new(m.vertices.iter().copied())
+                        .with_triangle_indices(
+                            m.triangles.iter().map(|t| rerun::TriangleIndices::from(*t)),
+                        )
+                        .with_albedo_factor(rerun::components::AlbedoFactor::from(
+                            rerun::datatypes::Rgba32::from_rgb(b.color[0], b.color[1], b.color[2]),
+                        )),
+                ),
+                None => rec.log_static(
+                    path,
+                    &rerun::Boxes3D::from_half_sizes([b.half_size]).with_colors([color]),
+                ),
+            }
             .map_err(w)?;
         }
         blueprint(layout)

@@ -17,4 +17,4 @@ pub use config::{
 };
 pub use elements::clutch::{ClutchPair, EmClutchConfig, TriangleSpring};
 pub use elements::motor::DcMotorConfig;
-pub use physics::{ring_inertia, Dof, RigWorld};
+pub use physics::{body_meshes, ring_inertia, Dof, RigWorld};

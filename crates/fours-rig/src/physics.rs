@@ -154,3 +154,29 @@ impl RigWorld {
         self.world.step();
     }
 }
+
+/// The shapes the viewers draw for the rig's bodies (base, shaft, armature ring, plate), as
+/// parry3d shapes turned into triangle meshes in each body's frame, the rig axis along y.
+/// The thesis gives inertias, not drawings: the sizes are only plausible, and the discs have
+/// eight sides so that their rotation shows.
+pub fn body_meshes() -> [(&'static str, Vec<[f32; 3]>, Vec<[u32; 3]>); 4] {
+    use parry3d_f64::shape::{Cuboid, Cylinder};
+    let f32s = |(v, t): (Vec<Vector>, Vec<[u32; 3]>)| -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+        (
+            v.iter()
+                .map(|p| [p.x as f32, p.y as f32, p.z as f32])
+                .collect(),
+            t,
+        )
+    };
+    let (base_v, base_t) = f32s(Cuboid::new(Vector::new(0.25, 0.02, 0.25)).to_trimesh());
+    let (shaft_v, shaft_t) = f32s(Cylinder::new(0.15, 0.012).to_trimesh(8));
+    let (ring_v, ring_t) = f32s(Cylinder::new(0.003, 0.08).to_trimesh(8));
+    let (plate_v, plate_t) = f32s(Cylinder::new(0.01, 0.2).to_trimesh(8));
+    [
+        ("base", base_v, base_t),
+        ("shaft", shaft_v, shaft_t),
+        ("ring", ring_v, ring_t),
+        ("plate", plate_v, plate_t),
+    ]
+}

@@ -7,7 +7,7 @@ use crate::scene::{LoadedScene, RigClutch, RigMotor};
 use fours_model::analysis::metrics::{SwitchCounter, WindowExtremes};
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{EnergyBooks, Sample, State, SwitchState};
-use fours_record::{Body, Layout, Level, Pose, Signal, View};
+use fours_record::{Body, Layout, Level, Mesh, Pose, Signal, View};
 use fours_rig::{
     ClutchModel, DcMotorConfig, EmClutchConfig, EncoderConfig, MotorModel, RigConfig, RigEvent,
     RigSample,
@@ -85,12 +85,21 @@ fn layout() -> Layout {
             sig("energy", "coulomb", "J"),
             sig("energy", "slip", "J"),
         ],
-        bodies: vec![
-            Body::new("base", [0.25, 0.02, 0.25], [90, 90, 90]),
-            Body::new("shaft", [0.02, 0.15, 0.02], [150, 150, 150]),
-            Body::new("ring", [0.08, 0.005, 0.08], [200, 120, 40]),
-            Body::new("plate", [0.2, 0.01, 0.2], [40, 110, 200]),
-        ],
+        bodies: fours_rig::body_meshes()
+            .into_iter()
+            .zip([
+                [90, 90, 90],
+                [150, 150, 150],
+                [200, 120, 40],
+                [40, 110, 200],
+            ])
+            .map(|((name, vertices, triangles), color)| {
+                Body::new(name, [0.0; 3], color).with_mesh(Mesh {
+                    vertices,
+                    triangles,
+                })
+            })
+            .collect(),
         views: vec![
             View::new("Plate angle and spring deformations", &["displacement"]),
             View::new("Velocities", &["velocity"]),

@@ -485,6 +485,15 @@ fn rig_scenes_run_through_the_same_cli() {
     ] {
         assert!(topics.contains_key(t), "{t} in {topics:?}");
     }
+    // The rig's bodies are drawn as meshes from their parry3d shapes.
+    let bodies =
+        fours_record::read::mcap_scene_bodies(&dir.path().join("fig-4.20-harmonic.mcap")).unwrap();
+    let names: Vec<&str> = bodies.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["base", "shaft", "ring", "plate"]);
+    assert!(
+        bodies.iter().all(|(_, triangles)| *triangles >= 12),
+        "{bodies:?}"
+    );
 }
 
 #[test]
