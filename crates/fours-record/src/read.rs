@@ -99,3 +99,19 @@ pub fn mcap_scene_bodies(path: &Path) -> Result<Vec<(String, usize)>, String> {
     }
     Ok(out)
 }
+
+/// The texts of the `/events` log entries of an MCAP file, in order.
+pub fn mcap_events(path: &Path) -> Result<Vec<String>, String> {
+    use foxglove::Decode;
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = vec![];
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| format!("{}: {e}", path.display()))? {
+        let m = m.map_err(|e| format!("{}: {e}", path.display()))?;
+        if m.channel.topic == "/events" {
+            let log = foxglove::schemas::Log::decode(&m.data[..])
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            out.push(log.message);
+        }
+    }
+    Ok(out)
+}

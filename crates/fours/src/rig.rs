@@ -15,6 +15,9 @@ use fours_rig::{
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
+/// Saturation starts and ends logged one by one.
+const MAX_SATURATION_EVENTS: u32 = 1000;
+
 /// The magnet force the clutch design is sized for at 1 A (Eq. 4.21: 35 N at 0.6 mm).
 const DESIGN_FORCE: f64 = 35.0;
 
@@ -74,6 +77,7 @@ fn layout() -> Layout {
             sig("clutch", "ring_x", "m"),
             sig("clutch", "capacity1", "N·m"),
             sig("clutch", "capacity2", "N·m"),
+            sig("clutch", "held", "N·m"),
             sig("torque", "M_k1", "N·m"),
             sig("torque", "M_k2", "N·m"),
             sig("torque", "M_d", "N·m"),
@@ -105,7 +109,7 @@ fn layout() -> Layout {
             View::new("Velocities", &["velocity"]),
             View::new("Switch state", &["switch"]),
             View::new(
-                "Clutches: coil currents, ring position, clamping capacity",
+                "Clutches: coil currents, ring position, clamping capacity, held torque",
                 &["clutch"],
             ),
             View::new("Torques", &["torque"]),
@@ -115,7 +119,7 @@ fn layout() -> Layout {
     }
 }
 
-fn values(s: &RigSample) -> [f64; 23] {
+fn values(s: &RigSample) -> [f64; 24] {
     let b = &s.books;
     [
         s.theta1,
@@ -131,6 +135,8 @@ fn values(s: &RigSample) -> [f64; 23] {
         s.ring_x,
         s.clutch_capacity[0],
         s.clutch_capacity[1],
+        // The torque the engaged clutch holds on the shaft, M_k2 − M_k1 (J2 θ̈2 neglected).
+        s.spring_torques[1] - s.spring_torques[0],
         s.spring_torques[0],
         s.spring_torques[1],
         s.motor_torque,
@@ -213,6 +219,11 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     let mut late = WindowExtremes::new(model.sampler.instant(total) * 0.9, f64::INFINITY);
     let (mut locks, mut delay_sum, mut slips, mut overloads) = (0u64, 0.0, 0u64, 0u64);
     let mut interrupted = false;
+    let m_max = match &config.motor {
+        MotorModel::CurrentLoop(m) => Some(m.m_max),
+        MotorModel::Ideal => None,
+    };
+    let (mut saturated, mut saturation_events) = (false, 0u32);
     let mut last: Option<RigSample> = None;
     let events: std::cell::RefCell<Vec<(f64, Level, String, Option<SwitchState>)>> =
         Default::default();
@@ -228,6 +239,31 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
                     None => out.event(n, t, level, text),
                 }
             }
+            // Saturation of the motor at M_dmax (Table 4.1), logged where it starts and ends.
+            // The current loop settles onto the clamped reference, so "at the limit" is within 0.1 %.
+            let at_limit = m_max.is_some_and(|m| s.motor_torque.abs() >= m * (1.0 - 1e-3));
+            if at_limit != saturated && saturation_events < MAX_SATURATION_EVENTS {
+                saturation_events += 1;
+                let text = if at_limit {
+                    format!(
+                        "the motor saturates at M_dmax = {} N·m",
+                        m_max.unwrap_or_default()
+                    )
+                } else {
+                    "the motor is back within its limit".to_string()
+                };
+                out.event(
+                    s.n,
+                    s.t,
+                    if at_limit {
+                        Level::Warning
+                    } else {
+                        Level::Info
+                    },
+                    text,
+                );
+            }
+            saturated = at_limit;
             switches.push(state(s));
             late.push(s.t, s.theta1);
             decimator.push(s.theta1, s, |r| keep(&mut out, r));

@@ -338,13 +338,17 @@ impl Outputs {
                 )?)
             }
         };
-        Ok(Outputs {
+        let mut out = Outputs {
             csv,
             recorders,
             rows: 0,
             switch_events: 0,
             error: None,
-        })
+        };
+        for w in &loaded.warnings {
+            out.event(0, 0.0, Level::Warning, w.clone());
+        }
+        Ok(out)
     }
 
     /// Whether anything is written at all (else rows need not be computed).

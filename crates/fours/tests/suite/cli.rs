@@ -599,3 +599,60 @@ fn plot_draws_a_recording_too() {
     );
     assert!(dir.path().join("table-5.1-surface-law-phase.png").exists());
 }
+
+#[test]
+fn rig_events_report_locks_slips_and_motor_saturation() {
+    let dir = tempfile::tempdir().unwrap();
+    // M̂_d = 0.12 N·m asks for more than the motor's M_dmax = 0.1 N·m (Table 4.1).
+    let o = fours(&[
+        "run",
+        RIG,
+        "--set",
+        "disturbance.amplitude=0.12",
+        "--set",
+        "run.t_end=5",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let events =
+        fours_record::read::mcap_events(&dir.path().join("fig-4.20-harmonic.mcap")).unwrap();
+    assert!(
+        events.iter().any(|e| e.starts_with("switch to S =")),
+        "{events:?}"
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e.contains("locked") && e.contains("ms after its command")),
+        "{events:?}"
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e.contains("saturates at M_dmax = 0.1")),
+        "{events:?}"
+    );
+}
+
+#[test]
+fn scene_warnings_are_logged_in_the_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = fours(&[
+        "run",
+        RIG,
+        "--set",
+        "rig.clamping_torque=1.0",
+        "--set",
+        "run.t_end=0.2",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let events =
+        fours_record::read::mcap_events(&dir.path().join("fig-4.20-harmonic.mcap")).unwrap();
+    assert!(
+        events[0].contains("clamping_torque = 1 N·m") && events[0].contains("1.354"),
+        "{events:?}"
+    );
+}
