@@ -115,3 +115,42 @@ pub fn mcap_events(path: &Path) -> Result<Vec<String>, String> {
     }
     Ok(out)
 }
+
+/// (sample index, simulation time [s]) of every row of the `signals/displacement/x1` entity of
+/// an `.rrd` file, with the first decoding error if there was one.
+pub fn rrd_times(path: &Path) -> (Vec<(i64, f64)>, Option<String>) {
+    use rerun::log::{Chunk, LogMsg};
+    let mut out = vec![];
+    let file = match std::fs::File::open(path) {
+        Ok(f) => f,
+        Err(e) => return (out, Some(format!("{}: {e}", path.display()))),
+    };
+    let sample = rerun::time::TimelineName::from_static_str(crate::rerun_out::SAMPLE);
+    let sim = rerun::time::TimelineName::from_static_str(crate::rerun_out::SIM_TIME);
+    for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        let msg = match msg {
+            Ok(m) => m,
+            Err(e) => return (out, Some(e.to_string())),
+        };
+        let LogMsg::ArrowMsg(_, arrow) = msg else {
+            continue;
+        };
+        let Ok(chunk) = Chunk::from_arrow_msg(&arrow) else {
+            continue;
+        };
+        if chunk.entity_path().to_string().trim_start_matches('/') != "signals/displacement/x1" {
+            continue;
+        }
+        let (Some(n), Some(t)) = (chunk.timelines().get(&sample), chunk.timelines().get(&sim))
+        else {
+            continue;
+        };
+        out.extend(
+            n.times_raw()
+                .iter()
+                .zip(t.times_raw())
+                .map(|(n, ns)| (*n, *ns as f64 * 1e-9)),
+        );
+    }
+    (out, None)
+}

@@ -44,7 +44,7 @@ enum Command {
         #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
         viewer: Option<String>,
     },
-    /// Draw a run's CSV or MCAP recording as PNG and SVG figures: <stem>-signals and <stem>-phase.
+    /// Draw a run's CSV or recording (.mcap, .rrd) as PNG and SVG figures: <stem>-signals and <stem>-phase.
     Plot {
         /// The CSV written by `run --csv`, or the .mcap recording of a run.
         csv: PathBuf,

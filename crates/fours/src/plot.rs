@@ -286,6 +286,9 @@ impl Source {
         if path.extension().is_some_and(|e| e == "mcap") {
             return mcap_rows(path).map(Source::Rows);
         }
+        if path.extension().is_some_and(|e| e == "rrd") {
+            return rrd_rows(path).map(Source::Rows);
+        }
         Ok(Source::Csv(path.to_path_buf()))
     }
 
@@ -301,6 +304,46 @@ impl Source {
             Source::Rows(rows) => Ok(Box::new(rows.iter().map(|r| Ok(*r)))),
         }
     }
+}
+
+/// The rows of an .rrd recording: the scalar entities joined on the `sample` timeline.
+fn rrd_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
+    let format = |message: String| PlotError::Format {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    };
+    let mut rows: std::collections::BTreeMap<i64, Row> = Default::default();
+    for (k, entity) in [
+        "displacement/x1",
+        "velocity/v1",
+        "displacement/u1",
+        "displacement/u2",
+        "switch/s1",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let (values, err) = fours_record::read::rrd_scalars(path, &format!("signals/{entity}"));
+        if let (Some(e), true) = (err, values.is_empty()) {
+            return Err(format(e));
+        }
+        for (n, v) in values {
+            rows.entry(n).or_insert([f64::NAN; 6])[k + 1] = v;
+        }
+    }
+    let (times, _) = fours_record::read::rrd_times(path);
+    for (n, t) in times {
+        if let Some(r) = rows.get_mut(&n) {
+            r[0] = t;
+        }
+    }
+    if rows.is_empty() {
+        return Err(format(
+            "no /signals/displacement/x1 entity: not a recording of fours".into(),
+        ));
+    }
+    Ok(rows.into_values().collect())
 }
 
 fn mcap_rows(path: &Path) -> Result<Vec<Row>, PlotError> {

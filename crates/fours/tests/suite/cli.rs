@@ -598,6 +598,22 @@ fn plot_draws_a_recording_too() {
         "a rotational scene is labelled in rad, from the scene the recording carries"
     );
     assert!(dir.path().join("table-5.1-surface-law-phase.png").exists());
+    // The .rrd of the same run draws the same figure.
+    let rrd_dir = dir.path().join("from-rrd");
+    let rrd = dir.path().join("table-5.1-surface-law.rrd");
+    let o = fours(&[
+        "plot",
+        rrd.to_str().unwrap(),
+        "--out",
+        rrd_dir.to_str().unwrap(),
+        "--rotational",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let from_rrd =
+        std::fs::read_to_string(rrd_dir.join("table-5.1-surface-law-signals.svg")).unwrap();
+    // The same data (times rounded to the nanosecond in the .rrd) draws nearly the same file.
+    assert!(from_rrd.contains("rad"));
+    assert!((from_rrd.len() as f64 - svg.len() as f64).abs() < 0.01 * svg.len() as f64);
 }
 
 #[test]
