@@ -85,6 +85,25 @@ pub struct Layout {
     pub views: Vec<View>,
     /// Draw the phase plane of these two signals (indices into `signals`).
     pub phase_plane: Option<(usize, usize)>,
+    /// Springs drawn as lines between two bodies (indices into `bodies`; `None`: the origin).
+    pub springs: Vec<Spring>,
+}
+
+/// A spring drawn as a line from one body's origin to another's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spring {
+    pub name: &'static str,
+    pub from: Option<usize>,
+    pub to: usize,
+    pub color: [u8; 3],
+}
+
+impl Spring {
+    /// The spring's end points in a frame whose body poses are `bodies` [m].
+    pub fn ends(&self, bodies: &[Pose]) -> [[f64; 3]; 2] {
+        let at = |i: Option<usize>| i.map_or([0.0; 3], |i| bodies[i].translation);
+        [at(self.from), at(Some(self.to))]
+    }
 }
 
 /// Where a recording comes from: everything needed to explain it without its scene file.

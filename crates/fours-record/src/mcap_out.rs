@@ -5,8 +5,8 @@
 
 use crate::{Event, Frame, Layout, Level, RecordError, RunInfo, FLUSH_EVERY};
 use foxglove::schemas::{
-    log, Color, CubePrimitive, FrameTransform, Log, Point3, Pose, Quaternion, SceneEntity,
-    SceneUpdate, Timestamp, TriangleListPrimitive, Vector3,
+    line_primitive, log, Color, CubePrimitive, FrameTransform, LinePrimitive, Log, Point3, Pose,
+    Quaternion, SceneEntity, SceneUpdate, Timestamp, TriangleListPrimitive, Vector3,
 };
 use foxglove::{
     Channel, Context, McapAttachment, McapWriterHandle, PartialMetadata, RawChannel, Schema,
@@ -28,6 +28,7 @@ pub struct McapRecorder {
     // Channels before the writer: they must outlive no sink, but the writer closes the file.
     groups: Vec<(Arc<RawChannel>, Vec<(usize, &'static str)>)>,
     tf: Channel<FrameTransform>,
+    scene: Channel<SceneUpdate>,
     events: Channel<Log>,
     layout: Layout,
     frames_since_flush: usize,
@@ -151,6 +152,7 @@ impl McapRecorder {
             path: path.to_path_buf(),
             groups,
             tf,
+            scene,
             events,
             layout: layout.clone(),
             frames_since_flush: 0,
@@ -192,6 +194,43 @@ impl McapRecorder {
                         z: qz,
                         w: qw,
                     }),
+                },
+                nanos(f.t),
+            );
+        }
+        if !self.layout.springs.is_empty() {
+            let points = |sp: &crate::Spring| {
+                sp.ends(f.bodies)
+                    .iter()
+                    .map(|&[x, y, z]| Point3 { x, y, z })
+                    .collect::<Vec<_>>()
+            };
+            let lines = self
+                .layout
+                .springs
+                .iter()
+                .map(|sp| LinePrimitive {
+                    r#type: line_primitive::Type::LineStrip as i32,
+                    pose: Some(identity()),
+                    thickness: 0.02,
+                    scale_invariant: false,
+                    points: points(sp),
+                    color: Some(color(sp.color)),
+                    colors: vec![],
+                    indices: vec![],
+                })
+                .collect();
+            let springs = SceneEntity {
+                timestamp: Some(stamp(f.t)),
+                frame_id: WORLD.into(),
+                id: "springs".into(),
+                lines,
+                ..Default::default()
+            };
+            self.scene.log_with_time(
+                &SceneUpdate {
+                    deletions: vec![],
+                    entities: vec![springs],
                 },
                 nanos(f.t),
             );

@@ -182,6 +182,24 @@ impl RerunRecorder {
                 .send_columns(format!("rig/{}", b.name), times(), columns)
                 .map_err(w)?;
         }
+        for sp in &self.layout.springs {
+            let strips: Vec<Vec<[f32; 3]>> = self
+                .bodies_rows()
+                .map(|poses| {
+                    sp.ends(&poses)
+                        .iter()
+                        .map(|p| p.map(|v| v as f32))
+                        .collect()
+                })
+                .collect();
+            let columns = rerun::LineStrips3D::update_fields()
+                .with_strips(strips)
+                .columns_of_unit_batches()
+                .map_err(|e| RecordError::write(&self.path, e))?;
+            self.rec
+                .send_columns(format!("rig/springs/{}", sp.name), times(), columns)
+                .map_err(w)?;
+        }
         if let Some((x, y)) = self.layout.phase_plane {
             let pts: Vec<[f32; 2]> = self.values[x]
                 .iter()
@@ -203,6 +221,11 @@ impl RerunRecorder {
         self.rec
             .flush_blocking()
             .map_err(|e| RecordError::write(&self.path, e))
+    }
+
+    /// The buffered body poses, row by row.
+    fn bodies_rows(&self) -> impl Iterator<Item = Vec<Pose>> + '_ {
+        (0..self.n.len()).map(|r| self.bodies.iter().map(|col| col[r]).collect())
     }
 
     pub fn finish(mut self) -> Result<PathBuf, RecordError> {

@@ -116,6 +116,7 @@ fn layout() -> Layout {
             View::new("Energies", &["energy"]),
         ],
         phase_plane: Some((0, 4)),
+        springs: vec![],
     }
 }
 

@@ -12,7 +12,7 @@ use fours_model::{
     VelocityZeroCrossing,
 };
 use fours_record::{
-    Body, Event, Frame, Layout, Level, Pose, RecordError, Recorders, RunInfo, Signal, View,
+    Body, Event, Frame, Layout, Level, Pose, RecordError, Recorders, RunInfo, Signal, Spring, View,
 };
 use std::io::Write;
 use std::path::PathBuf;
@@ -236,6 +236,7 @@ fn layout(rotational: bool) -> Layout {
         bodies: vec![
             Body::new("connection_point", [0.05, 0.2, 0.2], [120, 120, 120]),
             Body::new("payload", [0.2, 0.3, 0.3], [40, 110, 200]),
+            Body::new("base", [0.05, 0.4, 0.4], [90, 90, 90]),
         ],
         views: vec![
             View::new("Displacement and spring deformations", &["displacement"]),
@@ -246,6 +247,20 @@ fn layout(rotational: bool) -> Layout {
             View::new("Energies", &["energy"]),
         ],
         phase_plane: Some((0, 4)),
+        springs: vec![
+            Spring {
+                name: "spring2",
+                from: Some(2),
+                to: 0,
+                color: [60, 160, 80],
+            },
+            Spring {
+                name: "spring1",
+                from: Some(0),
+                to: 1,
+                color: [200, 60, 60],
+            },
+        ],
     }
 }
 
@@ -504,7 +519,7 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         } else {
             [0.0; 24]
         };
-        let bodies = [s.state.x2, s.state.x1].map(|x| Pose {
+        let bodies = [s.state.x2, s.state.x1, s.x0].map(|x| Pose {
             translation: [x, 0.0, 0.0],
             angle: 0.0,
         });

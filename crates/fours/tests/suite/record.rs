@@ -107,10 +107,11 @@ fn mcap_has_every_channel_the_scene_and_its_origin() {
     }
     assert_eq!(
         topics.get("/tf"),
-        Some(&(2 * rows.len())),
-        "two bodies a frame"
+        Some(&(3 * rows.len())),
+        "connection point, payload and base each frame"
     );
-    assert_eq!(topics.get("/scene"), Some(&1));
+    // The bodies once, then the two springs between them each frame.
+    assert_eq!(topics.get("/scene"), Some(&(1 + rows.len())));
     assert!(
         topics.get("/events").is_some_and(|&n| n > 10),
         "switch events"
