@@ -154,3 +154,27 @@ pub fn rrd_times(path: &Path) -> (Vec<(i64, f64)>, Option<String>) {
     }
     (out, None)
 }
+
+/// The views of the blueprint of an `.rrd` file (its `view/<id>` entities, one per view of
+/// the layout), decoded with Rerun's own decoder.
+pub fn rrd_blueprint_views(path: &Path) -> Result<Vec<String>, String> {
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut views = std::collections::BTreeSet::new();
+    for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        let msg = msg.map_err(|e| e.to_string())?;
+        let LogMsg::ArrowMsg(store, arrow) = msg else {
+            continue;
+        };
+        if !store.is_blueprint() {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| e.to_string())?;
+        let entity = chunk.entity_path().to_string();
+        let parts: Vec<&str> = entity.trim_start_matches('/').split('/').collect();
+        if parts.len() == 2 && parts[0] == "view" {
+            views.insert(entity);
+        }
+    }
+    Ok(views.into_iter().collect())
+}

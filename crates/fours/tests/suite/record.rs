@@ -240,3 +240,13 @@ fn ctrl_c_finishes_both_files() {
     assert_eq!(err, None);
     assert!(!values.is_empty());
 }
+
+#[test]
+fn the_rrd_carries_a_blueprint_with_the_figures_views() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, _, _) = recorded(dir.path(), TABLE_2_3, &["--set", "run.t_end=1"]);
+    let views = fours_record::read::rrd_blueprint_views(&rrd).unwrap();
+    // Six stacked time series (displacement, velocity, switch, forces, powers, energies)
+    // beside the phase plane, the 3D view, the events and the scene.
+    assert_eq!(views.len(), 10, "{views:?}");
+}
