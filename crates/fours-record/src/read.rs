@@ -178,3 +178,24 @@ pub fn rrd_blueprint_views(path: &Path) -> Result<Vec<String>, String> {
     }
     Ok(views.into_iter().collect())
 }
+
+/// The entity paths of the recording (not the blueprint) of an `.rrd` file.
+pub fn rrd_entities(path: &Path) -> Result<std::collections::BTreeSet<String>, String> {
+    use rerun::log::{Chunk, LogMsg};
+    let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut out = std::collections::BTreeSet::new();
+    for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        let LogMsg::ArrowMsg(store, arrow) = msg.map_err(|e| e.to_string())? else {
+            continue;
+        };
+        if !store.is_blueprint() {
+            out.insert(
+                Chunk::from_arrow_msg(&arrow)
+                    .map_err(|e| e.to_string())?
+                    .entity_path()
+                    .to_string(),
+            );
+        }
+    }
+    Ok(out)
+}

@@ -25,6 +25,8 @@ pub struct RerunRecorder {
     t: Vec<f64>,
     values: Vec<Vec<f64>>,
     bodies: Vec<Vec<Pose>>,
+    /// The whole phase-plane trajectory, drawn at the end (as many points as rows kept).
+    trajectory: Vec<[f32; 2]>,
 }
 
 impl RerunRecorder {
@@ -110,6 +112,7 @@ impl RerunRecorder {
             t: Vec::with_capacity(FLUSH_EVERY),
             values: vec![Vec::with_capacity(FLUSH_EVERY); layout.signals.len()],
             bodies: vec![Vec::with_capacity(FLUSH_EVERY); layout.bodies.len()],
+            trajectory: vec![],
         })
     }
 
@@ -206,6 +209,7 @@ impl RerunRecorder {
                 .zip(&self.values[y])
                 .map(|(a, b)| [*a as f32, *b as f32])
                 .collect();
+            self.trajectory.extend_from_slice(&pts);
             let columns = rerun::Points2D::update_fields()
                 .with_positions(pts.iter().map(|p| rerun::Position2D::new(p[0], p[1])))
                 .columns_of_unit_batches()
@@ -230,6 +234,13 @@ impl RerunRecorder {
 
     pub fn finish(mut self) -> Result<PathBuf, RecordError> {
         self.flush()?;
+        if !self.trajectory.is_empty() {
+            // Static, so the phase-plane view shows the whole trajectory at any time.
+            let strip = rerun::LineStrips2D::new([std::mem::take(&mut self.trajectory)]);
+            self.rec
+                .log_static("phase/trajectory", &strip)
+                .map_err(|e| RecordError::write(&self.path, e))?;
+        }
         self.rec
             .flush_blocking()
             .map_err(|e| RecordError::write(&self.path, e))?;

@@ -249,4 +249,15 @@ fn the_rrd_carries_a_blueprint_with_the_figures_views() {
     // Six stacked time series (displacement, velocity, switch, forces, powers, energies)
     // beside the phase plane, the 3D view, the events and the scene.
     assert_eq!(views.len(), 10, "{views:?}");
+    // The phase plane shows the whole trajectory, not only the current point.
+    let entities = fours_record::read::rrd_entities(&rrd).unwrap();
+    for e in [
+        "/phase",
+        "/phase/trajectory",
+        "/rig/payload",
+        "/rig/springs/spring1",
+        "/scene",
+    ] {
+        assert!(entities.contains(e), "{e} in {entities:?}");
+    }
 }
