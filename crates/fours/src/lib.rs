@@ -1,9 +1,12 @@
 //! The `fours` simulator: scenes, runs and their outputs. The binary is a thin CLI over this.
 
+pub mod metrics;
 pub mod plot;
 pub mod rig;
 pub mod runner;
 pub mod scene;
+pub mod sweep;
+pub mod sweep_plot;
 
 use std::path::PathBuf;
 

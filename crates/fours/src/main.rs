@@ -64,6 +64,60 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Run scenes over a grid of parameter values, in parallel, into one table (a row per
+    /// run: the varied values and the metrics) with line plots (one key) or heatmaps (two).
+    Sweep {
+        /// The scene file(s); several make the scene the outermost dimension of the grid.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// key=start:stop:count[:log], e.g. base.eta_d=0.05:20:100:log (repeatable: a full
+        /// grid, the last key varying fastest).
+        #[arg(
+            long = "vary",
+            value_name = "KEY=START:STOP:COUNT[:log]",
+            required = true
+        )]
+        vary: Vec<String>,
+        /// A metric to tabulate (repeatable or comma-separated; default: all the scene
+        /// reports). `fours sweep --vary x=0:0:1 --metric help` lists them.
+        #[arg(long = "metric", value_name = "NAME")]
+        metric: Vec<String>,
+        /// Override a key in every run, e.g. --set run.t_end=50 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Run only slice i of N of the grid (0 <= i < N), e.g. a job array's task index.
+        #[arg(long, value_name = "i/N")]
+        shard: Option<String>,
+        /// Threads (default: every core). The table does not depend on it.
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The folder for the table and figures.
+        #[arg(long, default_value = "recordings/sweeps")]
+        out: PathBuf,
+        /// The table's name (default: the scene's file stem, or "sweep" for several scenes);
+        /// a shard adds ".shard-i-of-N".
+        #[arg(long)]
+        name: Option<String>,
+        /// Also write the table as Parquet (always from 10 000 runs on).
+        #[arg(long)]
+        parquet: bool,
+        /// Draw no figures.
+        #[arg(long)]
+        no_plot: bool,
+    },
+    /// Join the tables of a sweep's shards (any order) into one, and draw its figures.
+    Merge {
+        /// The shards' CSV tables.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// The merged table (CSV; with --parquet also beside it as .parquet).
+        #[arg(long)]
+        table: PathBuf,
+        #[arg(long)]
+        parquet: bool,
+        #[arg(long)]
+        no_plot: bool,
+    },
     /// List the scenes with their descriptions.
     List {
         /// The folder to list (default: scenes/).
@@ -115,6 +169,38 @@ fn main() -> ExitCode {
                 Err(code) => code,
             }
         }
+        Command::Sweep {
+            scenes,
+            vary,
+            metric,
+            set,
+            shard,
+            jobs,
+            out,
+            name,
+            parquet,
+            no_plot,
+        } => sweep(
+            &scenes, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot,
+        ),
+        Command::Merge {
+            shards,
+            table,
+            parquet,
+            no_plot,
+        } => match fours::sweep::merge(&shards, &table, parquet) {
+            Ok(files) => {
+                for f in files {
+                    println!("table      {}", f.display());
+                }
+                if no_plot {
+                    ExitCode::SUCCESS
+                } else {
+                    sweep_figures(&table)
+                }
+            }
+            Err(e) => fail(EXIT_INPUT, &e),
+        },
         Command::Check { scene, set } => match scene::load(&scene, &set) {
             Ok(s) => {
                 println!("ok: {}: {}", scene.display(), s.scene.description);
@@ -233,5 +319,115 @@ fn run(
         ),
         Err(e @ runner::RunError::Rig(_)) => fail(EXIT_RUN, &format!("{}: {e}", path.display())),
         Err(e) => fail(EXIT_INPUT, &format!("{}: {e}", path.display())),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    scenes: &[PathBuf],
+    vary: &[String],
+    metric: &[String],
+    set: Vec<String>,
+    shard: Option<String>,
+    jobs: Option<usize>,
+    out: &Path,
+    name: Option<String>,
+    parquet: bool,
+    no_plot: bool,
+) -> ExitCode {
+    use fours::sweep::{Shard, Sweep, Vary, PARQUET_FROM};
+    if metric.iter().any(|m| m == "help") {
+        for (n, d) in fours::metrics::METRICS {
+            println!("{n:<18} {d}");
+        }
+        return ExitCode::SUCCESS;
+    }
+    let prepared = (|| {
+        let vary = vary
+            .iter()
+            .map(|v| Vary::parse(v))
+            .collect::<Result<Vec<_>, _>>()?;
+        let shard = shard.as_deref().map(Shard::parse).transpose()?;
+        Ok::<_, fours::sweep::SweepError>((Sweep::new(scenes, set, vary, metric)?, shard))
+    })();
+    let (sweep, shard) = match prepared {
+        Ok(p) => p,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let len = sweep.len();
+    let range = shard.map_or(0..len, |s| s.range(len));
+    let name = name.unwrap_or_else(|| match scenes {
+        [one] => one
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "sweep".into()),
+        _ => "sweep".into(),
+    });
+    let table = out.join(match shard {
+        Some(s) => format!("{name}.shard-{}-of-{}.csv", s.index, s.count),
+        None => format!("{name}.csv"),
+    });
+    let _ = ctrlc::set_handler(|| {
+        runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)
+    });
+    let report = match fours::sweep::execute(
+        &sweep,
+        range.clone(),
+        jobs,
+        &table,
+        parquet || len >= PARQUET_FROM,
+        true,
+    ) {
+        Ok(r) => r,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    println!(
+        "sweep      runs {}…{} of {len} ({} keys, {} metrics) on {jobs} threads in {:.3} s ({:.3} ms a run)",
+        range.start,
+        range.end.saturating_sub(1),
+        sweep.vary.len(),
+        sweep.metrics.len(),
+        report.wall_seconds,
+        1e3 * report.wall_seconds / report.runs.max(1) as f64
+    );
+    for f in &report.files {
+        println!("table      {}", f.display());
+    }
+    if report.not_ok > 0 {
+        println!(
+            "status     {} runs did not end ok (see the status column)",
+            report.not_ok
+        );
+    }
+    if report.interrupted {
+        println!(
+            "interrupted after {} runs; the table holds every finished run",
+            report.runs
+        );
+        return ExitCode::from(EXIT_RUN);
+    }
+    if no_plot || shard.is_some() {
+        return ExitCode::SUCCESS;
+    }
+    sweep_figures(&table)
+}
+
+/// Draws a sweep table's figures and lists them.
+fn sweep_figures(table: &Path) -> ExitCode {
+    match fours::sweep_plot::plot_table(table, &folder_of(table)) {
+        Ok(files) if files.is_empty() => {
+            println!("figures    none (figures are drawn for one or two varied keys)");
+            ExitCode::SUCCESS
+        }
+        Ok(files) => {
+            for f in files {
+                println!("figure     {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(EXIT_INPUT, &e),
     }
 }

@@ -23,7 +23,7 @@ const EXPECTED: &str = "t,x1,v1,x2,u1,u2,s1,s2";
 
 const SIGNALS_SIZE: (u32, u32) = (1200, 1000);
 const PHASE_SIZE: (u32, u32) = (900, 800);
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 
 /// Why a figure could not be made; every variant names the file.
 #[derive(Debug, thiserror::Error)]
@@ -41,6 +41,8 @@ pub enum PlotError {
     },
     #[error("cannot write {}: {message}", path.display())]
     Write { path: PathBuf, message: String },
+    #[error("{}: not a sweep table: {message}", path.display())]
+    Table { path: PathBuf, message: String },
 }
 
 /// One CSV row: t, x1, v1, u1, u2, s1.
@@ -523,7 +525,7 @@ fn emptiest_corner(
 
 /// Tick labels for an axis from `lo` to `hi`: as few digits as the span needs ("10", not
 /// "10.0"), exponents for very small or large numbers, and no "-0".
-fn tick_format(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+pub(crate) fn tick_format(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
     let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
     let big = lo.abs().max(hi.abs());
     let exponent = big >= 1e6 || span < 1e-4;
@@ -748,7 +750,7 @@ where
     Ok(())
 }
 
-fn write_error(path: &Path, e: Box<dyn Error>) -> PlotError {
+pub(crate) fn write_error(path: &Path, e: Box<dyn Error>) -> PlotError {
     PlotError::Write {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -756,7 +758,7 @@ fn write_error(path: &Path, e: Box<dyn Error>) -> PlotError {
 }
 
 /// The font is bundled so figures look the same on a machine without system fonts.
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());

@@ -2,9 +2,9 @@
 //! keys give the lumped parameters, `[rig]` the elements; the law, sampler and disturbance
 //! are the same as for the exact engine.
 
+use crate::metrics::{add_rig, Collector};
 use crate::runner::{bucket, progress, Model, Outputs, RunError, RunOptions, Summary, INTERRUPTED};
 use crate::scene::{LoadedScene, RigClutch, RigMotor};
-use fours_model::analysis::metrics::{SwitchCounter, WindowExtremes};
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{EnergyBooks, Sample, State, SwitchState};
 use fours_record::{Body, Layout, Level, Mesh, Pose, Signal, View};
@@ -216,8 +216,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         let csv = [s.t, s.theta1, s.omega1, s.theta2, s.u1, s.u2];
         out.row(s.n, csv, s.s, &values(s), &bodies(s));
     };
-    let mut switches = SwitchCounter::default();
-    let mut late = WindowExtremes::new(model.sampler.instant(total) * 0.9, f64::INFINITY);
+    let mut collector = Collector::new(model.sampler.instant(total), None);
     let (mut locks, mut delay_sum, mut slips, mut overloads) = (0u64, 0.0, 0u64, 0u64);
     let mut interrupted = false;
     let m_max = match &config.motor {
@@ -265,8 +264,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
                 );
             }
             saturated = at_limit;
-            switches.push(state(s));
-            late.push(s.t, s.theta1);
+            collector.push(s.t, s.theta1, state(s));
             decimator.push(s.theta1, s, |r| keep(&mut out, r));
             if let Some(b) = &bar {
                 b.set_position(s.n);
@@ -354,14 +352,21 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
             books.motor_work
         ));
     }
+    let mut metrics = collector.finish(&last);
+    add_rig(
+        &mut metrics,
+        locks,
+        delay_sum,
+        slips,
+        overloads,
+        result.as_ref().ok().map(|b| (b.motor_work, b.residual())),
+    );
     Ok(Summary {
         samples_run: last.n,
         ts,
         omega0: model.plant.omega0(),
         last,
-        switches: switches.switches,
-        switch_fraction: switches.fraction(),
-        late_peak_x1: late.peak(),
+        metrics,
         rows_written: if opts.csv.is_some() { rows } else { 0 },
         recordings,
         wall_seconds: start.elapsed().as_secs_f64(),

@@ -1,8 +1,8 @@
 //! Runs a scene on the exact engine: builds the plant, law and disturbance from the scene,
 //! streams samples into the outputs and the summary metrics.
 
+use crate::metrics::{Collector, Metrics};
 use crate::scene::{BaseKind, DisturbanceKind, FixedState, LawKind, LoadedScene, PlantKind, Scene};
-use fours_model::analysis::metrics::{SwitchCounter, WindowExtremes};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::decimate::MinMaxDecimator;
@@ -40,8 +40,8 @@ impl Model {
         let plant = Plant {
             m1: p.m1,
             m2: p.m2,
-            k1: p.k1,
-            k2: p.k2.unwrap_or(p.k1),
+            k1: scene.k1(),
+            k2: p.k2.unwrap_or(scene.k1()),
             d1: 0.0,
             d2: 0.0,
             coulomb1: p.coulomb1,
@@ -94,7 +94,7 @@ impl Model {
         let initial = State {
             x1: scene.initial.x1,
             v1: scene.initial.v1,
-            x2: scene.initial.x2,
+            x2: scene.x2_initial(),
         };
         let (base, shock) = match &scene.base {
             None => (None, None),
@@ -120,7 +120,7 @@ impl Model {
             disturbance,
             initial,
             law,
-            samples: sampler.periods_in(scene.run.t_end),
+            samples: sampler.periods_in(scene.t_end()),
             base,
             shock,
         })
@@ -168,10 +168,8 @@ pub struct Summary {
     pub ts: f64,
     pub omega0: f64,
     pub last: Sample,
-    pub switches: u64,
-    pub switch_fraction: f64,
-    /// Peak |x1| over the last tenth of the run [m].
-    pub late_peak_x1: f64,
+    /// The named figures of [`crate::metrics::METRICS`] this engine reports.
+    pub metrics: Metrics,
     pub rows_written: u64,
     pub recordings: Vec<PathBuf>,
     pub wall_seconds: f64,
@@ -525,21 +523,15 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         });
         out.row(s.n, csv, r.state.bits(), &v, &bodies);
     };
-    let mut shock = model.shock.map(|(x_hat0, tau, n)| {
+    let shock = model.shock.map(|(x_hat0, tau, n)| {
         ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / model.plant.omega0(), n)
     });
-    let mut switches = SwitchCounter::default();
-    let late_from = model.sampler.instant(total) * 0.9;
-    let mut late = WindowExtremes::new(late_from, f64::INFINITY);
+    let mut collector = Collector::new(model.sampler.instant(total), shock);
     let mut interrupted = false;
     let mut previous: Option<SwitchState> = None;
     let start = Instant::now();
     let result = simulate(&mut engine, model.law.as_mut(), total, |s, d| {
-        if let Some(c) = shock.as_mut() {
-            c.push(s.t, s.state.x1);
-        }
-        switches.push(d.state);
-        late.push(s.t, s.state.x1);
+        collector.push(s.t, s.state.x1, d.state);
         if writes {
             if previous != Some(d.state) {
                 if previous.is_some() {
@@ -585,16 +577,18 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         samples_run: last.n,
         ts,
         omega0: model.plant.omega0(),
+        metrics: collector.finish(&last),
         last,
-        switches: switches.switches,
-        switch_fraction: switches.fraction(),
-        late_peak_x1: late.peak(),
         rows_written: if opts.csv.is_some() { rows } else { 0 },
         recordings,
         wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
         diverged: result.err(),
-        notes: shock.map(|c| shock_note(&c, last.t)).into_iter().collect(),
+        notes: collector
+            .shock
+            .map(|c| shock_note(&c, last.t))
+            .into_iter()
+            .collect(),
     })
 }
 
@@ -645,11 +639,12 @@ pub fn print_summary(
         s.wall_seconds,
         s.samples_run as f64 / s.wall_seconds.max(1e-9)
     )?;
+    let metric = |name| s.metrics.get(name).unwrap_or(f64::NAN);
     writeln!(
         out,
         "switching  {} switches, at {:.2} % of the samples",
-        s.switches,
-        100.0 * s.switch_fraction
+        metric("switches"),
+        100.0 * metric("switch_fraction")
     )?;
     writeln!(
         out,
@@ -659,7 +654,7 @@ pub fn print_summary(
     writeln!(
         out,
         "late peak  max |x1| over the last tenth of the run = {:.6e} {len}",
-        s.late_peak_x1
+        metric("x1_late_peak")
     )?;
     let b = &l.books;
     writeln!(
@@ -678,6 +673,13 @@ pub fn print_summary(
     for n in &s.notes {
         writeln!(out, "{n}")?;
     }
+    let metrics: Vec<String> = s
+        .metrics
+        .0
+        .iter()
+        .map(|(n, v)| format!("{n} = {v:.6e}"))
+        .collect();
+    writeln!(out, "metrics    {}", metrics.join(", "))?;
     for r in &s.recordings {
         writeln!(out, "recording  {}", r.display())?;
     }

@@ -148,8 +148,10 @@ pub struct PlantSection {
     /// Connection-point mass m2 or shaft inertia J2 [kg | kg·m²], ≥ 0 (default 0).
     #[serde(default)]
     pub m2: f64,
-    /// Stiffness of spring 1 [N/m | N·m/rad], > 0.
-    pub k1: f64,
+    /// Stiffness of spring 1 [N/m | N·m/rad], > 0. Required, except with a versine `[base]`
+    /// that gives both `tau` and `eta_d`: then T0 = η_d τ and k1 = m1 (2π/T0)² (Eq. 6.7 at
+    /// constant τ, as chapter 6 varies η_d).
+    pub k1: Option<f64>,
     /// Stiffness of spring 2 [N/m | N·m/rad], > 0 (default k1).
     pub k2: Option<f64>,
     /// Damping ratio D1 of subsystem 1 (Sec. 4.4.1) [-], 0 ≤ D1 < 10 (default 0).
@@ -182,6 +184,8 @@ pub struct Initial {
     /// x2(0) = u2(0), the pre-storage [m | rad], finite.
     #[serde(default)]
     pub x2: f64,
+    /// Pre-storage γ = x2(0)/x̂0 (Eq. 6.8) [-], finite; with a `[base]` only, instead of x2.
+    pub gamma: Option<f64>,
 }
 
 /// `[sampling]`: the controller clock.
@@ -292,8 +296,9 @@ pub struct HarmonicSpec {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSection {
-    /// Simulated duration [s], 0 < t_end, at most 10¹¹ sampling periods.
-    pub t_end: f64,
+    /// Simulated duration [s], 0 < t_end, at most 10¹¹ sampling periods. Optional with a
+    /// versine `[base]`: the run then ends with the residual window of Eq. 6.10.
+    pub t_end: Option<f64>,
 }
 
 /// `[record]`: what the outputs keep.
@@ -377,15 +382,25 @@ impl LoadedScene {
 
 /// Reads, overrides (`key=value`, dotted keys, TOML values) and validates a scene.
 pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedScene, SceneError> {
+    let raw = std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        line: None,
+        key: None,
+        message: format!("cannot read the scene: {e}"),
+    })?;
+    parse(path, &raw, overrides)
+}
+
+/// Overrides and validates the text `raw` of the scene file `path` (as [`load`], without
+/// reading the file: a sweep reads it once).
+pub fn parse(path: &Path, raw: &str, overrides: &[String]) -> Result<LoadedScene, SceneError> {
     let err = |line, key: Option<String>, message: String| SceneError {
         file: path.to_path_buf(),
         line,
         key,
         message,
     };
-    let raw = std::fs::read_to_string(path)
-        .map_err(|e| err(None, None, format!("cannot read the scene: {e}")))?;
-    let text = apply_overrides(&raw, overrides).map_err(|(k, m)| err(None, Some(k), m))?;
+    let text = apply_overrides(raw, overrides).map_err(|(k, m)| err(None, Some(k), m))?;
     let scene: Scene = toml::from_str(&text).map_err(|e| {
         let line = e.span().map(|s| line_of_offset(&text, s.start));
         err(line, None, e.message().trim().to_string())
@@ -556,7 +571,18 @@ impl Scene {
         let p = &self.plant;
         c.positive("plant.m1", p.m1);
         c.non_negative("plant.m2", p.m2);
-        c.positive("plant.k1", p.k1);
+        match (p.k1, self.shock_period()) {
+            (Some(k1), None) => c.positive("plant.k1", k1),
+            (None, Some(_)) => {}
+            (None, None) => c.fail(
+                "plant.k1",
+                "is required (a versine [base] with both tau and eta_d derives it instead)".into(),
+            ),
+            (Some(_), Some(_)) => c.fail(
+                "plant.k1",
+                "is derived from base.tau and base.eta_d (k1 = m1 (2π/(η_d τ))², Eq. 6.7): give either k1 or both of them".into(),
+            ),
+        }
         if let Some(k2) = p.k2 {
             c.positive("plant.k2", k2);
         }
@@ -577,6 +603,20 @@ impl Scene {
         c.finite("initial.x1", self.initial.x1);
         c.finite("initial.v1", self.initial.v1);
         c.finite("initial.x2", self.initial.x2);
+        if let Some(g) = self.initial.gamma {
+            c.finite("initial.gamma", g);
+            if self.base.is_none() {
+                c.fail(
+                    "initial.gamma",
+                    "is only for scenes with a [base] (γ = x2(0)/x̂0, Eq. 6.8)".into(),
+                );
+            } else if self.initial.x2 != 0.0 {
+                c.fail(
+                    "initial.gamma",
+                    "give either initial.x2 or initial.gamma".into(),
+                );
+            }
+        }
         let eta_s = self.sampling.eta_s;
         c.check(
             "sampling.eta_s",
@@ -584,21 +624,29 @@ impl Scene {
             (2.0..=1e7).contains(&eta_s),
             "2 <= eta_s <= 1e7",
         );
-        c.positive("run.t_end", self.run.t_end);
+        match self.run.t_end {
+            Some(t) => c.positive("run.t_end", t),
+            None if self.shock_window_end().is_none() => c.fail(
+                "run.t_end",
+                "is required (only a versine [base] ends by itself, with the window of Eq. 6.10)"
+                    .into(),
+            ),
+            None => {}
+        }
         c.non_negative("record.rate", self.record.rate);
         self.validate_law(&mut c);
         self.validate_disturbance(&mut c);
         self.validate_rig(&mut c);
         self.validate_base(&mut c);
         if c.0.is_empty() {
-            let omega0 = (p.k1 / p.m1).sqrt();
-            let samples = self.run.t_end * eta_s * omega0 / std::f64::consts::TAU;
+            let omega0 = (self.k1() / p.m1).sqrt();
+            let samples = self.t_end() * eta_s * omega0 / std::f64::consts::TAU;
             if samples > MAX_SAMPLES {
                 c.fail(
                     "run.t_end",
                     format!(
                         "{} needs {samples:.3e} sampling periods: allowed at most {MAX_SAMPLES:e}",
-                        self.run.t_end
+                        self.t_end()
                     ),
                 );
             }
@@ -756,9 +804,17 @@ impl Scene {
                 format!("is not a key of base kind {:?}", b.kind),
             );
         }
-        match (b.eta_d, other.1) {
-            (Some(e), None) => c.positive("base.eta_d", e),
-            (None, Some(v)) => c.positive(&format!("base.{}", other.0), v),
+        match (b.kind, b.eta_d, other.1) {
+            (_, Some(e), None) => c.positive("base.eta_d", e),
+            (_, None, Some(v)) => c.positive(&format!("base.{}", other.0), v),
+            (BaseKind::Versine, Some(e), Some(tau)) => {
+                c.positive("base.eta_d", e);
+                c.positive("base.tau", tau);
+            }
+            (BaseKind::Versine, None, None) => c.fail(
+                "base.eta_d",
+                "give eta_d, tau, or both (then k1 follows from them, Eq. 6.7)".into(),
+            ),
             _ => c.fail(
                 "base.eta_d",
                 format!("give exactly one of eta_d and {}", other.0),
@@ -832,6 +888,52 @@ impl Scene {
             }
             _ => vec![],
         }
+    }
+
+    /// T0 = η_d τ [s] of a versine base that gives both (Eq. 6.7), which then sets k1.
+    fn shock_period(&self) -> Option<f64> {
+        let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
+        Some(b.eta_d? * b.tau?)
+    }
+
+    /// Stiffness of spring 1 [N/m | N·m/rad]: `plant.k1`, or m1 (2π/T0)² with T0 = η_d τ
+    /// (Eq. 6.7) when a versine base gives both.
+    pub fn k1(&self) -> f64 {
+        match (self.plant.k1, self.shock_period()) {
+            (Some(k1), _) => k1,
+            (None, Some(t0)) => self.plant.m1 * (std::f64::consts::TAU / t0).powi(2),
+            (None, None) => f64::NAN,
+        }
+    }
+
+    /// x2(0) [m | rad]: `initial.x2`, or γ x̂0 (Eq. 6.8).
+    pub fn x2_initial(&self) -> f64 {
+        match (self.initial.gamma, &self.base) {
+            (Some(g), Some(b)) => g * b.amplitude,
+            _ => self.initial.x2,
+        }
+    }
+
+    /// End of the window of Eq. 6.10, n T0 + τ [s], of a versine base (T0 = 2π/ω0 with ω0
+    /// from k1 and m1).
+    pub fn shock_window_end(&self) -> Option<f64> {
+        let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
+        let t0 = std::f64::consts::TAU / (self.k1() / self.plant.m1).sqrt();
+        let tau = b.tau.or(b.eta_d.map(|e| t0 / e))?;
+        let n = b
+            .residual_period
+            .unwrap_or(fours_model::analysis::shock::RESIDUAL_PERIOD);
+        Some(fours_model::analysis::shock::residual_window(tau, t0, n).1)
+    }
+
+    /// Simulated duration [s]: `run.t_end`, or one sampling period past the end of the
+    /// window of Eq. 6.10 (so its last instant is sampled).
+    pub fn t_end(&self) -> f64 {
+        let ts = std::f64::consts::TAU / (self.sampling.eta_s * (self.k1() / self.plant.m1).sqrt());
+        self.run
+            .t_end
+            .or_else(|| self.shock_window_end().map(|e| e + ts))
+            .unwrap_or(f64::NAN)
     }
 
     /// The harmonics of the disturbance (empty for none and step).

@@ -3,4 +3,5 @@
 mod suite {
     mod cli;
     mod record;
+    mod sweep;
 }

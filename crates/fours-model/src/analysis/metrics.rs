@@ -89,3 +89,25 @@ impl SettlingTime {
         self.last_outside
     }
 }
+
+/// Root mean square of a signal over the samples pushed.
+#[derive(Copy, Clone, Debug, Default)]
+pub struct Rms {
+    sum_sq: f64,
+    n: u64,
+}
+
+impl Rms {
+    pub fn push(&mut self, x: f64) {
+        self.sum_sq += x * x;
+        self.n += 1;
+    }
+    /// √(Σ x² / n); 0 before the first sample.
+    pub fn value(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            (self.sum_sq / self.n as f64).sqrt()
+        }
+    }
+}

@@ -570,11 +570,46 @@ fn base_keys_are_validated() {
         &["plant.m2=0.1"],
         &["plant.m2", "massless connection point"],
     );
+    // With both τ and η_d the stiffness follows from them (Eq. 6.7), so k1 must go.
     rejects(
         &text,
         &["base.eta_d=4"],
-        &["base.eta_d", "exactly one of eta_d and tau"],
+        &["plant.k1", "derived from base.tau and base.eta_d"],
     );
+    rejects(
+        &text,
+        &["initial.gamma=-0.5"],
+        &["initial.gamma", "either initial.x2 or initial.gamma"],
+    );
+    // Only a versine ends by itself.
+    let harmonic = text
+        .replace("\"versine\"", "\"harmonic\"")
+        .replace("tau = 1.0", "eta_d = 10")
+        .replace("t_end = 42.0", "");
+    rejects(&harmonic, &[], &["run.t_end", "is required"]);
+}
+
+#[test]
+fn a_spectrum_scene_derives_k1_from_eta_d_and_tau() {
+    // Fig. 6.6 at η_d = 4, τ = 1 s: T0 = 4 s, so k1 = (2π/4)² and the criteria are those of
+    // the fig-6.5 η_d = 4 scene, whose k1 is written out.
+    let a = fours(&[
+        "run",
+        "scenes/thesis/fig-6.6-4s-sis-gamma-0.5.toml",
+        "--set",
+        "base.eta_d=4",
+    ]);
+    let b = fours(&["run", "scenes/thesis/fig-6.5-eta4-4s-sis.toml"]);
+    let shock = |o: &Output| {
+        assert!(o.status.success(), "{}", stderr(o));
+        stdout(o)
+            .lines()
+            .find(|l| l.starts_with("shock"))
+            .map(|l| l.split(" over").next().unwrap().to_string())
+            .unwrap()
+    };
+    assert_eq!(shock(&a), shock(&b));
+    assert!(shock(&a).contains("0.0507"), "{}", shock(&a));
 }
 
 #[test]

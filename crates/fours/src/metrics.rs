@@ -1,0 +1,194 @@
+//! The named figures a run ends with: printed by `fours run`, one column each in a
+//! `fours sweep` table. Every engine fills in the ones that mean something for it.
+
+use fours_model::analysis::metrics::{Rms, SwitchCounter, WindowExtremes};
+use fours_model::analysis::shock::ShockCriteria;
+use fours_model::{Sample, SwitchState};
+
+/// Every metric a run can report: name and meaning with its unit. Rotational scenes read
+/// m as rad and J as the same J.
+pub const METRICS: &[(&str, &str)] = &[
+    ("x1_max", "max |x1| over the run [m | rad]"),
+    ("x1_rms", "RMS of x1 over the samples of the run [m | rad]"),
+    (
+        "x1_late_peak",
+        "max |x1| over the last tenth of the run [m | rad]",
+    ),
+    ("u1_end", "deformation u1 at the end [m | rad]"),
+    ("u2_end", "deformation u2 at the end [m | rad]"),
+    ("stored_energy", "energy in both springs at the end [J]"),
+    ("kinetic_energy", "kinetic energy at the end [J]"),
+    (
+        "work_disturbance",
+        "work of the disturbance F or M_d over the run [J]",
+    ),
+    ("work_base", "work of the moving base over the run [J]"),
+    (
+        "dissipated",
+        "viscous, Coulomb and clutch losses over the run [J]",
+    ),
+    ("switches", "number of state changes"),
+    (
+        "switch_fraction",
+        "fraction of sampling instants with a switch",
+    ),
+    (
+        "x_s_max",
+        "x_S,max / x̂0, shock isolation criterion (Eq. 6.9; versine base)",
+    ),
+    (
+        "x_r_max",
+        "x_R,max / x̂0, residual vibration criterion (Eq. 6.10; versine base)",
+    ),
+    (
+        "x_r_peak",
+        "max |x1| / x̂0 over the window of Eq. 6.10 (versine base)",
+    ),
+    ("locks", "clutch locks (rig with electromagnetic clutches)"),
+    (
+        "lock_delay",
+        "mean delay from a command to the locked clutch [s] (rig)",
+    ),
+    ("slips", "clutch slips, Eq. 4.15 violated (rig)"),
+    ("overloads", "spring torques above M_kmax, Eq. 4.23 (rig)"),
+    ("motor_work", "work of the motor torque M_d [J] (rig)"),
+    (
+        "energy_residual",
+        "energy books' residual / motor work (rig)",
+    ),
+];
+
+/// The doc line of a metric, if it exists.
+pub fn describe(name: &str) -> Option<&'static str> {
+    METRICS.iter().find(|(n, _)| *n == name).map(|(_, d)| *d)
+}
+
+/// One value per metric name, in the order of [`METRICS`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Metrics(pub Vec<(&'static str, f64)>);
+
+impl Metrics {
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
+    }
+
+    fn set(&mut self, name: &'static str, v: f64) {
+        debug_assert!(describe(name).is_some(), "{name} is not in METRICS");
+        self.0.push((name, v));
+        self.0
+            .sort_by_key(|(n, _)| METRICS.iter().position(|(m, _)| m == n));
+    }
+}
+
+/// The figures every engine collects over its samples, with constant memory.
+pub struct Collector {
+    switches: SwitchCounter,
+    whole: WindowExtremes,
+    late: WindowExtremes,
+    rms: Rms,
+    pub shock: Option<ShockCriteria>,
+}
+
+impl Collector {
+    /// `t_end` [s] sets the late window (its last tenth).
+    pub fn new(t_end: f64, shock: Option<ShockCriteria>) -> Self {
+        Collector {
+            switches: SwitchCounter::default(),
+            whole: WindowExtremes::new(f64::NEG_INFINITY, f64::INFINITY),
+            late: WindowExtremes::new(0.9 * t_end, f64::INFINITY),
+            rms: Rms::default(),
+            shock,
+        }
+    }
+
+    #[inline]
+    pub fn push(&mut self, t: f64, x1: f64, state: SwitchState) {
+        self.switches.push(state);
+        self.whole.push(t, x1);
+        self.late.push(t, x1);
+        self.rms.push(x1);
+        if let Some(c) = &mut self.shock {
+            c.push(t, x1);
+        }
+    }
+
+    pub fn switches(&self) -> &SwitchCounter {
+        &self.switches
+    }
+
+    pub fn late_peak(&self) -> f64 {
+        self.late.peak()
+    }
+
+    /// The metrics of a run that ended at `last`.
+    pub fn finish(&self, last: &Sample) -> Metrics {
+        let b = &last.books;
+        let mut m = Metrics::default();
+        for (name, v) in [
+            ("x1_max", self.whole.peak()),
+            ("x1_rms", self.rms.value()),
+            ("x1_late_peak", self.late.peak()),
+            ("u1_end", last.u1),
+            ("u2_end", last.u2),
+            ("stored_energy", last.spring1 + last.spring2),
+            ("kinetic_energy", last.kinetic),
+            ("work_disturbance", b.work_disturbance),
+            ("work_base", b.work_base),
+            ("dissipated", b.viscous + b.coulomb + b.clutch),
+            ("switches", self.switches.switches as f64),
+            ("switch_fraction", self.switches.fraction()),
+        ] {
+            m.set(name, v);
+        }
+        if let Some(c) = &self.shock {
+            m.set("x_s_max", c.shock_ratio());
+            m.set("x_r_max", c.residual_ratio());
+            m.set("x_r_peak", c.residual_peak_ratio());
+        }
+        m
+    }
+}
+
+/// The rig's own figures, added to the collector's.
+pub fn add_rig(
+    m: &mut Metrics,
+    locks: u64,
+    delay_sum: f64,
+    slips: u64,
+    overloads: u64,
+    books: Option<(f64, f64)>,
+) {
+    m.set("locks", locks as f64);
+    m.set(
+        "lock_delay",
+        if locks > 0 {
+            delay_sum / locks as f64
+        } else {
+            f64::NAN
+        },
+    );
+    m.set("slips", slips as f64);
+    m.set("overloads", overloads as f64);
+    if let Some((work, residual)) = books {
+        m.set("motor_work", work);
+        m.set(
+            "energy_residual",
+            residual / work.abs().max(f64::MIN_POSITIVE),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_keep_the_order_of_the_table() {
+        let mut m = Metrics::default();
+        m.set("slips", 2.0);
+        m.set("x1_max", 1.0);
+        assert_eq!(m.0, vec![("x1_max", 1.0), ("slips", 2.0)]);
+        assert_eq!(m.get("slips"), Some(2.0));
+        assert!(describe("x_s_max").is_some() && describe("nope").is_none());
+    }
+}

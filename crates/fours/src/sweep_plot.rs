@@ -1,0 +1,594 @@
+//! Figures of a sweep table (PNG and SVG): a line plot per metric for one varied key (a
+//! line per scene), a heatmap per metric and scene for two.
+//!
+//! The table is read twice, streaming: the first pass finds each key's distinct values, the
+//! second averages the metric into bins along each axis (at most [`LINE_BINS`] points a line,
+//! [`HEAT_BINS`]² cells a map), so memory grows with the grid's edges, not with its size.
+//! Key columns are those with a dot in their name (scene keys such as `base.eta_d`).
+
+use crate::metrics;
+use crate::plot::{register_font, tick_format, write_error, PlotError, FONT};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::cmp::Ordering;
+use std::collections::BTreeSet;
+use std::error::Error;
+use std::path::{Path, PathBuf};
+
+/// Most points of one line.
+pub const LINE_BINS: usize = 4096;
+/// Most cells along each axis of a heatmap.
+pub const HEAT_BINS: usize = 256;
+
+const LINE_SIZE: (u32, u32) = (1000, 650);
+const HEAT_SIZE: (u32, u32) = (1000, 800);
+
+/// An f64 ordered by `total_cmp`, for the sets of distinct key values.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Key(f64);
+impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Key {
+    fn cmp(&self, o: &Self) -> Ordering {
+        self.0.total_cmp(&o.0)
+    }
+}
+
+/// One axis: the key's distinct values and their bins.
+struct Axis {
+    name: String,
+    values: Vec<f64>,
+    bins: usize,
+    log: bool,
+}
+
+impl Axis {
+    fn new(name: String, set: BTreeSet<Key>, cap: usize) -> Self {
+        let values: Vec<f64> = set.into_iter().map(|k| k.0).collect();
+        // Log spacing: positive values with a constant ratio (what `:log` makes).
+        let log = values.len() >= 3
+            && values[0] > 0.0
+            && values.windows(3).all(|w| {
+                let (a, b) = (w[1] / w[0], w[2] / w[1]);
+                (a - b).abs() <= 1e-9 * a
+            })
+            && values[values.len() - 1] / values[0] > 10.0;
+        Axis {
+            name,
+            bins: values.len().min(cap).max(1),
+            values,
+            log,
+        }
+    }
+    fn bin(&self, v: f64) -> Option<usize> {
+        let i = self.values.binary_search_by(|x| x.total_cmp(&v)).ok()?;
+        Some(i * self.bins / self.values.len())
+    }
+    /// The position of each bin: the mean of its values (geometric on a log axis).
+    fn centres(&self) -> Vec<f64> {
+        let mut sum = vec![0.0; self.bins];
+        let mut n = vec![0usize; self.bins];
+        for (i, v) in self.values.iter().enumerate() {
+            let b = i * self.bins / self.values.len();
+            sum[b] += if self.log { v.ln() } else { *v };
+            n[b] += 1;
+        }
+        sum.iter()
+            .zip(&n)
+            .map(|(s, &k)| {
+                let m = s / k.max(1) as f64;
+                if self.log {
+                    m.exp()
+                } else {
+                    m
+                }
+            })
+            .collect()
+    }
+    /// Cell edges halfway between centres (geometrically on a log axis).
+    fn edges(&self) -> Vec<f64> {
+        let c = self.centres();
+        let mid = |a: f64, b: f64| {
+            if self.log {
+                (a * b).sqrt()
+            } else {
+                0.5 * (a + b)
+            }
+        };
+        let mut e = Vec::with_capacity(c.len() + 1);
+        if c.len() == 1 {
+            let w = if self.log {
+                2.0
+            } else {
+                0.5 * c[0].abs().max(1.0)
+            };
+            return if self.log {
+                vec![c[0] / w, c[0] * w]
+            } else {
+                vec![c[0] - w, c[0] + w]
+            };
+        }
+        let first = if self.log {
+            c[0] * c[0] / c[1]
+        } else {
+            2.0 * c[0] - c[1]
+        };
+        e.push(mid(first, c[0]));
+        for w in c.windows(2) {
+            e.push(mid(w[0], w[1]));
+        }
+        let n = c.len();
+        let last = if self.log {
+            c[n - 1] * c[n - 1] / c[n - 2]
+        } else {
+            2.0 * c[n - 1] - c[n - 2]
+        };
+        e.push(mid(c[n - 1], last));
+        e
+    }
+}
+
+/// Mean of the finite values per cell.
+#[derive(Clone)]
+struct Cells {
+    sum: Vec<f64>,
+    n: Vec<u32>,
+}
+impl Cells {
+    fn new(len: usize) -> Self {
+        Cells {
+            sum: vec![0.0; len],
+            n: vec![0; len],
+        }
+    }
+    fn push(&mut self, i: usize, v: f64) {
+        if v.is_finite() {
+            self.sum[i] += v;
+            self.n[i] += 1;
+        }
+    }
+    fn mean(&self, i: usize) -> Option<f64> {
+        (self.n[i] > 0).then(|| self.sum[i] / self.n[i] as f64)
+    }
+}
+
+struct Columns {
+    scene: Option<usize>,
+    keys: Vec<(usize, String)>,
+    metrics: Vec<(usize, String)>,
+}
+
+fn table_error(path: &Path, m: impl std::fmt::Display) -> PlotError {
+    PlotError::Table {
+        path: path.to_path_buf(),
+        message: m.to_string(),
+    }
+}
+
+fn reader(path: &Path) -> Result<csv::Reader<std::fs::File>, PlotError> {
+    csv::Reader::from_path(path).map_err(|e| match e.into_kind() {
+        csv::ErrorKind::Io(source) => PlotError::Read {
+            path: path.to_path_buf(),
+            source,
+        },
+        other => table_error(path, format!("{other:?}")),
+    })
+}
+
+fn columns(path: &Path, r: &mut csv::Reader<std::fs::File>) -> Result<Columns, PlotError> {
+    let h = r.headers().map_err(|e| table_error(path, e))?.clone();
+    if h.get(0) != Some("run") {
+        return Err(table_error(path, "its first column is not `run`"));
+    }
+    let mut c = Columns {
+        scene: None,
+        keys: vec![],
+        metrics: vec![],
+    };
+    for (i, name) in h.iter().enumerate().skip(1) {
+        match name {
+            "scene" => c.scene = Some(i),
+            "status" => {}
+            n if n.contains('.') => c.keys.push((i, n.to_string())),
+            n => c.metrics.push((i, n.to_string())),
+        }
+    }
+    Ok(c)
+}
+
+fn number(rec: &csv::StringRecord, i: usize) -> f64 {
+    rec.get(i)
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or(f64::NAN)
+}
+
+/// Draws the sweep table's figures into `out_dir`; none for a table with no key or more
+/// than two. Returns the files written.
+pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    register_font();
+    let mut r = reader(table)?;
+    let cols = columns(table, &mut r)?;
+    if cols.keys.is_empty() || cols.keys.len() > 2 || cols.metrics.is_empty() {
+        return Ok(vec![]);
+    }
+    // Pass 1: distinct values per key, scenes in order of appearance.
+    let mut sets = vec![BTreeSet::new(); cols.keys.len()];
+    let mut scenes: Vec<String> = vec![];
+    for rec in r.records() {
+        let rec = rec.map_err(|e| table_error(table, e))?;
+        for (k, (i, _)) in cols.keys.iter().enumerate() {
+            sets[k].insert(Key(number(&rec, *i)));
+        }
+        let s = cols
+            .scene
+            .and_then(|i| rec.get(i))
+            .unwrap_or("")
+            .to_string();
+        if !scenes.contains(&s) {
+            scenes.push(s);
+        }
+    }
+    let cap = if cols.keys.len() == 1 {
+        LINE_BINS
+    } else {
+        HEAT_BINS
+    };
+    let axes: Vec<Axis> = cols
+        .keys
+        .iter()
+        .zip(sets)
+        .map(|((_, n), s)| Axis::new(n.clone(), s, cap))
+        .collect();
+    let cells_len = axes.iter().map(|a| a.bins).product::<usize>();
+    // Pass 2: per scene and metric, the mean per cell.
+    let mut cells = vec![vec![Cells::new(cells_len); cols.metrics.len()]; scenes.len()];
+    let mut r = reader(table)?;
+    for rec in r.records() {
+        let rec = rec.map_err(|e| table_error(table, e))?;
+        let s = cols.scene.and_then(|i| rec.get(i)).unwrap_or("");
+        let Some(si) = scenes.iter().position(|x| x == s) else {
+            continue;
+        };
+        let mut cell = 0;
+        let mut ok = true;
+        for (a, (i, _)) in axes.iter().zip(&cols.keys) {
+            match a.bin(number(&rec, *i)) {
+                Some(b) => cell = cell * a.bins + b,
+                None => ok = false,
+            }
+        }
+        if !ok {
+            continue;
+        }
+        for (m, (i, _)) in cols.metrics.iter().enumerate() {
+            cells[si][m].push(cell, number(&rec, *i));
+        }
+    }
+    std::fs::create_dir_all(out_dir).map_err(|e| PlotError::Write {
+        path: out_dir.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let stem = table
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sweep".into());
+    let mut written = vec![];
+    for (m, (_, metric)) in cols.metrics.iter().enumerate() {
+        if axes.len() == 1 {
+            let series: Vec<(String, Vec<(f64, f64)>)> = scenes
+                .iter()
+                .zip(&cells)
+                .map(|(s, c)| {
+                    let pts = axes[0]
+                        .centres()
+                        .into_iter()
+                        .enumerate()
+                        .filter_map(|(b, x)| c[m].mean(b).map(|y| (x, y)))
+                        .collect();
+                    (s.clone(), pts)
+                })
+                .collect();
+            let fig = Figure::Lines {
+                stem: &stem,
+                metric,
+                axis: &axes[0],
+                series,
+            };
+            written.extend(fig.write(&out_dir.join(format!("{stem}-{metric}")), LINE_SIZE)?);
+        } else {
+            for (s, c) in scenes.iter().zip(&cells) {
+                let name = if scenes.len() > 1 {
+                    format!("{stem}-{s}-{metric}")
+                } else {
+                    format!("{stem}-{metric}")
+                };
+                let fig = Figure::Heatmap {
+                    title: if s.is_empty() {
+                        stem.clone()
+                    } else {
+                        format!("{stem}: {s}")
+                    },
+                    metric,
+                    axes: &axes,
+                    cells: &c[m],
+                };
+                written.extend(fig.write(&out_dir.join(name), HEAT_SIZE)?);
+            }
+        }
+    }
+    Ok(written)
+}
+
+type DrawResult = Result<(), Box<dyn Error>>;
+
+/// One figure, drawn on either backend.
+enum Figure<'a> {
+    Lines {
+        stem: &'a str,
+        metric: &'a str,
+        axis: &'a Axis,
+        series: Vec<(String, Vec<(f64, f64)>)>,
+    },
+    Heatmap {
+        title: String,
+        metric: &'a str,
+        axes: &'a [Axis],
+        cells: &'a Cells,
+    },
+}
+
+impl Figure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        match self {
+            Figure::Lines {
+                stem,
+                metric,
+                axis,
+                series,
+            } => draw_lines(root, stem, metric, axis, series)?,
+            Figure::Heatmap {
+                title,
+                metric,
+                axes,
+                cells,
+            } => draw_heatmap(root, title, metric, axes, cells)?,
+        }
+        root.present()?;
+        Ok(())
+    }
+
+    /// Writes `<base>.png` and `<base>.svg`.
+    fn write(&self, base: &Path, size: (u32, u32)) -> Result<Vec<PathBuf>, PlotError> {
+        let png = base.with_extension("png");
+        self.draw(&BitMapBackend::new(&png, size).into_drawing_area())
+            .map_err(|e| write_error(&png, e))?;
+        let svg = base.with_extension("svg");
+        self.draw(&SVGBackend::new(&svg, size).into_drawing_area())
+            .map_err(|e| write_error(&svg, e))?;
+        Ok(vec![png, svg])
+    }
+}
+
+fn metric_label(metric: &str) -> String {
+    match metrics::describe(metric) {
+        Some(d) => format!("{metric}: {d}"),
+        None => metric.to_string(),
+    }
+}
+
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 70, 200),
+    RGBColor(210, 30, 30),
+    RGBColor(0, 140, 60),
+    RGBColor(230, 140, 0),
+    RGBColor(120, 50, 170),
+    RGBColor(0, 160, 170),
+    RGBColor(90, 90, 90),
+    RGBColor(200, 60, 150),
+];
+
+fn value_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in vals.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        (0.0, 1.0)
+    } else if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5 * lo.abs().max(1.0), hi + 0.5 * hi.abs().max(1.0))
+    }
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    stem: &str,
+    metric: &str,
+    axis: &Axis,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let (y0, y1) = value_range(series.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
+    let pad = 0.05 * (y1 - y0);
+    let (y0, y1) = (y0 - pad, y1 + pad);
+    let (x0, x1) = (axis.values[0], axis.values[axis.values.len() - 1]);
+    let (x0, x1) = if x1 > x0 {
+        (x0, x1)
+    } else {
+        (x0 - 1.0, x1 + 1.0)
+    };
+    let caption = format!("{stem}: {metric}");
+    let yfmt = tick_format(y0, y1);
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(axis.name.as_str())
+                .y_desc(metric_label(metric))
+                .y_label_formatter(&yfmt)
+                .label_style((FONT, 15))
+                .draw()?;
+            if metric == "x_s_max" || metric == "x_r_max" {
+                // x/x̂0 = 1: the line between isolation and amplification (Sec. 6.3).
+                chart.draw_series(DashedLineSeries::new(
+                    [(x0, 1.0), (x1, 1.0)],
+                    6,
+                    4,
+                    BLACK.mix(0.5).stroke_width(1),
+                ))?;
+            }
+            for (k, (name, pts)) in series.iter().enumerate() {
+                let c = PALETTE[k % PALETTE.len()];
+                let label = if name.is_empty() {
+                    metric
+                } else {
+                    name.as_str()
+                };
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
+                if pts.len() <= 200 {
+                    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
+                }
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FONT, 14))
+                .draw()?;
+        }};
+    }
+    let mut b = ChartBuilder::on(root);
+    b.caption(caption, (FONT, 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80);
+    if axis.log {
+        body!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?);
+    } else {
+        body!(b.build_cartesian_2d(x0..x1, y0..y1)?);
+    }
+    Ok(())
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    metric: &str,
+    axes: &[Axis],
+    cells: &Cells,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    use plotters::style::colors::colormaps::ViridisRGB;
+    root.fill(&WHITE)?;
+    let (ax, ay) = (&axes[0], &axes[1]);
+    let (ex, ey) = (ax.edges(), ay.edges());
+    let (lo, hi) = value_range((0..cells.n.len()).filter_map(|i| cells.mean(i)));
+    let w = root.dim_in_pixel().0 as i32;
+    let (map, bar) = root.split_horizontally(w - 130);
+    let (x0, x1) = (ex[0], ex[ex.len() - 1]);
+    let (y0, y1) = (ey[0], ey[ey.len() - 1]);
+    let colour = |v: Option<f64>| match v {
+        Some(v) => ViridisRGB.get_color_normalized(v, lo, hi),
+        None => RGBColor(215, 215, 215),
+    };
+    let (ex, ey) = (&ex, &ey);
+    let rects = || {
+        (0..ax.bins).flat_map(move |i| {
+            (0..ay.bins).map(move |j| {
+                Rectangle::new(
+                    [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
+                    colour(cells.mean(i * ay.bins + j)).filled(),
+                )
+            })
+        })
+    };
+    let caption = format!("{title}: {metric}");
+    macro_rules! body {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc(ax.name.as_str())
+                .y_desc(ay.name.as_str())
+                .label_style((FONT, 15))
+                .draw()?;
+            chart.draw_series(rects())?;
+        }};
+    }
+    let mut b = ChartBuilder::on(&map);
+    b.caption(caption, (FONT, 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70);
+    match (ax.log, ay.log) {
+        (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1)?),
+        (true, false) => body!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?),
+        (false, true) => body!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?),
+        (true, true) => body!(b.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?),
+    }
+    // The colour bar: the metric's range bottom to top.
+    let yfmt = tick_format(lo, hi);
+    let mut cb = ChartBuilder::on(&bar)
+        .margin_top(52)
+        .margin_bottom(60)
+        .margin_right(10)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, lo..hi)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_label_formatter(&yfmt)
+        .label_style((FONT, 13))
+        .draw()?;
+    let steps = 200;
+    cb.draw_series((0..steps).map(|k| {
+        let a = lo + (hi - lo) * k as f64 / steps as f64;
+        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], colour(Some(0.5 * (a + b))).filled())
+    }))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_bin_and_find_their_spacing() {
+        let set: BTreeSet<Key> = (0..100)
+            .map(|i| Key(0.05 * 400f64.powf(i as f64 / 99.0)))
+            .collect();
+        let a = Axis::new("base.eta_d".into(), set, 10);
+        assert!(a.log);
+        assert_eq!(a.bins, 10);
+        assert_eq!(a.bin(a.values[99]), Some(9));
+        assert_eq!(a.bin(a.values[0]), Some(0));
+        assert_eq!(a.edges().len(), 11);
+        let lin: BTreeSet<Key> = (0..5).map(|i| Key(i as f64)).collect();
+        let b = Axis::new("law.kp".into(), lin, 256);
+        assert!(!b.log);
+        assert_eq!(b.centres(), vec![0.0, 1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(b.edges(), vec![-0.5, 0.5, 1.5, 2.5, 3.5, 4.5]);
+    }
+}

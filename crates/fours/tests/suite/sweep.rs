@@ -1,0 +1,327 @@
+//! `fours sweep` and `fours merge`: determinism across threads and shards, bad `--vary`,
+//! the tables (CSV, Parquet) and figures, and the chapter 6 spectrum through the sweep.
+
+use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
+use fours_model::{simulate, BaseMotion, Disturbance, ExactEngine, Pid, Plant, State};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fours(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("the binary runs")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+const SIS: &str = "scenes/thesis/fig-6.6-4s-sis-gamma-0.5.toml";
+const PDS1: &str = "scenes/thesis/fig-6.6-pds-d1.toml";
+
+/// A 4 × 3 grid over two keys of the 4S-SIS, into `dir` as `name`.
+fn grid(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
+    let d = dir.to_str().unwrap();
+    let mut args = vec![
+        "sweep",
+        SIS,
+        "--vary",
+        "base.eta_d=0.5:4:4:log",
+        "--vary",
+        "initial.gamma=-0.5:0:3",
+        "--metric",
+        "x_s_max,x_r_max,switches",
+        "--out",
+        d,
+        "--name",
+        name,
+    ];
+    args.extend_from_slice(extra);
+    ok(&fours(&args));
+    dir.join(format!("{name}.csv"))
+}
+
+#[test]
+fn the_table_does_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = grid(dir.path(), "one", &["--jobs", "1", "--no-plot"]);
+    let two = grid(dir.path(), "two", &["--jobs", "2", "--no-plot"]);
+    let a = std::fs::read(&one).unwrap();
+    assert_eq!(a, std::fs::read(&two).unwrap());
+    let text = String::from_utf8(a).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines[0],
+        "run,base.eta_d,initial.gamma,x_s_max,x_r_max,switches,status"
+    );
+    assert_eq!(lines.len(), 1 + 12);
+    // The last key varies fastest; ends of a range are exact.
+    assert!(lines[1].starts_with("0,0.5,-0.5,"), "{}", lines[1]);
+    assert!(lines[3].starts_with("2,0.5,0,"), "{}", lines[3]);
+    assert!(lines[12].starts_with("11,4,0,"), "{}", lines[12]);
+    assert!(lines[1..].iter().all(|l| l.ends_with(",ok")));
+}
+
+#[test]
+fn merged_shards_equal_the_whole_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = grid(dir.path(), "g", &["--no-plot"]);
+    let mut shards = vec![];
+    for i in 0..3 {
+        let s = format!("{i}/3");
+        grid(dir.path(), "g", &["--shard", &s]);
+        shards.push(dir.path().join(format!("g.shard-{i}-of-3.csv")));
+    }
+    let merged = dir.path().join("merged.csv");
+    // In any order.
+    ok(&fours(&[
+        "merge",
+        shards[2].to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+        "--table",
+        merged.to_str().unwrap(),
+        "--no-plot",
+    ]));
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    // A missing shard is named.
+    let o = fours(&[
+        "merge",
+        shards[0].to_str().unwrap(),
+        shards[2].to_str().unwrap(),
+        "--table",
+        dir.path().join("bad.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("g.shard-2-of-3.csv") && e.contains("are in no shard"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_vary_names_the_key_and_the_rule() {
+    for (vary, expect) in [
+        (
+            "plant.nope=1:2:3",
+            &["plant.nope", "unknown field `nope`"][..],
+        ),
+        (
+            "base.eta_d=4:1:3",
+            &["base.eta_d", "start 4 is after stop 1 (start <= stop)"],
+        ),
+        ("base.eta_d=1:4:0", &["base.eta_d", "count 0 is below 1"]),
+        (
+            "base.eta_d=0:4:3:log",
+            &["base.eta_d", "a log range needs 0 < start <= stop"],
+        ),
+        (
+            "base.eta_d=-2:4:3:log",
+            &["base.eta_d", "a log range needs 0 < start <= stop"],
+        ),
+        // In range for the parser, out of range for the scene: its validation names it.
+        (
+            "base.eta_d=-1:4:3",
+            &["base.eta_d", "allowed a finite number > 0"],
+        ),
+    ] {
+        let o = fours(&["sweep", SIS, "--vary", vary, "--no-plot"]);
+        assert_eq!(o.status.code(), Some(2), "{vary}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        for x in expect {
+            assert!(e.contains(x), "{vary}: {e}");
+        }
+    }
+    let o = fours(&[
+        "sweep",
+        SIS,
+        "--vary",
+        "base.eta_d=1:2:2",
+        "--metric",
+        "nope",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("x_s_max"));
+}
+
+/// x_S,max/x̂0 and x_R,max/x̂0 of the 4S-SIS of Table 6.2 at η_d with γ, straight from the
+/// model crate (the sweep's independent check).
+fn direct(eta_d: f64, gamma: f64) -> (f64, f64) {
+    let (tau, t0) = (1.0, eta_d);
+    let w0 = std::f64::consts::TAU / t0;
+    let ts = std::f64::consts::TAU / (1000.0 * w0);
+    let mut c = ShockCriteria::new(1.0, tau, t0, RESIDUAL_PERIOD);
+    let mut e = ExactEngine::with_base(
+        Plant::ideal(1.0, w0 * w0),
+        Disturbance::none(),
+        Some(BaseMotion::versine(1.0, tau)),
+        ts,
+        State {
+            x1: 0.0,
+            v1: 0.0,
+            x2: gamma,
+        },
+        false,
+    )
+    .unwrap();
+    let mut law = Pid::new(1.0, 0.05, 1.0, 0.0, ts);
+    let n = (c.end() / ts).ceil() as u64 + 1;
+    simulate(&mut e, &mut law, n, |s, _| {
+        c.push(s.t, s.state.x1);
+        true
+    })
+    .unwrap();
+    (c.shock_ratio(), c.residual_ratio())
+}
+
+fn rows(csv: &Path) -> Vec<csv::StringRecord> {
+    csv::Reader::from_path(csv)
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap())
+        .collect()
+}
+
+#[test]
+fn the_fig_6_6_spectrum_through_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = ok(&fours(&[
+        "sweep",
+        SIS,
+        PDS1,
+        "--vary",
+        "base.eta_d=0.05:20:100:log",
+        "--metric",
+        "x_s_max",
+        "--out",
+        d,
+        "--name",
+        "spectrum",
+        "--parquet",
+    ]));
+    let table = dir.path().join("spectrum.csv");
+    let rows = rows(&table);
+    assert_eq!(rows.len(), 200);
+    let (sis, pds): (Vec<_>, Vec<_>) = rows
+        .iter()
+        .partition(|r| &r[1] == "fig-6.6-4s-sis-gamma-0.5");
+    // Sec. 6.3.3: the pre-stored 4S isolates over the whole spectrum ...
+    let worst = sis
+        .iter()
+        .map(|r| r[3].parse::<f64>().unwrap())
+        .fold(0.0, f64::max);
+    assert!(worst < 1.0, "{worst}");
+    // ... the critically damped PDS amplifies somewhere below η_d = 1.
+    assert!(pds
+        .iter()
+        .any(|r| r[2].parse::<f64>().unwrap() < 1.0 && r[3].parse::<f64>().unwrap() > 1.0));
+    // Rows agree with the model crate run directly (same engine, same samples: rounding).
+    for r in sis.iter().step_by(33) {
+        let eta_d: f64 = r[2].parse().unwrap();
+        let (xs, _) = direct(eta_d, -0.5);
+        let got: f64 = r[3].parse().unwrap();
+        assert!((got - xs).abs() < 1e-12, "η_d = {eta_d}: {got} vs {xs}");
+    }
+    // One line plot per metric, PNG and SVG, and the Parquet twin with the same rows.
+    for f in ["spectrum-x_s_max.png", "spectrum-x_s_max.svg"] {
+        assert!(out.contains(f), "{out}");
+        assert!(std::fs::metadata(dir.path().join(f)).unwrap().len() > 10_000);
+    }
+    let file = std::fs::File::open(dir.path().join("spectrum.parquet")).unwrap();
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .unwrap()
+        .build()
+        .unwrap();
+    let mut got = vec![];
+    for batch in reader {
+        let b = batch.unwrap();
+        let x = b
+            .column_by_name("x_s_max")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<arrow_array::Float64Array>()
+            .unwrap()
+            .clone();
+        got.extend(x.values().iter().copied());
+    }
+    let want: Vec<f64> = rows.iter().map(|r| r[3].parse().unwrap()).collect();
+    assert_eq!(got, want);
+}
+
+#[test]
+fn fig_6_7_sampling_frequency_through_the_sweep() {
+    // η_d = 2π, γ = −0.5 (Fig. 6.7): x_S,max lowest near η_s = 50, x_R,max falls with η_s.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    ok(&fours(&[
+        "sweep",
+        SIS,
+        "--set",
+        "base.eta_d=6.283185307179586",
+        "--vary",
+        "sampling.eta_s=10:1000:3:log",
+        "--metric",
+        "x_s_max,x_r_max",
+        "--out",
+        d,
+        "--name",
+        "es",
+    ]));
+    ok(&fours(&[
+        "sweep",
+        SIS,
+        "--set",
+        "base.eta_d=6.283185307179586",
+        "--vary",
+        "sampling.eta_s=50:50:1",
+        "--metric",
+        "x_s_max,x_r_max",
+        "--out",
+        d,
+        "--name",
+        "es50",
+        "--no-plot",
+    ]));
+    let r = rows(&dir.path().join("es.csv"));
+    let r50 = rows(&dir.path().join("es50.csv"));
+    let v = |r: &csv::StringRecord, c: usize| r[c].parse::<f64>().unwrap();
+    let (s10, s100, s1000) = (&r[0], &r[1], &r[2]);
+    for (r, eta_s) in [(s10, 10.0), (s100, 100.0), (s1000, 1000.0)] {
+        assert!((v(r, 1) - eta_s).abs() < 1e-9 * eta_s, "{r:?}");
+    }
+    let s50 = &r50[0];
+    assert!(
+        v(s50, 2) < v(s10, 2) && v(s50, 2) < v(s1000, 2),
+        "{r:?} {r50:?}"
+    );
+    assert!(v(s1000, 3) < v(s100, 3) && v(s100, 3) < v(s10, 3), "{r:?}");
+}
+
+#[test]
+fn two_keys_draw_a_heatmap_per_metric() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = grid(dir.path(), "map", &[]);
+    for m in ["x_s_max", "x_r_max", "switches"] {
+        for ext in ["png", "svg"] {
+            let f = table.with_file_name(format!("map-{m}.{ext}"));
+            assert!(
+                std::fs::metadata(&f).unwrap().len() > 5_000,
+                "{}",
+                f.display()
+            );
+        }
+    }
+}
