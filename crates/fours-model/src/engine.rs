@@ -367,12 +367,7 @@ impl<W: Augmented> Core<W> {
         if !self.has_base {
             return 0.0;
         }
-        let w = self.w();
-        let nf = self.exo.force.len();
-        self.base_offset
-            + (0..self.exo.base.len())
-                .map(|j| w[p_index(nf + j)])
-                .sum::<f64>()
+        self.base_offset + self.exo.base_oscillation(self.w())
     }
 
     /// ẋ0 = Σ Ω_j q_j over the base pairs.
@@ -381,8 +376,7 @@ impl<W: Augmented> Core<W> {
         if !self.has_base {
             return 0.0;
         }
-        let w = self.w();
-        self.exo.base_rates().map(|(q, om)| om * w[q]).sum()
+        self.exo.base_velocity(self.w())
     }
 
     #[inline]
@@ -456,23 +450,10 @@ impl<W: Augmented> Core<W> {
         let level = self.disturbance.step_level(t);
         let w = self.w.as_mut();
         w[STEP] = level;
-        for (j, h) in self.disturbance.harmonics.iter().enumerate() {
-            let (s, c) = (h.omega * t + h.phase).sin_cos();
-            w[p_index(j)] = h.amplitude * s;
-            w[p_index(j) + 1] = h.amplitude * c;
-        }
+        linear::set_pairs(w, 0, &self.disturbance.harmonics, t, true);
         if let Some(b) = &self.base {
-            let nf = self.exo.force.len();
             let on = self.base_off.is_finite() || b.t_off.is_infinite();
-            for (j, h) in b.harmonics.iter().enumerate() {
-                let (s, c) = if on {
-                    (h.omega * t + h.phase).sin_cos()
-                } else {
-                    (0.0, 0.0)
-                };
-                w[p_index(nf + j)] = h.amplitude * s;
-                w[p_index(nf + j) + 1] = h.amplitude * c;
-            }
+            linear::set_pairs(w, self.exo.force.len(), &b.harmonics, t, on);
         }
     }
 

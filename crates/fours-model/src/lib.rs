@@ -10,6 +10,7 @@ pub mod engine;
 pub mod law;
 mod linear;
 pub mod plant;
+pub mod psss;
 pub mod sampler;
 
 pub use disturbance::{BaseMotion, Disturbance, Harmonic, Step};
@@ -19,6 +20,7 @@ pub use law::{
     VelocityZeroCrossing,
 };
 pub use plant::{Oscillator, Plant, State, SwitchState};
+pub use psss::{Psss, PsssBooks, PsssEngine, PsssLaw, PsssSample, PsssState};
 pub use sampler::Sampler;
 
 /// What can go wrong in the model.

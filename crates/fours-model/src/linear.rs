@@ -15,6 +15,7 @@
 //! steps); the forced columns come from the matrix exponential; work and dissipation over
 //! the step are exact quadratic forms in w(t) (Van Loan's integral).
 
+use crate::disturbance::Harmonic;
 use crate::plant::Oscillator;
 use nalgebra::{DMatrix, DVector};
 
@@ -56,6 +57,31 @@ impl Exo {
             .iter()
             .enumerate()
             .map(move |(j, &w)| (p_index(nf + j) + 1, w))
+    }
+    /// Σ p_j over the base pairs: x0 without its constant part [m].
+    #[inline(always)]
+    pub fn base_oscillation(&self, w: &[f64]) -> f64 {
+        let nf = self.force.len();
+        (0..self.base.len()).map(|j| w[p_index(nf + j)]).sum()
+    }
+    /// ẋ0 = Σ Ω_j q_j over the base pairs [m/s].
+    #[inline(always)]
+    pub fn base_velocity(&self, w: &[f64]) -> f64 {
+        self.base_rates().map(|(q, om)| om * w[q]).sum()
+    }
+}
+
+/// Sets the pairs from `first` on to the harmonics at t, p = a sin(Ω t + φ),
+/// q = a cos(Ω t + φ), or to zero when they are off.
+pub(crate) fn set_pairs(w: &mut [f64], first: usize, harmonics: &[Harmonic], t: f64, on: bool) {
+    for (j, h) in harmonics.iter().enumerate() {
+        let (s, c) = if on {
+            (h.omega * t + h.phase).sin_cos()
+        } else {
+            (0.0, 0.0)
+        };
+        w[p_index(first + j)] = h.amplitude * s;
+        w[p_index(first + j) + 1] = h.amplitude * c;
     }
 }
 

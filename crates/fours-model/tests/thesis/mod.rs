@@ -5,6 +5,7 @@ mod energy;
 mod harvest_limit;
 mod new_law;
 mod open_loop;
+mod psss;
 mod reduced_rig;
 mod reference;
 mod shock;

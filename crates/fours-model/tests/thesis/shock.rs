@@ -6,15 +6,15 @@ use super::ts_of;
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::{
     simulate, BaseMotion, Decision, Disturbance, ExactEngine, Fixed, Harmonic, Observation, Pid,
-    Plant, Sample, State, SwitchState, SwitchingLaw,
+    Plant, Psss, PsssEngine, PsssLaw, PsssState, Sample, State, SwitchState, SwitchingLaw,
 };
 use proptest::prelude::*;
 use std::f64::consts::TAU as TWO_PI;
 
 /// Table 6.2: x̂0 = 1 m, τ = 1 s, m1 = 1 kg.
-const X_HAT0: f64 = 1.0;
-const TAU: f64 = 1.0;
-const M1: f64 = 1.0;
+pub(super) const X_HAT0: f64 = 1.0;
+pub(super) const TAU: f64 = 1.0;
+pub(super) const M1: f64 = 1.0;
 
 /// Runs the exact engine with a base motion and hands every sample to `f`.
 #[allow(clippy::too_many_arguments)]
@@ -45,26 +45,52 @@ fn run_base(
 }
 
 /// ω0 at constant τ: τ/T0 = 1/η_d (Eq. 6.7), so T0 = η_d τ and k = m1 (2π/(η_d τ))².
-fn omega0(eta_d: f64) -> f64 {
+pub(super) fn omega0(eta_d: f64) -> f64 {
     TWO_PI / (eta_d * TAU)
 }
 
 #[derive(Copy, Clone, Debug)]
-enum Sis {
+pub(super) enum Sis {
     /// Passive damped system: spring k, viscous d = 2 D √(k m1) on ẋ1 − ẋ0.
     Pds { d: f64 },
     /// 4S-SIS with the PID law of Table 6.2 and the pre-storage γ = x2(0)/x̂0 (Eq. 6.8).
     FourS { gamma: f64, eta_s: f64 },
+    /// PSSS of Table 6.2 (κ = 0.5, Δd = 1), open loop (s closes at τ) or closed loop (Eq. 2.4
+    /// sampled at η_s = 1000), from rest with the switched spring relaxed.
+    Psss { open: bool },
 }
 
 /// The criteria of Eq. 6.9 and 6.10 for one system under the versine shock of Eq. 6.6.
 /// `residual` extends the run to the end of the window of Eq. 6.10.
-fn criteria(sis: Sis, eta_d: f64, residual: bool) -> ShockCriteria {
+pub(super) fn criteria(sis: Sis, eta_d: f64, residual: bool) -> ShockCriteria {
     let w0 = omega0(eta_d);
     let k = M1 * w0 * w0;
     let mut c = ShockCriteria::new(X_HAT0, TAU, eta_d * TAU, RESIDUAL_PERIOD);
     let end = if residual { c.end() } else { c.shock_end() };
     let (plant, ts, initial, mut law): (Plant, f64, State, Box<dyn SwitchingLaw>) = match sis {
+        Sis::Psss { open } => {
+            let ts = ts_of(1000.0, w0);
+            let law = if open {
+                PsssLaw::OpenLoop { t_close: TAU }
+            } else {
+                PsssLaw::ClosedLoop
+            };
+            let mut e = PsssEngine::new(
+                Psss::table_6_2(M1, k),
+                BaseMotion::versine(X_HAT0, TAU),
+                law,
+                ts,
+                PsssState::default(),
+                false,
+            )
+            .expect("valid parameters");
+            e.run((end / ts).ceil() as u64 + 1, |s| {
+                c.push(s.t, s.state.x1);
+                true
+            })
+            .expect("run stays finite");
+            return c;
+        }
         Sis::Pds { d } => (
             Plant::ideal(M1, k).with_damping_ratios(d, d),
             // The passive system is not sampled: T_s only sets the resolution of the maxima.
@@ -100,16 +126,18 @@ fn criteria(sis: Sis, eta_d: f64, residual: bool) -> ShockCriteria {
     c
 }
 
-const PDS0: Sis = Sis::Pds { d: 0.0 };
-const PDS1: Sis = Sis::Pds { d: 1.0 };
-const S4_G0: Sis = Sis::FourS {
+pub(super) const PDS0: Sis = Sis::Pds { d: 0.0 };
+pub(super) const PDS1: Sis = Sis::Pds { d: 1.0 };
+pub(super) const S4_G0: Sis = Sis::FourS {
     gamma: 0.0,
     eta_s: 1000.0,
 };
-const S4_G05: Sis = Sis::FourS {
+pub(super) const S4_G05: Sis = Sis::FourS {
     gamma: -0.5,
     eta_s: 1000.0,
 };
+pub(super) const PSSS_OPEN: Sis = Sis::Psss { open: true };
+pub(super) const PSSS_CLOSED: Sis = Sis::Psss { open: false };
 
 #[test]
 fn table_6_3_isolation_only_under_supercritical_shock_without_pre_storage() {
@@ -158,16 +186,19 @@ fn fig_6_6_pre_stored_4s_isolates_over_the_whole_spectrum() {
         let eta_d = 1.0 / tau_t0;
         let s4 = criteria(S4_G05, eta_d, false).shock_ratio();
         let pds = criteria(PDS1, eta_d, false).shock_ratio();
+        let psss = [PSSS_OPEN, PSSS_CLOSED].map(|p| criteria(p, eta_d, false).shock_ratio());
         if s4 > worst_4s.0 {
             worst_4s = (s4, tau_t0);
         }
         if pds > worst_pds.0 && eta_d < 1.0 {
             worst_pds = (pds, tau_t0);
         }
-        rows.push((tau_t0, s4, pds));
+        rows.push((tau_t0, s4, pds, psss));
     }
-    for (t, s4, pds) in rows.iter().step_by(10) {
-        println!("tau/T0 = {t:8.4}: 4S(g=-0.5) {s4:.4}  PDS(D=1) {pds:.4}");
+    for (t, s4, pds, [po, pc]) in rows.iter().step_by(10) {
+        println!(
+            "tau/T0 = {t:8.4}: 4S(g=-0.5) {s4:.4}  PDS(D=1) {pds:.4}  PSSS open {po:.4} closed {pc:.4}"
+        );
     }
     println!(
         "max 4S {:.4} at tau/T0 = {:.3}; max PDS(D=1) below eta_d = 1: {:.4} at tau/T0 = {:.3}",
