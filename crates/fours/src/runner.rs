@@ -7,9 +7,9 @@ use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{
-    simulate, BaseMotion, Disturbance, DutyCycle, ExactEngine, Fixed, Harmonic, ModelError, Pid,
-    Plant, Sample, Sampler, State, Step, SwitchState, SwitchingLaw, SwitchingSurface,
-    VelocityZeroCrossing,
+    simulate, BaseMotion, Disturbance, DutyCycle, EnergyBooks, ExactEngine, Fixed, Harmonic,
+    ModelError, Pid, Plant, Psss, PsssEngine, PsssLaw, PsssSample, PsssState, Sample, Sampler,
+    State, Step, SwitchState, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
 use fours_record::{
     Body, Event, Frame, Layout, Level, Pose, RecordError, Recorders, RunInfo, Signal, Spring, View,
@@ -90,30 +90,16 @@ impl Model {
                 FixedState::K2 => SwitchState::K2,
                 FixedState::Series => SwitchState::Both,
             })),
+            LawKind::PsssOpen | LawKind::PsssClosed => {
+                unreachable!("validated: the PSSS laws run on plant kind psss, see PsssModel")
+            }
         };
         let initial = State {
             x1: scene.initial.x1,
             v1: scene.initial.v1,
             x2: scene.initial.x2,
         };
-        let (base, shock) = match &scene.base {
-            None => (None, None),
-            Some(b) => match b.kind {
-                BaseKind::Harmonic => {
-                    let omega = b.omega.unwrap_or_else(|| b.eta_d.unwrap_or(0.0) * omega0);
-                    (Some(BaseMotion::harmonic(b.amplitude, omega)), None)
-                }
-                BaseKind::Versine => {
-                    let t0 = std::f64::consts::TAU / omega0;
-                    let tau = b.tau.unwrap_or_else(|| t0 / b.eta_d.unwrap_or(1.0)); // Eq. 6.7
-                    let n = b.residual_period.unwrap_or(RESIDUAL_PERIOD);
-                    (
-                        Some(BaseMotion::versine(b.amplitude, tau)),
-                        Some((b.amplitude, tau, n)),
-                    )
-                }
-            },
-        };
+        let (base, shock) = base_of(scene, omega0);
         Ok(Model {
             plant,
             sampler,
@@ -122,6 +108,85 @@ impl Model {
             law,
             samples: sampler.periods_in(scene.run.t_end),
             base,
+            shock,
+        })
+    }
+}
+
+/// The base motion of the scene's `[base]` and, for a versine, (x̂0, τ, n of Eq. 6.10).
+fn base_of(scene: &Scene, omega0: f64) -> (Option<BaseMotion>, Option<(f64, f64, u32)>) {
+    let Some(b) = &scene.base else {
+        return (None, None);
+    };
+    match b.kind {
+        BaseKind::Harmonic => {
+            let omega = b.omega.unwrap_or_else(|| b.eta_d.unwrap_or(0.0) * omega0);
+            (Some(BaseMotion::harmonic(b.amplitude, omega)), None)
+        }
+        BaseKind::Versine => {
+            let t0 = std::f64::consts::TAU / omega0;
+            let tau = b.tau.unwrap_or_else(|| t0 / b.eta_d.unwrap_or(1.0)); // Eq. 6.7
+            let n = b.residual_period.unwrap_or(RESIDUAL_PERIOD);
+            (
+                Some(BaseMotion::versine(b.amplitude, tau)),
+                Some((b.amplitude, tau, n)),
+            )
+        }
+    }
+}
+
+/// The model objects a `plant.kind = "psss"` scene describes.
+pub struct PsssModel {
+    pub psss: Psss,
+    pub law: PsssLaw,
+    pub sampler: Sampler,
+    /// (x1, ẋ1, y) at t = 0, y from `initial.x2`.
+    pub initial: PsssState,
+    /// Whole sampling periods to run.
+    pub samples: u64,
+    /// The base motion (at rest without a `[base]`).
+    pub base: BaseMotion,
+    /// Shock amplitude x̂0, duration τ [s] and n of Eq. 6.10 for a versine base.
+    pub shock: Option<(f64, f64, u32)>,
+}
+
+impl PsssModel {
+    pub fn from_scene(scene: &Scene) -> Result<Self, ModelError> {
+        let p = &scene.plant;
+        let psss = Psss {
+            m1: p.m1,
+            k: p.k1,
+            kappa: p.kappa.unwrap_or(f64::NAN),
+            delta_d: p.delta_d.unwrap_or(f64::NAN),
+        };
+        psss.validate()?;
+        let sampler = Sampler::from_eta_s(scene.sampling.eta_s, psss.omega0())?;
+        let (base, shock) = base_of(scene, psss.omega0());
+        let law = match scene.law.kind {
+            LawKind::PsssClosed => PsssLaw::ClosedLoop,
+            _ => PsssLaw::OpenLoop {
+                t_close: scene
+                    .law
+                    .t_close
+                    .or(shock.map(|(_, tau, _)| tau))
+                    .unwrap_or(f64::NAN),
+            },
+        };
+        Ok(PsssModel {
+            psss,
+            law,
+            sampler,
+            initial: PsssState {
+                x1: scene.initial.x1,
+                v1: scene.initial.v1,
+                y: scene.initial.x2,
+            },
+            samples: sampler.periods_in(scene.run.t_end),
+            base: base.unwrap_or(BaseMotion {
+                offset: 0.0,
+                harmonics: vec![],
+                t_off: f64::INFINITY,
+            }),
             shock,
         })
     }
@@ -425,10 +490,15 @@ impl Outputs {
     }
 
     pub(crate) fn switch(&mut self, n: u64, t: f64, state: SwitchState) {
+        let [s1, s2] = state.bits();
+        self.switch_to(n, t, || format!("switch to S = [{s1}, {s2}]"));
+    }
+
+    /// Logs a switch event described by `text`, up to [`MAX_SWITCH_EVENTS`] of them.
+    fn switch_to(&mut self, n: u64, t: f64, text: impl FnOnce() -> String) {
         self.switch_events += 1;
         if self.switch_events <= MAX_SWITCH_EVENTS {
-            let [s1, s2] = state.bits();
-            self.event(n, t, Level::Info, format!("switch to S = [{s1}, {s2}]"));
+            self.event(n, t, Level::Info, text());
         } else if self.switch_events == MAX_SWITCH_EVENTS + 1 {
             self.event(
                 n,
@@ -464,6 +534,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     match loaded.scene.plant.kind {
         PlantKind::Ideal => run_exact(loaded, opts),
         PlantKind::Rig => crate::rig::run(loaded, opts),
+        PlantKind::Psss => run_psss(loaded, opts),
     }
 }
 
@@ -586,6 +657,202 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         ts,
         omega0: model.plant.omega0(),
         last,
+        switches: switches.switches,
+        switch_fraction: switches.fraction(),
+        late_peak_x1: late.peak(),
+        rows_written: if opts.csv.is_some() { rows } else { 0 },
+        recordings,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        interrupted,
+        diverged: result.err(),
+        notes: shock.map(|c| shock_note(&c, last.t)).into_iter().collect(),
+    })
+}
+
+/// The recorded signals of a PSSS run, in the order of [`psss_values`]. The names the 4S
+/// plots read carry the PSSS's counterparts: u1 = x1 − x0 (spring k − Δk), u2 = y (spring
+/// Δk), s1 = s (1: closed, k_eff = k).
+fn psss_layout() -> Layout {
+    let sig = |group, name, unit| Signal { group, name, unit };
+    Layout {
+        signals: vec![
+            sig("displacement", "x1", "m"),
+            sig("displacement", "u1", "m"),
+            sig("displacement", "u2", "m"),
+            sig("displacement", "x0", "m"),
+            sig("velocity", "v1", "m/s"),
+            sig("switch", "s1", "-"),
+            sig("stiffness", "k_eff", "N/m"),
+            sig("force", "spring", "N"),
+            sig("energy", "kinetic", "J"),
+            sig("energy", "spring_fixed", "J"),
+            sig("energy", "spring_switched", "J"),
+            sig("energy", "work_base", "J"),
+            sig("energy", "dissipated", "J"),
+        ],
+        bodies: vec![
+            Body::new("spring_end", [0.05, 0.2, 0.2], [120, 120, 120]),
+            Body::new("payload", [0.2, 0.3, 0.3], [40, 110, 200]),
+            Body::new("base", [0.05, 0.4, 0.4], [90, 90, 90]),
+        ],
+        views: vec![
+            View::new("Displacement and spring deformations", &["displacement"]),
+            View::new("Velocity", &["velocity"]),
+            View::new("Switch state and stiffness", &["switch", "stiffness"]),
+            View::new("Spring force", &["force"]),
+            View::new("Energies", &["energy"]),
+        ],
+        phase_plane: Some((0, 4)),
+        springs: vec![
+            Spring {
+                name: "spring_fixed",
+                from: Some(2),
+                to: 1,
+                color: [200, 60, 60],
+            },
+            Spring {
+                name: "spring_switched",
+                from: Some(2),
+                to: 0,
+                color: [60, 160, 80],
+            },
+        ],
+    }
+}
+
+fn psss_values(s: &PsssSample) -> [f64; 13] {
+    [
+        s.state.x1,
+        s.relative_x1(),
+        s.state.y,
+        s.x0,
+        s.state.v1,
+        s.closed as u8 as f64,
+        s.k_eff,
+        s.spring_force,
+        s.kinetic,
+        s.spring_fixed,
+        s.spring_switched,
+        s.books.work_base,
+        s.books.damper,
+    ]
+}
+
+/// A PSSS sample in the 4S summary's terms: x2 = u2 = y, u1 = x1 − x0, spring1 and spring2
+/// the springs k − Δk and Δk, the damper's heat as viscous loss.
+fn psss_as_sample(s: &PsssSample) -> Sample {
+    Sample {
+        n: s.n,
+        t: s.t,
+        state: State {
+            x1: s.state.x1,
+            v1: s.state.v1,
+            x2: s.state.y,
+        },
+        u1: s.relative_x1(),
+        u2: s.state.y,
+        x0: s.x0,
+        v0: s.v0,
+        force: 0.0,
+        spring_force: s.spring_force,
+        kinetic: s.kinetic,
+        spring1: s.spring_fixed,
+        spring2: s.spring_switched,
+        books: EnergyBooks {
+            work_base: s.books.work_base,
+            viscous: s.books.damper,
+            ..EnergyBooks::default()
+        },
+    }
+}
+
+/// Runs a PSSS scene: the same outputs as the 4S, the CSV with x2 = u2 = y, u1 = x1 − x0,
+/// s1 = s and s2 = 0 (there is no second switch).
+fn run_psss(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
+    let model = PsssModel::from_scene(&loaded.scene)?;
+    let mut out = Outputs::open(loaded, opts, &psss_layout())?;
+    let ts = model.sampler.ts;
+    let omega0 = model.psss.omega0();
+    let mut engine = PsssEngine::new(
+        model.psss.clone(),
+        model.base.clone(),
+        model.law,
+        ts,
+        model.initial,
+        true,
+    )?;
+    let total = model.samples;
+    let bar = progress(opts, total);
+    let mut decimator = MinMaxDecimator::new(bucket(loaded, ts, total));
+    let writes = out.writes();
+    let keep = |out: &mut Outputs, s: &PsssSample| {
+        let csv = [
+            s.t,
+            s.state.x1,
+            s.state.v1,
+            s.state.y,
+            s.relative_x1(),
+            s.state.y,
+        ];
+        let v = psss_values(s);
+        let bodies = [s.x0 + s.state.y, s.state.x1, s.x0].map(|x| Pose {
+            translation: [x, 0.0, 0.0],
+            angle: 0.0,
+        });
+        out.row(s.n, csv, [s.closed as u8, 0], &v, &bodies);
+    };
+    let mut shock = model
+        .shock
+        .map(|(x_hat0, tau, n)| ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / omega0, n));
+    let mut switches = SwitchCounter::default();
+    let mut late = WindowExtremes::new(model.sampler.instant(total) * 0.9, f64::INFINITY);
+    let mut interrupted = false;
+    let mut previous: Option<bool> = None;
+    let start = Instant::now();
+    let result = engine.run(total, |s| {
+        if let Some(c) = shock.as_mut() {
+            c.push(s.t, s.state.x1);
+        }
+        switches.push(s.closed);
+        late.push(s.t, s.state.x1);
+        if writes {
+            if previous.is_some_and(|p| p != s.closed) {
+                let k_eff = s.k_eff;
+                let what = if s.closed { "closes" } else { "opens" };
+                out.switch_to(s.n, s.t, || format!("switch s {what}: k_eff = {k_eff} N/m"));
+            }
+            previous = Some(s.closed);
+            decimator.push(s.state.x1, s, |r| keep(&mut out, r));
+        }
+        if s.n & 0xFFFF == 0 {
+            if let Some(b) = &bar {
+                b.set_position(s.n);
+            }
+            if INTERRUPTED.load(Ordering::Relaxed) {
+                interrupted = true;
+                return false;
+            }
+        }
+        out.error.is_none()
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    decimator.flush(|r| keep(&mut out, r));
+    let last = engine.sample();
+    if let Err(e) = &result {
+        out.event(last.n, last.t, Level::Error, e.to_string());
+    }
+    if interrupted {
+        out.event(last.n, last.t, Level::Warning, "interrupted".into());
+    }
+    let rows = out.rows;
+    let recordings = out.finish()?;
+    Ok(Summary {
+        samples_run: last.n,
+        ts,
+        omega0,
+        last: psss_as_sample(&last),
         switches: switches.switches,
         switch_fraction: switches.fraction(),
         late_peak_x1: late.peak(),

@@ -25,7 +25,7 @@ pub struct Scene {
     pub record: RecordSection,
     /// The rig's elements, for `plant.kind = "rig"` only.
     pub rig: Option<RigSection>,
-    /// Base excitation x0(t) (Sec. 6.2–6.3), for `plant.kind = "ideal"`.
+    /// Base excitation x0(t) (Sec. 6.2–6.3), for `plant.kind = "ideal"` and `"psss"`.
     pub base: Option<BaseSection>,
 }
 
@@ -136,6 +136,10 @@ pub enum PlantKind {
     /// encoders in a headless bevy schedule); the plant keys give J1, J2, kθ1, kθ2, D1, D2 and
     /// the Coulomb torques, `[rig]` the elements.
     Rig,
+    /// The Parallel Stiffness Switch System of chapter 6 (Fig. 2.2) on its exact engine: k1 is
+    /// the stiffness k with the switch closed, keys kappa and delta_d, laws psss_open and
+    /// psss_closed; `initial.x2` is the deformation y of the switched spring Δk.
+    Psss,
 }
 
 /// Parameters of the lumped plant; rotational scenes read kg as kg·m², m as rad, N as N·m.
@@ -167,6 +171,11 @@ pub struct PlantSection {
     /// Rotational rig (angles in rad) rather than translational (default false).
     #[serde(default)]
     pub rotational: bool,
+    /// PSSS κ = Δk/k [-], 0 < κ < 1 (Table 6.2: 0.5). Kind psss only, required.
+    pub kappa: Option<f64>,
+    /// PSSS damper Δd of the released spring [N·s/m], ≥ 0 (Table 6.2: 1). Kind psss only,
+    /// required.
+    pub delta_d: Option<f64>,
 }
 
 /// `[initial]`: the state at t = 0.
@@ -206,6 +215,10 @@ pub enum LawKind {
     DutyCycle,
     /// A fixed switch state. Keys: state.
     Fixed,
+    /// PSSS open loop (Sec. 6.3.1): k − Δk until t_close, k after. Keys: t_close.
+    PsssOpen,
+    /// PSSS closed loop, Eq. 2.4 on z = x1 − x0, sampled at η_s. No keys.
+    PsssClosed,
 }
 
 /// `[law]`: the kind and its keys; keys of other kinds are rejected.
@@ -229,6 +242,9 @@ pub struct LawSection {
     pub d_k1: Option<f64>,
     /// The fixed state: "k1" (S = [1,0]), "k2" (S = [0,1]) or "series" (S = [1,1]). Required.
     pub state: Option<FixedState>,
+    /// When the open-loop PSSS closes its switch [s], ≥ 0 (default: τ of the versine base,
+    /// the end of the shock; required without one).
+    pub t_close: Option<f64>,
 }
 
 #[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
@@ -590,6 +606,7 @@ impl Scene {
         self.validate_disturbance(&mut c);
         self.validate_rig(&mut c);
         self.validate_base(&mut c);
+        self.validate_psss(&mut c);
         if c.0.is_empty() {
             let omega0 = (p.k1 / p.m1).sqrt();
             let samples = self.run.t_end * eta_s * omega0 / std::f64::consts::TAU;
@@ -608,7 +625,7 @@ impl Scene {
 
     fn validate_law(&self, c: &mut Checker) {
         let l = &self.law;
-        let keys: [(&str, bool); 8] = [
+        let keys: [(&str, bool); 9] = [
             ("lambda", l.lambda.is_some()),
             ("kp", l.kp.is_some()),
             ("ki", l.ki.is_some()),
@@ -617,6 +634,7 @@ impl Scene {
             ("eta_sw", l.eta_sw.is_some()),
             ("d_k1", l.d_k1.is_some()),
             ("state", l.state.is_some()),
+            ("t_close", l.t_close.is_some()),
         ];
         let own: &[&str] = match l.kind {
             LawKind::Velocity => &[],
@@ -624,6 +642,8 @@ impl Scene {
             LawKind::Pid => &["kp", "ki", "kd", "x_ref"],
             LawKind::DutyCycle => &["eta_sw", "d_k1"],
             LawKind::Fixed => &["state"],
+            LawKind::PsssOpen => &["t_close"],
+            LawKind::PsssClosed => &[],
         };
         c.only_keys("law", &format!("{:?}", l.kind), &keys, own);
         for (key, v) in [
@@ -674,7 +694,80 @@ impl Scene {
             LawKind::Fixed => {
                 c.required("law.state", l.state);
             }
+            LawKind::PsssOpen => match l.t_close {
+                Some(t) => c.non_negative("law.t_close", t),
+                None if self.base.as_ref().map(|b| b.kind) != Some(BaseKind::Versine) => {
+                    c.fail("law.t_close", "is required without a versine [base]".into())
+                }
+                None => {}
+            },
             _ => {}
+        }
+    }
+
+    /// The PSSS's keys, and that the PSSS and its laws go together.
+    fn validate_psss(&self, c: &mut Checker) {
+        let p = &self.plant;
+        let psss_law = matches!(self.law.kind, LawKind::PsssOpen | LawKind::PsssClosed);
+        if p.kind != PlantKind::Psss {
+            for (key, present) in [
+                ("kappa", p.kappa.is_some()),
+                ("delta_d", p.delta_d.is_some()),
+            ] {
+                if present {
+                    c.fail(
+                        &format!("plant.{key}"),
+                        "is only for plant kind psss".into(),
+                    );
+                }
+            }
+            if psss_law {
+                c.fail(
+                    "law.kind",
+                    format!("{:?} is only for plant kind psss", self.law.kind),
+                );
+            }
+            return;
+        }
+        if let Some(k) = c.required("plant.kappa", p.kappa) {
+            c.check("plant.kappa", k, k > 0.0 && k < 1.0, "0 < kappa < 1");
+        }
+        if let Some(d) = c.required("plant.delta_d", p.delta_d) {
+            c.non_negative("plant.delta_d", d);
+        }
+        let only = "0 for plant kind psss (its springs are k1 − Δk and Δk, its damper delta_d)";
+        for (key, v) in [
+            ("plant.m2", p.m2),
+            ("plant.damping_ratio1", p.damping_ratio1),
+            ("plant.damping_ratio2", p.damping_ratio2),
+            ("plant.coulomb1", p.coulomb1),
+            ("plant.coulomb2", p.coulomb2),
+        ] {
+            c.check(key, v, v == 0.0, only);
+        }
+        if p.k2.is_some() {
+            c.fail(
+                "plant.k2",
+                "is not a key of plant kind psss (k1 is its k)".into(),
+            );
+        }
+        if p.rotational {
+            c.fail("plant.rotational", "is not for plant kind psss".into());
+        }
+        if !psss_law {
+            c.fail(
+                "law.kind",
+                format!(
+                    "{:?} is not a law of plant kind psss (its laws: psss_open, psss_closed)",
+                    self.law.kind
+                ),
+            );
+        }
+        if self.disturbance.kind != DisturbanceKind::None {
+            c.fail(
+                "disturbance.kind",
+                "is none for plant kind psss: its input is the [base]".into(),
+            );
         }
     }
 
@@ -733,8 +826,8 @@ impl Scene {
 
     fn validate_base(&self, c: &mut Checker) {
         let Some(b) = &self.base else { return };
-        if self.plant.kind != PlantKind::Ideal {
-            return c.fail("base", "is only for plant kind ideal".into());
+        if !matches!(self.plant.kind, PlantKind::Ideal | PlantKind::Psss) {
+            return c.fail("base", "is only for plant kinds ideal and psss".into());
         }
         // The engine measures the springs from the base for a massless connection point and
         // without Coulomb friction.
@@ -782,7 +875,9 @@ impl Scene {
 
     fn validate_rig(&self, c: &mut Checker) {
         match (self.plant.kind, &self.rig) {
-            (PlantKind::Ideal, Some(_)) => c.fail("rig", "is only for plant kind rig".into()),
+            (PlantKind::Ideal | PlantKind::Psss, Some(_)) => {
+                c.fail("rig", "is only for plant kind rig".into())
+            }
             (PlantKind::Rig, rig) => {
                 c.positive("plant.m2", self.plant.m2);
                 let r = rig.clone().unwrap_or_default();

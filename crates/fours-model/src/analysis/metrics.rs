@@ -2,18 +2,29 @@
 
 use crate::plant::SwitchState;
 
-/// Counts switches and the samples at which the law changed the state.
-#[derive(Clone, Debug, Default)]
-pub struct SwitchCounter {
-    last: Option<SwitchState>,
+/// Counts switches and the samples at which the law changed the state (the 4S's S, or any
+/// other switch state such as the PSSS's s).
+#[derive(Clone, Debug)]
+pub struct SwitchCounter<S = SwitchState> {
+    last: Option<S>,
     /// Number of state changes.
     pub switches: u64,
     /// Number of decisions seen.
     pub decisions: u64,
 }
 
-impl SwitchCounter {
-    pub fn push(&mut self, state: SwitchState) {
+impl<S> Default for SwitchCounter<S> {
+    fn default() -> Self {
+        SwitchCounter {
+            last: None,
+            switches: 0,
+            decisions: 0,
+        }
+    }
+}
+
+impl<S: Copy + PartialEq> SwitchCounter<S> {
+    pub fn push(&mut self, state: S) {
         if self.last.is_some_and(|l| l != state) {
             self.switches += 1;
         }

@@ -672,3 +672,105 @@ fn scene_warnings_are_logged_in_the_recording() {
         "{events:?}"
     );
 }
+
+#[test]
+fn psss_scene_reports_the_model_crates_shock_criteria() {
+    // Fig. 6.4 at η_d = 4, open-loop PSSS of Table 6.2 (model crate: x_S,max/x̂0 = 0.5006,
+    // x_R,max/x̂0 = 0.3571), recomputed here on the model crate's engine with the scene's
+    // parameters; the CLI prints 4 and 5 significant digits.
+    use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
+    use fours_model::{BaseMotion, Psss, PsssEngine, PsssLaw, PsssState};
+    let o = fours(&["run", "scenes/thesis/fig-6.4-eta4-psss-open.toml"]);
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let k = 2.4674011002723395;
+    let psss = Psss::table_6_2(1.0, k);
+    let ts = std::f64::consts::TAU / (1000.0 * psss.omega0());
+    let mut c = ShockCriteria::new(1.0, 1.0, 4.0, RESIDUAL_PERIOD);
+    let mut e = PsssEngine::new(
+        psss,
+        BaseMotion::versine(1.0, 1.0),
+        PsssLaw::OpenLoop { t_close: 1.0 },
+        ts,
+        PsssState::default(),
+        false,
+    )
+    .unwrap();
+    e.run((c.end() / ts).ceil() as u64 + 1, |s| {
+        c.push(s.t, s.state.x1);
+        true
+    })
+    .unwrap();
+    let shock = format!("x_S,max/x̂0 = {:.4}", c.shock_ratio());
+    let residual = format!("x_R,max/x̂0 = {:.4e}", c.residual_ratio());
+    assert!(shock.contains("0.5006"), "{shock}");
+    assert!(
+        out.contains(&shock) && out.contains(&residual),
+        "{out}\n{shock} {residual}"
+    );
+    assert!(out.contains("1 switches"), "s closes once, at τ: {out}");
+}
+
+#[test]
+fn psss_csv_puts_y_in_the_x2_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("psss.csv");
+    let o = fours(&[
+        "run",
+        "scenes/thesis/fig-6.4-eta1-psss-closed.toml",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,x1,v1,x2,u1,u2,s1,s2"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // x2 = u2 = y; s2 = 0; s1 = s switches; y moves with the payload once s is closed.
+    assert!(rows.iter().all(|r| r[3] == r[5] && r[7] == 0.0));
+    assert!(rows.iter().any(|r| r[6] == 1.0) && rows.iter().any(|r| r[6] == 0.0));
+    assert!(rows.iter().any(|r| r[3].abs() > 0.01), "y is recorded");
+}
+
+#[test]
+fn psss_keys_are_validated() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/thesis/fig-6.4-eta4-psss-closed.toml"
+    ))
+    .unwrap();
+    rejects(&text, &["plant.kappa=1"], &["plant.kappa", "0 < kappa < 1"]);
+    rejects(&text, &["plant.delta_d=-1"], &["plant.delta_d", ">= 0"]);
+    rejects(
+        &text,
+        &["law.kind=\"velocity\""],
+        &["law.kind", "psss_open, psss_closed"],
+    );
+    rejects(
+        &text,
+        &["law.kind=\"psss\""],
+        &["psss_open", "psss_closed", "velocity"],
+    );
+    rejects(
+        &text,
+        &["plant.damping_ratio1=0.1"],
+        &["plant.damping_ratio1", "0 for plant kind psss"],
+    );
+    rejects(
+        &text,
+        &["law.t_close=2"],
+        &["law.t_close", "not a key of law kind PsssClosed"],
+    );
+    rejects(
+        GOOD,
+        &["plant.kappa=0.5"],
+        &["plant.kappa", "only for plant kind psss"],
+    );
+    rejects(
+        GOOD,
+        &["law.kind=\"psss_closed\""],
+        &["law.kind", "only for plant kind psss"],
+    );
+}
