@@ -449,3 +449,100 @@ impl PsssEngine {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at_rest() -> BaseMotion {
+        BaseMotion {
+            offset: 0.0,
+            harmonics: vec![],
+            t_off: f64::INFINITY,
+        }
+    }
+
+    #[test]
+    fn parameters_out_of_range_are_named() {
+        for kappa in [0.0, 1.0, f64::NAN] {
+            let e = Psss {
+                kappa,
+                ..Psss::table_6_2(1.0, 1.0)
+            }
+            .validate();
+            assert!(
+                matches!(e, Err(ModelError::Range { field: "kappa", .. })),
+                "{e:?}"
+            );
+        }
+        let e = PsssEngine::new(
+            Psss::table_6_2(1.0, 1.0),
+            at_rest(),
+            PsssLaw::OpenLoop { t_close: -1.0 },
+            0.1,
+            PsssState::default(),
+            false,
+        );
+        assert!(matches!(
+            e,
+            Err(ModelError::Range {
+                field: "t_close",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn without_a_damper_the_released_spring_relaxes_at_once() {
+        // Δd = 0: the first open stretch turns ½ Δk y² into heat; the payload, at rest at
+        // z = 0, stays there.
+        let p = Psss {
+            delta_d: 0.0,
+            ..Psss::table_6_2(1.0, 2.0)
+        };
+        let mut e = PsssEngine::new(
+            p,
+            at_rest(),
+            PsssLaw::OpenLoop { t_close: 10.0 },
+            0.1,
+            PsssState {
+                x1: 0.0,
+                v1: 0.0,
+                y: 0.3,
+            },
+            true,
+        )
+        .unwrap();
+        e.step().unwrap();
+        let s = e.sample();
+        assert_eq!((s.state.y, s.state.x1, s.closed), (0.0, 0.0, false));
+        assert!((s.books.damper - 0.5 * 1.0 * 0.09).abs() < 1e-15);
+    }
+
+    #[test]
+    fn closing_clamps_the_spring_at_its_deformation() {
+        // s closes at t = 0 with y = 0.2 and the payload at rest at z = 0: the clamped spring
+        // pulls it, m1 ẍ1 = −k z − Δk y with c = −0.2, so z oscillates about κ c = −0.1 with
+        // ω0 = 1: z = −0.1 (1 − cos t), y = z + 0.2.
+        let mut e = PsssEngine::new(
+            Psss::table_6_2(1.0, 1.0),
+            at_rest(),
+            PsssLaw::OpenLoop { t_close: 0.0 },
+            0.25,
+            PsssState {
+                x1: 0.0,
+                v1: 0.0,
+                y: 0.2,
+            },
+            false,
+        )
+        .unwrap();
+        for _ in 0..8 {
+            e.step().unwrap();
+        }
+        let s = e.sample();
+        let z = -0.1 * (1.0 - 2.0f64.cos());
+        assert!(s.closed && s.k_eff == 1.0);
+        assert!((s.state.x1 - z).abs() < 1e-15 && (s.state.y - (z + 0.2)).abs() < 1e-15);
+    }
+}
