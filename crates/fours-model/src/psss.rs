@@ -106,14 +106,6 @@ impl PsssLaw {
     pub fn closes(z: f64, z_dot: f64) -> bool {
         z * z_dot > 0.0
     }
-
-    /// The scene name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            PsssLaw::OpenLoop { .. } => "psss-open",
-            PsssLaw::ClosedLoop => "psss-closed",
-        }
-    }
 }
 
 /// The PSSS state (x1, ẋ1, y) [m, m/s, m].
