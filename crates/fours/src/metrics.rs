@@ -80,16 +80,17 @@ impl Metrics {
     }
 }
 
-/// The figures every engine collects over its samples, with constant memory.
-pub struct Collector {
-    switches: SwitchCounter,
+/// The figures every engine collects over its samples, with constant memory; `S` is the
+/// engine's switch state (the 4S's S, the PSSS's s).
+pub struct Collector<S = SwitchState> {
+    switches: SwitchCounter<S>,
     whole: WindowExtremes,
     late: WindowExtremes,
     rms: Rms,
     pub shock: Option<ShockCriteria>,
 }
 
-impl Collector {
+impl<S: Copy + PartialEq> Collector<S> {
     /// `t_end` [s] sets the late window (its last tenth).
     pub fn new(t_end: f64, shock: Option<ShockCriteria>) -> Self {
         Collector {
@@ -102,7 +103,7 @@ impl Collector {
     }
 
     #[inline]
-    pub fn push(&mut self, t: f64, x1: f64, state: SwitchState) {
+    pub fn push(&mut self, t: f64, x1: f64, state: S) {
         self.switches.push(state);
         self.whole.push(t, x1);
         self.late.push(t, x1);
@@ -110,14 +111,6 @@ impl Collector {
         if let Some(c) = &mut self.shock {
             c.push(t, x1);
         }
-    }
-
-    pub fn switches(&self) -> &SwitchCounter {
-        &self.switches
-    }
-
-    pub fn late_peak(&self) -> f64 {
-        self.late.peak()
     }
 
     /// The metrics of a run that ended at `last`.

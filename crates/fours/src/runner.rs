@@ -155,7 +155,7 @@ impl PsssModel {
         let p = &scene.plant;
         let psss = Psss {
             m1: p.m1,
-            k: p.k1,
+            k: scene.k1(),
             kappa: p.kappa.unwrap_or(f64::NAN),
             delta_d: p.delta_d.unwrap_or(f64::NAN),
         };
@@ -181,7 +181,7 @@ impl PsssModel {
                 v1: scene.initial.v1,
                 y: scene.initial.x2,
             },
-            samples: sampler.periods_in(scene.run.t_end),
+            samples: sampler.periods_in(scene.t_end()),
             base: base.unwrap_or(BaseMotion {
                 offset: 0.0,
                 harmonics: vec![],
@@ -795,20 +795,15 @@ fn run_psss(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError
         });
         out.row(s.n, csv, [s.closed as u8, 0], &v, &bodies);
     };
-    let mut shock = model
+    let shock = model
         .shock
         .map(|(x_hat0, tau, n)| ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / omega0, n));
-    let mut switches = SwitchCounter::default();
-    let mut late = WindowExtremes::new(model.sampler.instant(total) * 0.9, f64::INFINITY);
+    let mut collector = Collector::new(model.sampler.instant(total), shock);
     let mut interrupted = false;
     let mut previous: Option<bool> = None;
     let start = Instant::now();
     let result = engine.run(total, |s| {
-        if let Some(c) = shock.as_mut() {
-            c.push(s.t, s.state.x1);
-        }
-        switches.push(s.closed);
-        late.push(s.t, s.state.x1);
+        collector.push(s.t, s.state.x1, s.closed);
         if writes {
             if previous.is_some_and(|p| p != s.closed) {
                 let k_eff = s.k_eff;
@@ -846,16 +841,18 @@ fn run_psss(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError
         samples_run: last.n,
         ts,
         omega0,
+        metrics: collector.finish(&psss_as_sample(&last)),
         last: psss_as_sample(&last),
-        switches: switches.switches,
-        switch_fraction: switches.fraction(),
-        late_peak_x1: late.peak(),
         rows_written: if opts.csv.is_some() { rows } else { 0 },
         recordings,
         wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
         diverged: result.err(),
-        notes: shock.map(|c| shock_note(&c, last.t)).into_iter().collect(),
+        notes: collector
+            .shock
+            .map(|c| shock_note(&c, last.t))
+            .into_iter()
+            .collect(),
     })
 }
 

@@ -366,10 +366,12 @@ impl Figure<'_> {
 
     /// Writes `<base>.png` and `<base>.svg`.
     fn write(&self, base: &Path, size: (u32, u32)) -> Result<Vec<PathBuf>, PlotError> {
-        let png = base.with_extension("png");
+        // Not `with_extension`: names such as `fig-6.6-x_s_max` have dots of their own.
+        let with = |ext: &str| PathBuf::from(format!("{}.{ext}", base.display()));
+        let png = with("png");
         self.draw(&BitMapBackend::new(&png, size).into_drawing_area())
             .map_err(|e| write_error(&png, e))?;
-        let svg = base.with_extension("svg");
+        let svg = with("svg");
         self.draw(&SVGBackend::new(&svg, size).into_drawing_area())
             .map_err(|e| write_error(&svg, e))?;
         Ok(vec![png, svg])
