@@ -58,6 +58,9 @@ pub enum RigEvent {
 pub struct RigBooks {
     /// Work of the motor torque on the plate ∫ M_d θ̇1 dt.
     pub motor_work: f64,
+    /// Work of a driven base on the shaft and plate ∫ M_0 θ̇0 dt, M_0 the torque it passes
+    /// through spring 2, bearing 2 and clutch 2 (0 on a fixed base).
+    pub base_work: f64,
     /// Kinetic energy ½ J1 θ̇1² + ½ J2 θ̇2² now.
     pub kinetic: f64,
     /// Spring potential energy now.
@@ -75,7 +78,7 @@ pub struct RigBooks {
 impl RigBooks {
     /// initial + motor work − (kinetic + springs + losses) [J]: zero for closed books.
     pub fn residual(&self) -> f64 {
-        self.initial + self.motor_work
+        self.initial + self.motor_work + self.base_work
             - (self.kinetic + self.springs + self.viscous + self.coulomb + self.slip)
     }
 }
@@ -90,9 +93,11 @@ pub struct RigSample {
     pub omega1: f64,
     pub theta2: f64,
     pub omega2: f64,
-    /// u1 = θ1 − θ2, u2 = θ2 [rad] (Eq. 4.2).
+    /// u1 = θ1 − θ2, u2 = θ2 − θ0 [rad] (Eq. 4.2, 6.4).
     pub u1: f64,
     pub u2: f64,
+    /// Base angle θ0 [rad] (0 on a fixed base).
+    pub theta0: f64,
     /// Commanded switch bits [s1, s2] in force before t_n.
     pub s: [u8; 2],
     /// Coil currents i_em1, i_em2 [A] (0 for ideal clutches).
@@ -336,8 +341,10 @@ fn actuate_motor(
                 act.motor_current = 0.0;
             }
             Some((cfg, motor)) => {
+                // The back-emf follows the plate's speed relative to the stator on the base.
                 let (_, w1, _, _) = phys.0.angles();
-                act.motor_torque = motor.advance(cfg, t0, h, w1, |t| s.disturbance.force(t));
+                let w_rel = w1 - phys.0.base().1;
+                act.motor_torque = motor.advance(cfg, t0, h, w_rel, |t| s.disturbance.force(t));
                 act.motor_current = motor.current;
             }
         }
@@ -372,6 +379,9 @@ pub struct Applied {
     pub theta1_0: f64,
     /// θ̇1 before the step.
     pub omega1_0: f64,
+    /// Angular momentum J1 θ̇1 + J2 θ̇2 and base angle θ0 before the step.
+    pub momentum_0: f64,
+    pub base_0: f64,
 }
 
 fn idx(d: Dof) -> usize {
@@ -392,7 +402,12 @@ fn apply_loads(
     mut out: ResMut<Outbox>,
 ) {
     let w = &mut phys.0;
-    let t = clock.k as f64 * scene.0.dt();
+    let h = scene.0.dt();
+    let t = clock.k as f64 * h;
+    if let Some(b) = &scene.0.base {
+        w.drive_base(b.velocity(t + h));
+    }
+    applied.base_0 = w.base().0;
     // Spring torques: M_k on the DoF acts −M_k on the child flange, +M_k on the parent.
     let (mut plate, mut shaft) = (act.motor_torque, 0.0);
     for mut sp in &mut springs {
@@ -432,9 +447,10 @@ fn apply_loads(
         w.set_damping(d, applied.damping[idx(d)]);
         applied.q0[idx(d)] = w.dof(d).0;
     }
-    let (th1, w1, _, _) = w.angles();
+    let (th1, w1, _, w2) = w.angles();
     applied.theta1_0 = th1;
     applied.omega1_0 = w1;
+    applied.momentum_0 = scene.0.j1 * w1 + scene.0.j2 * w2;
 }
 
 fn step_physics(mut phys: ResMut<Physics>) {
@@ -461,6 +477,10 @@ fn account(
     let b = &mut books.0;
     let (th1, w1, _, w2) = w.angles();
     b.motor_work += act.motor_torque * (th1 - applied.theta1_0);
+    // The base's torque on the shaft and plate: the change of their angular momentum less
+    // the motor's share.
+    let base_torque = (s.j1 * w1 + s.j2 * w2 - applied.momentum_0) / h - act.motor_torque;
+    b.base_work += base_torque * (w.base().0 - applied.base_0);
     let mut mk = [0.0; 2];
     let mut pot = 0.0;
     for sp in &springs {
@@ -621,6 +641,7 @@ fn snapshot(
     books: RigBooks,
 ) -> RigSample {
     let (th1, w1, th2, w2) = w.angles();
+    let th0 = w.base().0;
     let mut mk = [0.0; 2];
     for sp in springs {
         mk[(sp.index - 1) as usize] = spring::torque(&sp.cfg, w.dof(sp.dof).0);
@@ -643,7 +664,8 @@ fn snapshot(
         theta2: th2,
         omega2: w2,
         u1: th1 - th2,
-        u2: th2,
+        u2: th2 - th0,
+        theta0: th0,
         s: state.bits(),
         coil_currents: currents,
         ring_x,
@@ -685,6 +707,9 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
         return bad("spring stiffness must be > 0");
     }
     c.disturbance.validate()?;
+    if let Some(b) = &c.base {
+        b.validate()?;
+    }
     Ok(())
 }
 
@@ -692,10 +717,20 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
 /// the element entities and the plugins in order.
 pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, RigError> {
     validate(&config)?;
-    let mut rig = RigWorld::new(config.j1, config.j2, config.dt(), config.solver_iterations);
     let init = config.initial;
-    rig.set_state(Dof::Shaft, init.x2, 0.0);
-    rig.set_state(Dof::Plate, init.x1 - init.x2, init.v1);
+    let (th0, w0) = config
+        .base
+        .as_ref()
+        .map_or((0.0, 0.0), |b| (b.displacement(0.0), b.velocity(0.0)));
+    let mut rig = match config.base {
+        Some(_) => {
+            RigWorld::with_driven_base(config.j1, config.j2, config.dt(), config.solver_iterations)
+        }
+        None => RigWorld::new(config.j1, config.j2, config.dt(), config.solver_iterations),
+    };
+    rig.set_base(th0, w0);
+    rig.set_state(Dof::Shaft, init.x2 - th0, 0.0);
+    rig.set_state(Dof::Plate, init.x1 - init.x2, init.v1 - w0);
     let pair = match &config.clutch {
         ClutchModel::Electromagnetic(c) => Some(ClutchPair::seated(c, 1)),
         ClutchModel::Ideal { .. } => None,
@@ -722,11 +757,12 @@ pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, R
     );
     let books = {
         let mut b = RigBooks::default();
-        let e0 = 0.5 * config.j1 * init.v1 * init.v1
+        let kinetic = 0.5 * config.j1 * init.v1 * init.v1 + 0.5 * config.j2 * w0 * w0;
+        let e0 = kinetic
             + spring::energy(&config.springs[0], init.x1 - init.x2)
-            + spring::energy(&config.springs[1], init.x2);
+            + spring::energy(&config.springs[1], init.x2 - th0);
         b.initial = e0;
-        b.kinetic = 0.5 * config.j1 * init.v1 * init.v1;
+        b.kinetic = kinetic;
         b.springs = e0 - b.kinetic;
         b
     };

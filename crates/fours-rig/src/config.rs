@@ -1,6 +1,6 @@
 //! The scene of one rig run: every parameter with its thesis source and SI unit.
 
-use fours_model::{Disturbance, Plant, Sampler, State};
+use fours_model::{BaseMotion, Disturbance, Plant, Sampler, State};
 
 use crate::elements::clutch::EmClutchConfig;
 use crate::elements::motor::DcMotorConfig;
@@ -98,7 +98,11 @@ pub struct RigConfig {
     pub duration: f64,
     /// Reference disturbance torque M_d,ref(t) [N·m] (Eq. 4.30).
     pub disturbance: Disturbance,
-    /// Initial (θ1, θ̇1, θ2) [rad, rad/s, rad]; the shaft starts at rest.
+    /// Prescribed base rotation θ0(t) [rad] (issue 5: the versine shock of Eq. 6.6 on the
+    /// rig); `None`: the base is fixed.
+    pub base: Option<BaseMotion>,
+    /// Initial absolute (θ1, θ̇1, θ2) [rad, rad/s, rad]; the shaft starts at rest relative to
+    /// the base.
     pub initial: State,
     /// Rapier solver iterations per step.
     pub solver_iterations: usize,
@@ -154,6 +158,7 @@ impl RigConfig {
             steps_per_sample: 56,
             duration: 20.0,
             disturbance: Disturbance::none(),
+            base: None,
             initial: State::default(),
             solver_iterations: 4,
         }
@@ -184,6 +189,7 @@ impl RigConfig {
             steps_per_sample: 56,
             duration: 20.0,
             disturbance: Disturbance::none(),
+            base: None,
             initial: State {
                 x1: 0.0,
                 v1: -1.75,

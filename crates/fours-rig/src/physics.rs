@@ -1,6 +1,13 @@
 //! The rapier3d-f64 multibody: fixed base → armature shaft (J2, revolute about the rig axis
 //! y, coordinate θ2 = u2) → primary plate (J1, revolute, coordinate θ1 − θ2 = u1).
 //!
+//! With a prescribed base rotation θ0(t) (issue 5, Sec. 7.2) the base is a dynamic body on a
+//! revolute joint to a fixed ground, velocity-driven along θ0(t) (see [`RigWorld::drive_base`]):
+//! the shaft and plate joints stay relative to it, so spring 2, bearing 2 and clutch 2 act on
+//! θ2 − θ0, and the multibody carries the base's acceleration into the shaft and plate. (A
+//! kinematic root would not do: rapier's multibody gives a non-dynamic root zero velocity and
+//! acceleration in its dynamics and only copies its pose.)
+//!
 //! Choosing the plate's joint relative to the shaft makes each element of Eq. 4.2–4.5 act on
 //! one generalized coordinate: spring 1, bearing 1 (d1 (θ̇1 − θ̇2), M_fc1) and clutch 1
 //! (shaft–plate) on the plate DoF; spring 2, bearing 2 (d2 θ̇2, M_fc2) and clutch 2
@@ -25,11 +32,19 @@ pub enum Dof {
 /// The rapier world and the rig's handles.
 pub struct RigWorld {
     pub world: PhysicsWorld,
+    /// The body the rig stands on: fixed, or driven along θ0(t).
     pub base: RigidBodyHandle,
     pub shaft: RigidBodyHandle,
     pub plate: RigidBodyHandle,
     joints: [MultibodyJointHandle; 2],
+    /// The driven base's joint to the ground and its inertia [kg·m²].
+    base_joint: Option<(MultibodyJointHandle, f64)>,
 }
+
+/// Inertia of a driven base relative to J1 + J2: the torque through clutch 2 and bearing 2
+/// changes its acceleration within a step by at most 1e-6 of that torque's effect on the
+/// shaft, while the mass matrix stays well conditioned in f64.
+const DRIVEN_BASE_INERTIA: f64 = 1e6;
 
 /// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,
 /// the translations are held by the joints).
@@ -48,16 +63,36 @@ pub fn ring_inertia(m: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
 }
 
 impl RigWorld {
+    /// The rig on a fixed base.
     pub fn new(j1: f64, j2: f64, dt: f64, solver_iterations: usize) -> Self {
+        Self::build(j1, j2, dt, solver_iterations, false)
+    }
+
+    /// The rig on a base driven by [`RigWorld::drive_base`].
+    pub fn with_driven_base(j1: f64, j2: f64, dt: f64, solver_iterations: usize) -> Self {
+        Self::build(j1, j2, dt, solver_iterations, true)
+    }
+
+    fn build(j1: f64, j2: f64, dt: f64, solver_iterations: usize, driven: bool) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = dt;
         world.integration_parameters.num_solver_iterations = solver_iterations.max(1);
-        let base = world.insert_body(RigidBodyBuilder::fixed());
         let body = |j| {
             RigidBodyBuilder::dynamic()
                 .additional_mass_properties(rotor(j))
                 .can_sleep(false)
+        };
+        let (base, base_joint) = if driven {
+            let ground = world.insert_body(RigidBodyBuilder::fixed());
+            let jb = DRIVEN_BASE_INERTIA * (j1 + j2);
+            let base = world.insert_body(body(jb));
+            let joint = world
+                .insert_multibody_joint(ground, base, RevoluteJointBuilder::new(Vector::Y))
+                .expect("ground-base joint");
+            (base, Some((joint, jb)))
+        } else {
+            (world.insert_body(RigidBodyBuilder::fixed()), None)
         };
         let shaft = world.insert_body(body(j2));
         let plate = world.insert_body(body(j1));
@@ -73,11 +108,18 @@ impl RigWorld {
             shaft,
             plate,
             joints: [j_shaft, j_plate],
+            base_joint,
         };
         // No default joint damping: all losses are the scene's.
         for d in [Dof::Shaft, Dof::Plate] {
             rig.set_damping(d, 0.0);
             rig.set_friction(d, 0.0);
+        }
+        if let Some((h, _)) = rig.base_joint {
+            rig.with_joint(h, |mb, i| {
+                mb.damping_mut()[i] = 0.0;
+                mb.frictions_mut()[i] = 0.0;
+            });
         }
         rig
     }
@@ -91,11 +133,11 @@ impl RigWorld {
 
     /// (q, q̇) of one DoF [rad, rad/s].
     pub fn dof(&self, d: Dof) -> (f64, f64) {
-        let (mb, id) = self
-            .world
-            .multibody_joints
-            .get(self.handle(d))
-            .expect("joint");
+        self.coordinate(self.handle(d))
+    }
+
+    fn coordinate(&self, h: MultibodyJointHandle) -> (f64, f64) {
+        let (mb, id) = self.world.multibody_joints.get(h).expect("joint");
         let link = mb.link(id).expect("link");
         (
             link.joint().coords()[3],
@@ -104,7 +146,14 @@ impl RigWorld {
     }
 
     fn with_dof(&mut self, d: Dof, f: impl FnOnce(&mut rapier3d_f64::dynamics::Multibody, usize)) {
-        let h = self.handle(d);
+        self.with_joint(self.handle(d), f);
+    }
+
+    fn with_joint(
+        &mut self,
+        h: MultibodyJointHandle,
+        f: impl FnOnce(&mut rapier3d_f64::dynamics::Multibody, usize),
+    ) {
         let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
         let idx = mb.link(id).expect("link").assembly_id();
         f(mb, idx);
@@ -122,8 +171,11 @@ impl RigWorld {
 
     /// Sets q and q̇ of one DoF.
     pub fn set_state(&mut self, d: Dof, q: f64, qd: f64) {
-        let (q0, _) = self.dof(d);
-        let h = self.handle(d);
+        self.set_coordinate(self.handle(d), q, qd);
+    }
+
+    fn set_coordinate(&mut self, h: MultibodyJointHandle, q: f64, qd: f64) {
+        let (q0, _) = self.coordinate(h);
         let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
         let idx = mb.link(id).expect("link").assembly_id();
         let mut disp = vec![0.0; mb.ndofs()];
@@ -134,11 +186,42 @@ impl RigWorld {
         mb.update_rigid_bodies(&mut self.world.bodies, false);
     }
 
-    /// Rig angles and speeds (θ1, θ̇1, θ2, θ̇2).
+    /// Absolute rig angles and speeds (θ1, θ̇1, θ2, θ̇2).
     pub fn angles(&self) -> (f64, f64, f64, f64) {
+        let (qb, vb) = self.base();
         let (qs, vs) = self.dof(Dof::Shaft);
         let (qp, vp) = self.dof(Dof::Plate);
-        (qs + qp, vs + vp, qs, vs)
+        (qb + qs + qp, vb + vs + vp, qb + qs, vb + vs)
+    }
+
+    /// Base angle and speed (θ0, θ̇0) [rad, rad/s]; (0, 0) on a fixed base.
+    pub fn base(&self) -> (f64, f64) {
+        self.base_joint
+            .map_or((0.0, 0.0), |(h, _)| self.coordinate(h))
+    }
+
+    /// Places a driven base at θ0 with speed θ̇0 (the initial state). A no-op on a fixed base.
+    pub fn set_base(&mut self, theta0: f64, omega0: f64) {
+        if let Some((h, _)) = self.base_joint {
+            self.set_coordinate(h, theta0, omega0);
+        }
+    }
+
+    /// Drives the base through the coming step toward the speed `omega_next` [rad/s] at its
+    /// end: the torque J_b (ω_next − θ̇0)/dt, constant over rapier's substeps, gives the base
+    /// the step's mean acceleration of the prescribed motion, and the shaft and plate feel it
+    /// through the multibody. The speed is corrected every step; the angle is integrated by
+    /// rapier like the shaft's and plate's (no reset, which would drag them without their
+    /// inertia), within dt/(2 n_substeps) · |θ̇0| of θ0(t). A no-op on a fixed base.
+    pub fn drive_base(&mut self, omega_next: f64) {
+        let Some((_, jb)) = self.base_joint else {
+            return;
+        };
+        let dt = self.world.integration_parameters.dt;
+        let torque = jb * (omega_next - self.base().1) / dt;
+        let rb = &mut self.world.bodies[self.base];
+        rb.reset_torques(false);
+        rb.add_torque(Vector::Y * torque, true);
     }
 
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].

@@ -1,6 +1,6 @@
 //! Energy books: motor work = kinetic + spring energy + viscous, Coulomb and slip losses.
 
-use fours_model::{Disturbance, VelocityZeroCrossing};
+use fours_model::{Disturbance, Fixed, State, SwitchState, VelocityZeroCrossing};
 use fours_rig::RigConfig;
 
 #[test]
@@ -16,4 +16,38 @@ fn energy_books_close_fig_4_20_scene() {
         100.0 * rel
     );
     assert!(rel.abs() < 0.01, "{b:?}");
+}
+
+/// Ideal limit, spring 1 alone, no losses: the free oscillation θ1 = 0.1/ω0 sin ω0 t keeps its
+/// amplitude (the lumped model's exact solution does; 0.1 %: a few times the −0.011 % measured
+/// with one solver iteration, where rapier's step is symplectic Euler).
+///
+/// Fails at the default four iterations (measured: 0.08990 → 0.09106 rad from the first to
+/// the tenth period, +1.29 %; sixteen: +1.49 %): the spring torques are set once per step and
+/// held over rapier's substeps, so the position update takes h² a (n + 1)/(2n) instead of
+/// symplectic Euler's h² a: the step's map has determinant 1 + (n − 1)/(2n) (ω0 dt)², a gain
+/// of 0.375 (ω0 dt)² in energy per step at n = 4.
+#[test]
+#[ignore = "undamped amplitude grows +1.29 % in 56 s with 4 substeps (see doc)"]
+fn free_oscillation_keeps_its_amplitude() {
+    let mut cfg = RigConfig::ideal_table_5_1();
+    cfg.initial = State {
+        x1: 0.0,
+        v1: 0.1,
+        x2: 0.0,
+    };
+    cfg.duration = 62.0;
+    let (s, _, _) = super::run(cfg, Box::new(Fixed(SwitchState::K1)));
+    let peak = |t0: f64, t1: f64| {
+        s.iter()
+            .filter(|r| r.t >= t0 && r.t < t1)
+            .map(|r| r.theta1.abs())
+            .fold(0.0, f64::max)
+    };
+    let (first, last) = (peak(0.0, 6.0), peak(56.0, 62.0));
+    eprintln!(
+        "free oscillation: amplitude {first:.6} -> {last:.6} rad ({:+.3} %)",
+        100.0 * (last / first - 1.0)
+    );
+    assert!((last / first - 1.0).abs() < 1e-3, "{first} -> {last}");
 }

@@ -1,8 +1,10 @@
 mod acceptance;
+mod base;
 mod clutch;
 mod decay;
 mod energy;
 mod ideal;
+mod identification;
 
 use fours_model::SwitchingLaw;
 use fours_rig::{run_rig, RigBooks, RigConfig, RigEvent, RigSample};
