@@ -2,15 +2,18 @@
 //! keys give the lumped parameters, `[rig]` the elements; the law, sampler and disturbance
 //! are the same as for the exact engine.
 
-use crate::runner::{bucket, progress, Model, Outputs, RunError, RunOptions, Summary, INTERRUPTED};
+use crate::runner::{
+    bucket, progress, shock_note, Model, Outputs, RunError, RunOptions, Summary, INTERRUPTED,
+};
 use crate::scene::{LoadedScene, RigClutch, RigMotor};
 use fours_model::analysis::metrics::{SwitchCounter, WindowExtremes};
+use fours_model::analysis::shock::ShockCriteria;
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{EnergyBooks, Sample, State, SwitchState};
 use fours_record::{Body, Layout, Level, Mesh, Pose, Signal, View};
 use fours_rig::{
-    ClutchModel, DcMotorConfig, EmClutchConfig, EncoderConfig, MotorModel, RigConfig, RigEvent,
-    RigSample,
+    ClutchModel, DcMotorConfig, EmClutchConfig, EncoderConfig, HousingContact, MotorModel,
+    RigConfig, RigEvent, RigSample,
 };
 use std::sync::atomic::Ordering;
 use std::time::Instant;
@@ -35,6 +38,11 @@ pub fn config(loaded: &LoadedScene, model: &Model) -> RigConfig {
     c.bearings[1].viscous = p.d2;
     c.bearings[0].coulomb = p.coulomb1;
     c.bearings[1].coulomb = p.coulomb2;
+    if let (Some(angle), Some(extra_k)) = (r.housing_angle, r.housing_stiffness) {
+        for sp in &mut c.springs {
+            sp.housing = Some(HousingContact { angle, extra_k });
+        }
+    }
     c.clutch = match r.clutch {
         RigClutch::Ideal => ClutchModel::Ideal {
             capacity: r.clamping_torque,
@@ -55,6 +63,7 @@ pub fn config(loaded: &LoadedScene, model: &Model) -> RigConfig {
     c.solver_iterations = r.solver_iterations as usize;
     c.duration = model.sampler.instant(model.samples);
     c.disturbance = model.disturbance.clone();
+    c.base = model.base.clone();
     c.initial = model.initial;
     c
 }
@@ -151,15 +160,15 @@ fn values(s: &RigSample) -> [f64; 24] {
     ]
 }
 
-/// The bodies as the viewers draw them: base, shaft turning with θ2, the ring with θ2 at its
-/// axial position, the plate with θ1 [m, rad].
+/// The bodies as the viewers draw them: base turning with θ0, shaft with θ2, the ring with θ2
+/// at its axial position, the plate with θ1 [m, rad].
 fn bodies(s: &RigSample) -> [Pose; 4] {
     let at = |y: f64, angle: f64| Pose {
         translation: [0.0, y, 0.0],
         angle,
     };
     [
-        at(0.0, 0.0),
+        at(0.0, s.theta0),
         at(0.15, s.theta2),
         at(0.2 + s.ring_x, s.theta2),
         at(0.3, s.theta1),
@@ -216,6 +225,9 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         let csv = [s.t, s.theta1, s.omega1, s.theta2, s.u1, s.u2];
         out.row(s.n, csv, s.s, &values(s), &bodies(s));
     };
+    let mut shock = model.shock.map(|(x_hat0, tau, n)| {
+        ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / model.plant.omega0(), n)
+    });
     let mut switches = SwitchCounter::default();
     let mut late = WindowExtremes::new(model.sampler.instant(total) * 0.9, f64::INFINITY);
     let (mut locks, mut delay_sum, mut slips, mut overloads) = (0u64, 0.0, 0u64, 0u64);
@@ -265,6 +277,9 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
                 );
             }
             saturated = at_limit;
+            if let Some(c) = shock.as_mut() {
+                c.push(s.t, s.theta1);
+            }
             switches.push(state(s));
             late.push(s.t, s.theta1);
             decimator.push(s.theta1, s, |r| keep(&mut out, r));
@@ -349,11 +364,13 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     )];
     if let Ok(books) = &result {
         notes.push(format!(
-            "books      energy residual {:.3e} J of motor work {:.6e} J",
+            "books      energy residual {:.3e} J of motor work {:.6e} J and base work {:.6e} J",
             books.residual(),
-            books.motor_work
+            books.motor_work,
+            books.base_work
         ));
     }
+    notes.extend(shock.map(|c| shock_note(&c, last.t)));
     Ok(Summary {
         samples_run: last.n,
         ts,

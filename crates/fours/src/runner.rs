@@ -599,7 +599,7 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
 }
 
 /// The shock criteria of a versine-base run, and whether the run covered their windows.
-fn shock_note(c: &ShockCriteria, t_end: f64) -> String {
+pub(crate) fn shock_note(c: &ShockCriteria, t_end: f64) -> String {
     let short = if t_end < c.end() {
         format!(
             " (the run ends at {t_end:.3} s, before the residual window ends at {:.3} s)",

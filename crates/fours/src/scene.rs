@@ -25,7 +25,8 @@ pub struct Scene {
     pub record: RecordSection,
     /// The rig's elements, for `plant.kind = "rig"` only.
     pub rig: Option<RigSection>,
-    /// Base excitation x0(t) (Sec. 6.2–6.3), for `plant.kind = "ideal"`.
+    /// Base excitation x0(t) (Sec. 6.2–6.3); on the rig a prescribed base rotation θ0(t)
+    /// [rad] (issue 5, Sec. 7.2).
     pub base: Option<BaseSection>,
 }
 
@@ -85,6 +86,11 @@ pub struct RigSection {
     /// Rapier solver iterations per step, 1 ≤ n ≤ 100 (default 4).
     #[serde(default = "default_iterations")]
     pub solver_iterations: u32,
+    /// Deflection where a spiral spring's coils touch its housing (Sec. 4.4.2, Fig. 4.8)
+    /// [rad], > 0; both springs; give it with housing_stiffness (default: no contact).
+    pub housing_angle: Option<f64>,
+    /// Stiffness the housing adds beyond housing_angle [N·m/rad], > 0.
+    pub housing_stiffness: Option<f64>,
 }
 
 #[derive(Copy, Clone, Debug, Default, Deserialize, PartialEq)]
@@ -733,17 +739,16 @@ impl Scene {
 
     fn validate_base(&self, c: &mut Checker) {
         let Some(b) = &self.base else { return };
-        if self.plant.kind != PlantKind::Ideal {
-            return c.fail("base", "is only for plant kind ideal".into());
-        }
-        // The engine measures the springs from the base for a massless connection point and
-        // without Coulomb friction.
-        for (key, v) in [
-            ("plant.m2", self.plant.m2),
-            ("plant.coulomb1", self.plant.coulomb1),
-            ("plant.coulomb2", self.plant.coulomb2),
-        ] {
-            c.check(key, v, v == 0.0, "0 with a [base] (base excitation needs a massless connection point and no Coulomb friction)");
+        // The exact engine measures the springs from the base for a massless connection point
+        // and without Coulomb friction; the rig's driven base takes both.
+        if self.plant.kind == PlantKind::Ideal {
+            for (key, v) in [
+                ("plant.m2", self.plant.m2),
+                ("plant.coulomb1", self.plant.coulomb1),
+                ("plant.coulomb2", self.plant.coulomb2),
+            ] {
+                c.check(key, v, v == 0.0, "0 with a [base] (base excitation needs a massless connection point and no Coulomb friction)");
+            }
         }
         c.positive("base.amplitude", b.amplitude);
         let other = match b.kind {
@@ -807,6 +812,21 @@ impl Scene {
                     (1.0..=100.0).contains(&i),
                     "1 <= solver_iterations <= 100",
                 );
+                match (r.housing_angle, r.housing_stiffness) {
+                    (Some(a), Some(k)) => {
+                        c.positive("rig.housing_angle", a);
+                        c.positive("rig.housing_stiffness", k);
+                    }
+                    (None, None) => {}
+                    (Some(_), None) => c.fail(
+                        "rig.housing_angle",
+                        "give it together with rig.housing_stiffness".into(),
+                    ),
+                    (None, Some(_)) => c.fail(
+                        "rig.housing_stiffness",
+                        "give it together with rig.housing_angle".into(),
+                    ),
+                }
             }
             _ => {}
         }

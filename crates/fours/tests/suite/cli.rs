@@ -109,6 +109,14 @@ fn every_shipped_scene_is_valid() {
         "table-4.2-free-decay",
         "sec-4.4.1-identification",
         "fig-4.20-reduced-rig",
+        "sec-4.4.1-identification-spring1",
+        "sec-4.4.1-identification-spring2",
+        "fig-4.21-eta-d-8",
+        "fig-4.23-amplitude-0p1",
+        "fig-4.25-eta-s-120",
+        "fig-5.11-surface-law-long",
+        "fig-5.12-surface-law-harmonic",
+        "base-shock-versine",
     ] {
         assert!(out.contains(name), "{name} missing from:\n{out}");
     }
@@ -523,6 +531,64 @@ fn rig_keys_are_validated() {
     );
 }
 
+/// Issue 3's bad input on a rig scene: each names the file, the key and the allowed range or
+/// the names that exist.
+#[test]
+fn bad_rig_input_names_the_key_and_the_range() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/rig/fig-4.20-harmonic.toml"
+    ))
+    .unwrap();
+    for (set, expect) in [
+        ("plant.m1=0", ["plant.m1", "> 0"]),
+        ("plant.m1=-0.121", ["plant.m1", "> 0"]),
+        ("plant.m2=-0.008", ["plant.m2", "out of range"]),
+        ("plant.k1=0", ["plant.k1", "> 0"]),
+        ("plant.k2=-0.156", ["plant.k2", "> 0"]),
+        ("rig.air_gap=-6e-4", ["rig.air_gap", "0 < air_gap"]),
+        ("rig.clamping_torque=0", ["rig.clamping_torque", "> 0"]),
+        // dt = T_s / steps_per_sample: fewer than one step a sample would make dt > T_s.
+        (
+            "rig.steps_per_sample=0",
+            ["rig.steps_per_sample", "1 <= steps_per_sample"],
+        ),
+        (
+            "rig.solver_iterations=0",
+            ["rig.solver_iterations", "1 <= solver_iterations"],
+        ),
+        (
+            "rig.housing_angle=0.5",
+            ["rig.housing_angle", "together with rig.housing_stiffness"],
+        ),
+    ] {
+        rejects(&text, &[set], &expect);
+    }
+    rejects(
+        &text,
+        &["rig.housing_angle=-0.5", "rig.housing_stiffness=0.15"],
+        &["rig.housing_angle", "> 0"],
+    );
+    rejects(
+        &text,
+        &["rig.housing_angle=0.5", "rig.housing_stiffness=0"],
+        &["rig.housing_stiffness", "> 0"],
+    );
+    // Names that do not exist list those that do.
+    rejects(&text, &["rig.motor=\"magic\""], &["current_loop", "ideal"]);
+    rejects(
+        &text,
+        &["law.kind=\"magic\""],
+        &["velocity", "surface", "pid", "duty_cycle", "fixed"],
+    );
+    rejects(&text, &["plant.kind=\"magic\""], &["ideal", "rig"]);
+    rejects(
+        &text,
+        &["base.kind=\"magic\"", "base.amplitude=0.1", "base.eta_d=4"],
+        &["harmonic", "versine"],
+    );
+}
+
 #[test]
 fn a_weak_clamping_torque_is_warned_about_with_both_numbers() {
     let o = fours(&["check", RIG, "--set", "rig.clamping_torque=1.0"]);
@@ -550,6 +616,30 @@ fn shock_scenes_report_the_criteria_of_chapter_6() {
     let out = stdout(&o);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.contains("x_S,max/x̂0 = 0.0507"), "{out}");
+}
+
+/// Issue 5: a versine base on the rig reports the shock criteria of Eq. 6.9, 6.10; with the
+/// PID law and γ = −0.5 the 4S-SIS isolates (x_S,max/x̂0 < 1, Sec. 6.4, Fig. 6.6).
+#[test]
+fn rig_base_shock_reports_the_criteria_and_isolates() {
+    let o = fours(&["run", "scenes/rig/base-shock-versine.toml"]);
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ratio: f64 = out
+        .split("x_S,max/x̂0 = ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|r| r.parse().ok())
+        .unwrap_or_else(|| panic!("no shock line in {out}"));
+    assert!(ratio < 1.0, "{out}");
+    assert!(out.contains("x_R,max/x̂0 = "), "{out}");
+    assert!(!out.contains("before the residual window ends"), "{out}");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/rig/base-shock-versine.toml"
+    ))
+    .unwrap();
+    rejects(&text, &["base.amplitude=0"], &["base.amplitude", "> 0"]);
 }
 
 #[test]
