@@ -63,3 +63,33 @@ fn spring_torque_above_clamping_torque_slips() {
         _ => panic!("no slip reported: {events:?}"),
     }
 }
+
+/// A clamped shaft holds still while the plate sticks in its bearing: spring 2 pre-stored
+/// (θ2 = −0.05 rad, 7.8e-3 N·m), spring 1 at u1 = 0.03 rad (4.5e-3 N·m, below M_fc1 = 0.0087
+/// N·m, so the plate never moves), clutch 2 holding with 1.85 N·m. The shaft should not move
+/// (1e-6 rad over 10 s: the creep the books treat as stuck, 1e-6 rad/s, for a tenth of a
+/// second).
+///
+/// Fails (measured: u2 drifts −7.3e-4 rad in 10 s while the plate stays within 3e-10 rad):
+/// the two stuck DoFs are coupled through the multibody's mass matrix and rapier solves their
+/// dry-friction rows with one projected Gauss–Seidel pass per substep
+/// (`num_internal_pgs_iterations` = 1). In `scenes/rig/base-shock-versine.toml` with the law
+/// fixed at k1 and no base the same creep is −1.2e-4 rad/s; 4 passes give −4.4e-5, 16 give
+/// −8.4e-6 rad/s. The slip book takes 1.85 N·m times the creep (−1.4e-2 J residual in 60 s).
+#[test]
+#[ignore = "a clamped shaft creeps at 7e-5 rad/s beside a stuck plate (see doc)"]
+fn clamped_shaft_holds_beside_a_stuck_plate() {
+    let mut cfg = RigConfig::table_4_2();
+    cfg.motor = MotorModel::Ideal;
+    cfg.duration = 10.0;
+    cfg.initial = State {
+        x1: -0.02,
+        v1: 0.0,
+        x2: -0.05,
+    };
+    let (s, _, _) = super::run(cfg, Box::new(Fixed(SwitchState::K1)));
+    let drift = s.last().unwrap().u2 - s[0].u2;
+    let plate = s.iter().map(|x| (x.u1 - 0.03).abs()).fold(0.0, f64::max);
+    eprintln!("u2 drift over 10 s: {drift:.3e} rad; plate moves at most {plate:.3e} rad");
+    assert!(drift.abs() < 1e-6, "u2 drifts {drift}");
+}
