@@ -67,16 +67,13 @@ enum Command {
     /// Run scenes over a grid of parameter values, in parallel, into one table (a row per
     /// run: the varied values and the metrics) with line plots (one key) or heatmaps (two).
     Sweep {
-        /// The scene file(s); several make the scene the outermost dimension of the grid.
+        /// The scene file(s), several making the scene the outermost dimension of the grid;
+        /// or one sweep file (scenes/sweeps/), whose keys the options below extend.
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
         /// key=start:stop:count[:log], e.g. base.eta_d=0.05:20:100:log (repeatable: a full
         /// grid, the last key varying fastest).
-        #[arg(
-            long = "vary",
-            value_name = "KEY=START:STOP:COUNT[:log]",
-            required = true
-        )]
+        #[arg(long = "vary", value_name = "KEY=START:STOP:COUNT[:log]")]
         vary: Vec<String>,
         /// A metric to tabulate (repeatable or comma-separated; default: all the scene
         /// reports). `fours sweep --vary x=0:0:1 --metric help` lists them.
@@ -335,13 +332,45 @@ fn sweep(
     parquet: bool,
     no_plot: bool,
 ) -> ExitCode {
-    use fours::sweep::{Shard, Sweep, Vary, PARQUET_FROM};
+    use fours::sweep::{Shard, Sweep, SweepFile, Vary, PARQUET_FROM};
     if metric.iter().any(|m| m == "help") {
         for (n, d) in fours::metrics::METRICS {
             println!("{n:<18} {d}");
         }
         return ExitCode::SUCCESS;
     }
+    // A sweep file gives the scenes and the first keys; the command line adds to them.
+    let text = match scenes {
+        [one] => std::fs::read_to_string(one).unwrap_or_default(),
+        _ => String::new(),
+    };
+    let (scenes, vary, metric, set, name) = if SweepFile::is_sweep(&text) {
+        let f = match SweepFile::load(&scenes[0]) {
+            Ok(f) => f,
+            Err(e) => return fail(EXIT_INPUT, &e),
+        };
+        let s = f.sweep;
+        (
+            s.scenes,
+            [s.vary, vary.to_vec()].concat(),
+            [s.metrics, metric.to_vec()].concat(),
+            [s.set, set].concat(),
+            name.or_else(|| {
+                scenes[0]
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+            }),
+        )
+    } else {
+        (scenes.to_vec(), vary.to_vec(), metric.to_vec(), set, name)
+    };
+    if vary.is_empty() {
+        return fail(
+            EXIT_INPUT,
+            &"give at least one --vary key=start:stop:count[:log] (or a sweep file)",
+        );
+    }
+    let (scenes, vary, metric) = (&scenes[..], &vary[..], &metric[..]);
     let prepared = (|| {
         let vary = vary
             .iter()

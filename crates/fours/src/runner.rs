@@ -39,7 +39,7 @@ impl Model {
         let p = &scene.plant;
         let plant = Plant {
             m1: p.m1,
-            m2: p.m2,
+            m2: scene.m2(),
             k1: scene.k1(),
             k2: p.k2.unwrap_or(scene.k1()),
             d1: 0.0,

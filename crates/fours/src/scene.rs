@@ -86,6 +86,9 @@ pub struct RigSection {
     /// Rapier solver iterations per step, 1 ≤ n ≤ 100 (default 4).
     #[serde(default = "default_iterations")]
     pub solver_iterations: u32,
+    /// Inertia ratio J1/J2 [-], 1 ≤ ratio ≤ 10⁴, instead of `plant.m2`: J2 = J1/ratio (the
+    /// rig designer's knob; the thesis's rig has 15.37 with its auxiliary block).
+    pub inertia_ratio: Option<f64>,
     /// Deflection where a spiral spring's coils touch its housing (Sec. 4.4.2, Fig. 4.8)
     /// [rad], > 0; both springs; give it with housing_stiffness (default: no contact).
     pub housing_angle: Option<f64>,
@@ -940,8 +943,25 @@ impl Scene {
                 c.fail("rig", "is only for plant kind rig".into())
             }
             (PlantKind::Rig, rig) => {
-                c.positive("plant.m2", self.plant.m2);
                 let r = rig.clone().unwrap_or_default();
+                match r.inertia_ratio {
+                    None => c.positive("plant.m2", self.plant.m2),
+                    Some(q) => {
+                        c.check(
+                            "rig.inertia_ratio",
+                            q,
+                            (1.0..=1e4).contains(&q),
+                            "1 <= inertia_ratio <= 1e4",
+                        );
+                        if self.plant.m2 != 0.0 {
+                            c.fail(
+                                "rig.inertia_ratio",
+                                "give either plant.m2 (J2) or rig.inertia_ratio (J2 = J1/ratio)"
+                                    .into(),
+                            );
+                        }
+                    }
+                }
                 c.positive("rig.clamping_torque", r.clamping_torque);
                 c.check(
                     "rig.air_gap",
@@ -1021,6 +1041,14 @@ impl Scene {
         }
     }
 
+    /// m2 or J2 [kg | kg·m²]: `plant.m2`, or J1 / `rig.inertia_ratio`.
+    pub fn m2(&self) -> f64 {
+        match self.rig.as_ref().and_then(|r| r.inertia_ratio) {
+            Some(q) => self.plant.m1 / q,
+            None => self.plant.m2,
+        }
+    }
+
     /// x2(0) [m | rad]: `initial.x2`, or γ x̂0 (Eq. 6.8).
     pub fn x2_initial(&self) -> f64 {
         match (self.initial.gamma, &self.base) {
@@ -1080,7 +1108,8 @@ fn check_harmonic(c: &mut Checker, prefix: &str, h: &HarmonicSpec) {
     }
 }
 
-/// Every `.toml` under `dir`, sorted, with its description (or the parse error).
+/// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep files
+/// are described as `[sweep] …`.
 pub fn list(dir: &Path) -> Vec<(PathBuf, Result<String, SceneError>)> {
     let mut files = vec![];
     collect(dir, &mut files);
@@ -1088,7 +1117,12 @@ pub fn list(dir: &Path) -> Vec<(PathBuf, Result<String, SceneError>)> {
     files
         .into_iter()
         .map(|f| {
-            let d = load(&f, &[]).map(|s| s.scene.description);
+            let text = std::fs::read_to_string(&f).unwrap_or_default();
+            let d = if crate::sweep::SweepFile::is_sweep(&text) {
+                crate::sweep::SweepFile::load(&f).map(|s| format!("[sweep] {}", s.description))
+            } else {
+                load(&f, &[]).map(|s| s.scene.description)
+            };
             (f, d)
         })
         .collect()

@@ -50,6 +50,77 @@ fn vary_error(spec: &str, message: impl Into<String>) -> SweepError {
     }
 }
 
+/// A sweep file: an experiment of chapter 6 (or a design study) as a whole sweep, so a
+/// figure is one command, `fours sweep FILE`. Scene paths are relative to the file.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// What the sweep reproduces (shown by `fours list`).
+    pub description: String,
+    pub sweep: SweepSpec,
+}
+
+/// `[sweep]`: the same as the command line's arguments.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    pub scenes: Vec<PathBuf>,
+    #[serde(default)]
+    pub set: Vec<String>,
+    pub vary: Vec<String>,
+    #[serde(default)]
+    pub metrics: Vec<String>,
+}
+
+impl SweepFile {
+    /// Whether a TOML text is a sweep file (it has a `[sweep]` table) rather than a scene.
+    pub fn is_sweep(text: &str) -> bool {
+        text.parse::<toml::Table>()
+            .is_ok_and(|t| t.get("sweep").is_some_and(toml::Value::is_table))
+    }
+
+    /// Reads a sweep file; its scene paths come back relative to the current directory,
+    /// and each must exist and every `vary` must parse.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let err = |line: Option<usize>, key: Option<&str>, message: String| SceneError {
+            file: path.to_path_buf(),
+            line,
+            key: key.map(str::to_string),
+            message,
+        };
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| err(None, None, format!("cannot read the sweep: {e}")))?;
+        let mut f: SweepFile = toml::from_str(&text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            err(line, None, e.message().trim().to_string())
+        })?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        for s in &mut f.sweep.scenes {
+            *s = dir.join(&*s);
+            if !s.is_file() {
+                return Err(err(
+                    None,
+                    Some("sweep.scenes"),
+                    format!("{} is not a file", s.display()),
+                ));
+            }
+        }
+        if f.sweep.scenes.is_empty() || f.sweep.vary.is_empty() {
+            return Err(err(
+                None,
+                Some("sweep"),
+                "give at least one scene and one vary".into(),
+            ));
+        }
+        for v in &f.sweep.vary {
+            Vary::parse(v).map_err(|e| err(None, Some("sweep.vary"), e.to_string()))?;
+        }
+        Ok(f)
+    }
+}
+
 /// One varied key and its values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Vary {

@@ -206,13 +206,41 @@ fn number(rec: &csv::StringRecord, i: usize) -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-/// Draws the sweep table's figures into `out_dir`; none for a table with no key or more
-/// than two. Returns the files written.
+/// Most values a key may have to be drawn as a family of lines rather than an axis.
+const SERIES_VALUES: usize = 8;
+/// Most lines in one line plot.
+const MAX_LINES: usize = 16;
+
+/// How a table is drawn: which key is the x axis (and the y axis of a heatmap); every
+/// other key, and the scene, tells the lines (or the maps) apart.
+struct Layout {
+    x: usize,
+    y: Option<usize>,
+    series: Vec<usize>,
+}
+
+fn layout(sets: &[BTreeSet<Key>], scenes: usize) -> Option<Layout> {
+    let x = (0..sets.len()).max_by_key(|&k| (sets[k].len(), std::cmp::Reverse(k)))?;
+    let series: Vec<usize> = (0..sets.len()).filter(|&k| k != x).collect();
+    let lines = scenes * series.iter().map(|&k| sets[k].len()).product::<usize>();
+    if series.iter().all(|&k| sets[k].len() <= SERIES_VALUES) && lines <= MAX_LINES {
+        return Some(Layout { x, y: None, series });
+    }
+    (sets.len() == 2).then(|| Layout {
+        x: 0,
+        y: Some(1),
+        series: vec![],
+    })
+}
+
+/// Draws the sweep table's figures into `out_dir`: for each metric a line plot over the
+/// key with the most values (a line per scene and per value of the other keys, when they
+/// have few), else a heatmap per scene for two keys; none otherwise. Returns the files.
 pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     register_font();
     let mut r = reader(table)?;
     let cols = columns(table, &mut r)?;
-    if cols.keys.is_empty() || cols.keys.len() > 2 || cols.metrics.is_empty() {
+    if cols.keys.is_empty() || cols.metrics.is_empty() {
         return Ok(vec![]);
     }
     // Pass 1: distinct values per key, scenes in order of appearance.
@@ -232,10 +260,13 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
             scenes.push(s);
         }
     }
-    let cap = if cols.keys.len() == 1 {
-        LINE_BINS
-    } else {
+    let Some(lay) = layout(&sets, scenes.len()) else {
+        return Ok(vec![]);
+    };
+    let cap = if lay.y.is_some() {
         HEAT_BINS
+    } else {
+        LINE_BINS
     };
     let axes: Vec<Axis> = cols
         .keys
@@ -243,9 +274,32 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
         .zip(sets)
         .map(|((_, n), s)| Axis::new(n.clone(), s, cap))
         .collect();
-    let cells_len = axes.iter().map(|a| a.bins).product::<usize>();
-    // Pass 2: per scene and metric, the mean per cell.
-    let mut cells = vec![vec![Cells::new(cells_len); cols.metrics.len()]; scenes.len()];
+    let plane: Vec<usize> = std::iter::once(lay.x).chain(lay.y).collect();
+    let cells_len = plane.iter().map(|&k| axes[k].bins).product::<usize>();
+    // A group per scene and combination of the series keys' values.
+    let per_scene = lay
+        .series
+        .iter()
+        .map(|&k| axes[k].values.len())
+        .product::<usize>();
+    let groups = scenes.len() * per_scene;
+    let label = |g: usize| {
+        let mut parts = vec![];
+        if !scenes[g / per_scene].is_empty() {
+            parts.push(scenes[g / per_scene].clone());
+        }
+        let mut rest = g % per_scene;
+        let mut keys = vec![];
+        for &k in lay.series.iter().rev() {
+            let n = axes[k].values.len();
+            keys.push(format!("{} = {}", axes[k].name, axes[k].values[rest % n]));
+            rest /= n;
+        }
+        parts.extend(keys.into_iter().rev());
+        parts.join(", ")
+    };
+    // Pass 2: per group and metric, the mean per cell.
+    let mut cells = vec![vec![Cells::new(cells_len); cols.metrics.len()]; groups];
     let mut r = reader(table)?;
     for rec in r.records() {
         let rec = rec.map_err(|e| table_error(table, e))?;
@@ -253,11 +307,19 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
         let Some(si) = scenes.iter().position(|x| x == s) else {
             continue;
         };
+        let bin = |k: usize| axes[k].bin(number(&rec, cols.keys[k].0));
+        let mut group = si;
         let mut cell = 0;
         let mut ok = true;
-        for (a, (i, _)) in axes.iter().zip(&cols.keys) {
-            match a.bin(number(&rec, *i)) {
-                Some(b) => cell = cell * a.bins + b,
+        for &k in &lay.series {
+            match bin(k) {
+                Some(b) => group = group * axes[k].values.len() + b,
+                None => ok = false,
+            }
+        }
+        for &k in &plane {
+            match bin(k) {
+                Some(b) => cell = cell * axes[k].bins + b,
                 None => ok = false,
             }
         }
@@ -265,7 +327,7 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
             continue;
         }
         for (m, (i, _)) in cols.metrics.iter().enumerate() {
-            cells[si][m].push(cell, number(&rec, *i));
+            cells[group][m].push(cell, number(&rec, *i));
         }
     }
     std::fs::create_dir_all(out_dir).map_err(|e| PlotError::Write {
@@ -278,45 +340,48 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
         .unwrap_or_else(|| "sweep".into());
     let mut written = vec![];
     for (m, (_, metric)) in cols.metrics.iter().enumerate() {
-        if axes.len() == 1 {
-            let series: Vec<(String, Vec<(f64, f64)>)> = scenes
-                .iter()
-                .zip(&cells)
-                .map(|(s, c)| {
-                    let pts = axes[0]
-                        .centres()
-                        .into_iter()
-                        .enumerate()
-                        .filter_map(|(b, x)| c[m].mean(b).map(|y| (x, y)))
-                        .collect();
-                    (s.clone(), pts)
-                })
-                .collect();
-            let fig = Figure::Lines {
-                stem: &stem,
-                metric,
-                axis: &axes[0],
-                series,
-            };
-            written.extend(fig.write(&out_dir.join(format!("{stem}-{metric}")), LINE_SIZE)?);
-        } else {
-            for (s, c) in scenes.iter().zip(&cells) {
-                let name = if scenes.len() > 1 {
-                    format!("{stem}-{s}-{metric}")
-                } else {
-                    format!("{stem}-{metric}")
-                };
-                let fig = Figure::Heatmap {
-                    title: if s.is_empty() {
-                        stem.clone()
-                    } else {
-                        format!("{stem}: {s}")
-                    },
+        match lay.y {
+            None => {
+                let x = &axes[lay.x];
+                let series: Vec<(String, Vec<(f64, f64)>)> = (0..groups)
+                    .map(|g| {
+                        let pts = x
+                            .centres()
+                            .into_iter()
+                            .enumerate()
+                            .filter_map(|(b, xv)| cells[g][m].mean(b).map(|y| (xv, y)))
+                            .collect();
+                        (label(g), pts)
+                    })
+                    .collect();
+                let fig = Figure::Lines {
+                    stem: &stem,
                     metric,
-                    axes: &axes,
-                    cells: &c[m],
+                    axis: x,
+                    series,
                 };
-                written.extend(fig.write(&out_dir.join(name), HEAT_SIZE)?);
+                written.extend(fig.write(&out_dir.join(format!("{stem}-{metric}")), LINE_SIZE)?);
+            }
+            Some(_) => {
+                for (g, c) in cells.iter().enumerate() {
+                    let s = &scenes[g];
+                    let name = if scenes.len() > 1 {
+                        format!("{stem}-{s}-{metric}")
+                    } else {
+                        format!("{stem}-{metric}")
+                    };
+                    let fig = Figure::Heatmap {
+                        title: if s.is_empty() {
+                            stem.clone()
+                        } else {
+                            format!("{stem}: {s}")
+                        },
+                        metric,
+                        axes: &axes,
+                        cells: &c[m],
+                    };
+                    written.extend(fig.write(&out_dir.join(name), HEAT_SIZE)?);
+                }
             }
         }
     }

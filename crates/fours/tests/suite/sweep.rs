@@ -311,12 +311,27 @@ fn fig_6_7_sampling_frequency_through_the_sweep() {
 }
 
 #[test]
-fn two_keys_draw_a_heatmap_per_metric() {
+fn two_long_keys_draw_a_heatmap_short_ones_a_family_of_lines() {
     let dir = tempfile::tempdir().unwrap();
-    let table = grid(dir.path(), "map", &[]);
-    for m in ["x_s_max", "x_r_max", "switches"] {
+    let d = dir.path().to_str().unwrap();
+    // 10 × 9: both keys too long for a family of lines, so a heatmap per metric.
+    let out = ok(&fours(&[
+        "sweep",
+        SIS,
+        "--vary",
+        "base.eta_d=0.5:4:10:log",
+        "--vary",
+        "initial.gamma=-0.8:0:9",
+        "--metric",
+        "x_s_max,x_r_max",
+        "--out",
+        d,
+        "--name",
+        "map",
+    ]));
+    for m in ["x_s_max", "x_r_max"] {
         for ext in ["png", "svg"] {
-            let f = table.with_file_name(format!("map-{m}.{ext}"));
+            let f = dir.path().join(format!("map-{m}.{ext}"));
             assert!(
                 std::fs::metadata(&f).unwrap().len() > 5_000,
                 "{}",
@@ -324,4 +339,121 @@ fn two_keys_draw_a_heatmap_per_metric() {
             );
         }
     }
+    assert!(out.contains("map-x_s_max.png"), "{out}");
+    // 4 × 3: γ has few values, so one line per γ; the SVG names each in its legend.
+    let table = grid(dir.path(), "lines", &[]);
+    let svg = std::fs::read_to_string(table.with_file_name("lines-x_s_max.svg")).unwrap();
+    for g in [
+        "initial.gamma = -0.5",
+        "initial.gamma = -0.25",
+        "initial.gamma = 0",
+    ] {
+        assert!(svg.contains(g), "{g} missing from the legend");
+    }
+}
+
+#[test]
+fn a_sweep_file_is_one_command_for_a_figure() {
+    // scenes/sweeps/fig-6.7-sampling-frequency.toml: η_s from 10 to 1000 at η_d = 2π, γ = −0.5.
+    let dir = tempfile::tempdir().unwrap();
+    let out = ok(&fours(&[
+        "sweep",
+        "scenes/sweeps/fig-6.7-sampling-frequency.toml",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]));
+    assert!(out.contains("of 61 "), "{out}");
+    let r = rows(&dir.path().join("fig-6.7-sampling-frequency.csv"));
+    assert_eq!(r.len(), 61);
+    let v = |r: &csv::StringRecord, c: usize| r[c].parse::<f64>().unwrap();
+    // The same run as the scene at that point: the first row is η_s = 10.
+    let (xs, xr) = {
+        let o = ok(&fours(&[
+            "run",
+            SIS,
+            "--no-record",
+            "--set",
+            "base.eta_d=6.283185307179586",
+            "--set",
+            "sampling.eta_s=10",
+        ]));
+        let line = o
+            .lines()
+            .find(|l| l.starts_with("metrics"))
+            .unwrap()
+            .to_string();
+        let get = |name: &str| -> f64 {
+            let at = line.find(&format!("{name} = ")).unwrap() + name.len() + 3;
+            line[at..]
+                .split(',')
+                .next()
+                .unwrap()
+                .trim()
+                .parse()
+                .unwrap()
+        };
+        (get("x_s_max"), get("x_r_max"))
+    };
+    // The summary prints 7 significant digits.
+    assert!(
+        (v(&r[0], 2) - xs).abs() < 1e-6 * xs,
+        "{} vs {xs}",
+        v(&r[0], 2)
+    );
+    assert!(
+        (v(&r[0], 3) - xr).abs() < 1e-6 * xr,
+        "{} vs {xr}",
+        v(&r[0], 3)
+    );
+    // A sweep file that names a missing scene is an input error naming the file and the key.
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "description = \"x\"\n[sweep]\nscenes = [\"nope.toml\"]\nvary = [\"base.eta_d=1:2:2\"]\n",
+    )
+    .unwrap();
+    let o = fours(&["sweep", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("bad.toml") && e.contains("sweep.scenes") && e.contains("nope.toml"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_rig_design_map_runs_on_the_multibody_rig() {
+    // The rig-design-map sweep at 10 s on a 2 × 3 grid: the command-to-lock delay grows with
+    // the air gap at both inertia ratios, as the coil model predicts (a longer stroke at a
+    // weaker start force; tests/rig/clutch.rs measures 18–20 ms at 0.6–1.0 mm).
+    let dir = tempfile::tempdir().unwrap();
+    ok(&fours(&[
+        "sweep",
+        "scenes/rig/fig-4.20-harmonic.toml",
+        "--set",
+        "plant.m2=0",
+        "--set",
+        "run.t_end=10",
+        "--vary",
+        "rig.inertia_ratio=2:50:2:log",
+        "--vary",
+        "rig.air_gap=0.2e-3:1.5e-3:3",
+        "--metric",
+        "lock_delay,slips,stored_energy,x1_rms",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--name",
+        "map",
+        "--no-plot",
+    ]));
+    let r = rows(&dir.path().join("map.csv"));
+    assert_eq!(r.len(), 6);
+    let v = |r: &csv::StringRecord, c: usize| r[c].parse::<f64>().unwrap();
+    for ratio in r.chunks(3) {
+        let d: Vec<f64> = ratio.iter().map(|x| v(x, 3)).collect();
+        assert!(d[0] < d[1] && d[1] < d[2], "{d:?}");
+        assert!(d.iter().all(|&x| (0.005..0.05).contains(&x)), "{d:?}");
+    }
+    // J2 = J1 / ratio reached the rig: the runs differ between the two ratios.
+    assert_ne!(r[0][6], r[3][6]);
 }
