@@ -1,7 +1,8 @@
 """Checks recordings with the official readers: rerun-sdk (rrd verify and a dataframe query)
 and the mcap package. Usage: check_recordings.py DIR [KILLED.mcap]: DIR holds <name>.rrd,
 <name>.mcap and <name>.csv written by the same runs; KILLED.mcap is from a run killed with
-SIGKILL."""
+SIGKILL. Every <name>.parquet in DIR (a sweep table) is read with pyarrow and compared
+with <name>.csv cell by cell."""
 
 import csv
 import json
@@ -90,6 +91,25 @@ def check_killed(path):
     return messages
 
 
+def check_sweep(parquet):
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(parquet).to_pylist()
+    with open(parquet.with_suffix(".csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(table) == len(rows) > 0, (len(table), len(rows))
+    for got, want in zip(table, rows):
+        assert list(got) == list(want), (list(got), list(want))
+        for k, v in want.items():
+            g = got[k]
+            if isinstance(g, float):
+                w = float(v)
+                assert g == w or (math.isnan(g) and math.isnan(w)), (k, g, v)
+            else:
+                assert str(g) == v, (k, g, v)
+    return len(rows)
+
+
 def main(folder, killed=None, live=None):
     folder = pathlib.Path(folder)
     checked = 0
@@ -108,6 +128,10 @@ def main(folder, killed=None, live=None):
         n_rrd = check_rrd(rrd, rows)
         n_mcap = check_mcap(rrd.with_suffix(".mcap"), rows)
         print(f"ok {rrd.stem}: {n_rrd} x1 values match the CSV, {n_mcap} MCAP messages")
+        checked += 1
+    for parquet in sorted(folder.glob("*.parquet")):
+        n = check_sweep(parquet)
+        print(f"ok sweep {parquet.stem}: {n} Parquet rows match the CSV")
         checked += 1
     assert checked > 0, f"no recordings in {folder}"
     print(f"{checked} passed, 0 failed")

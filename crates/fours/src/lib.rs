@@ -24,4 +24,4 @@ pub fn scenes_dir() -> PathBuf {
 pub const GIT_REVISION: &str = env!("FOURS_GIT_REVISION");
 
 /// The scene `cargo run --release` runs when given no arguments.
-pub const DEFAULT_SCENE: &str = "thesis/table-2.3-closed-loop.toml";
+pub const DEFAULT_SCENE: &str = "rig/fig-4.20-harmonic.toml";

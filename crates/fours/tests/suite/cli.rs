@@ -81,15 +81,14 @@ fn rejects(text: &str, set: &[&str], expect: &[&str]) {
 }
 
 #[test]
-fn default_command_runs_table_2_3() {
+fn default_command_runs_fig_4_20_on_the_rig() {
     let o = fours(&[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains("Table 2.3"), "{out}");
-    assert!(
-        out.contains("15915 samples"),
-        "100 s at T_s = 2π/1000 s: {out}"
-    );
+    assert!(out.contains("Fig. 4.20 on the multibody rig"), "{out}");
+    // 120 s at T_s = 2π/(100 ω01), ω01 = √(0.15/0.121) rad/s: 2125 whole periods.
+    assert!(out.contains("2125 samples"), "{out}");
+    assert!(out.contains("clutch locks"), "{out}");
 }
 
 #[test]
