@@ -1,12 +1,17 @@
-//! Step-size convergence of the rig: the ideal limit against ExactEngine (Table 5.1) and the
-//! Fig. 4.20 scene against a fine reference, plus the wall-clock speed per scene.
-//! `cargo run --release -p fours-rig --example convergence`
-
-use std::time::Instant;
+//! Step-size convergence of the rig (issue 3), two studies:
+//! 1. the ideal limit against ExactEngine (Table 5.1), pointwise: max |error| / peak;
+//! 2. the Fig. 4.20 scene (`RigConfig::fig_4_20`) through the measures of
+//!    `fours_rig::convergence` (20 s window means of u1 and u2, end spring energy, θ1 RMS and
+//!    peak) against a fine reference, at each steps_per_sample: the coarsest step at which every
+//!    measure is within 1 % is the converged one.
+//!
+//! `cargo run --release -p fours-rig --example convergence [-- --iterations N --reference M]`
+//! (rapier solver iterations, default the scene's; reference steps per sample, default 896).
 
 use fours_model::{
     simulate, Disturbance, ExactEngine, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
+use fours_rig::convergence::{measure, measure_recorded, Replay, RunMeasures};
 use fours_rig::{run_rig, RigConfig};
 
 fn ideal_error(m: u32, law: &dyn Fn() -> Box<dyn SwitchingLaw>) -> [f64; 3] {
@@ -39,51 +44,111 @@ fn ideal_error(m: u32, law: &dyn Fn() -> Box<dyn SwitchingLaw>) -> [f64; 3] {
     w
 }
 
-fn fig_4_20(m: u32) -> (Vec<[f64; 3]>, f64) {
-    let mut cfg = RigConfig::table_4_2();
-    cfg.steps_per_sample = m;
-    cfg.duration = 120.0;
-    let omega0 = (0.15f64 / 0.121).sqrt();
-    cfg.disturbance = Disturbance::harmonic(0.05, 3.0 * omega0);
-    let mut out = vec![];
-    let t0 = Instant::now();
-    run_rig(
-        cfg,
-        Box::new(VelocityZeroCrossing),
-        |s| out.push([s.theta1, s.u1, s.u2]),
-        |_| {},
-    )
-    .unwrap();
-    (out, t0.elapsed().as_secs_f64())
+fn arg(name: &str) -> Option<u32> {
+    let a: Vec<String> = std::env::args().collect();
+    a.iter()
+        .position(|x| x == name)
+        .and_then(|i| a.get(i + 1)?.parse().ok())
 }
 
 fn main() {
+    let iterations = arg("--iterations").map(|n| n as usize);
+    let reference_m = arg("--reference").unwrap_or(896);
+    let om = (0.15f64 / 0.121).sqrt();
     println!("ideal limit vs ExactEngine, 20 s, max |error| / peak [theta1, u1, u2] in %");
     for m in [14u32, 28, 56, 112, 224] {
         let v = ideal_error(m, &|| Box::new(VelocityZeroCrossing));
-        let om = (0.15f64 / 0.121).sqrt();
         let s = ideal_error(m, &|| Box::new(SwitchingSurface { lambda: om }));
         println!(
-            "  steps/sample {m:4} (dt {:.3} ms): velocity law {:.3} {:.3} {:.3}   surface law {:.3} {:.3} {:.3}",
-            56.43 / m as f64, 100.0 * v[0], 100.0 * v[1], 100.0 * v[2], 100.0 * s[0], 100.0 * s[1], 100.0 * s[2]
+            "  steps/sample {m:4}: velocity law {:.3} {:.3} {:.3}   surface law {:.3} {:.3} {:.3}",
+            100.0 * v[0],
+            100.0 * v[1],
+            100.0 * v[2],
+            100.0 * s[0],
+            100.0 * s[1],
+            100.0 * s[2]
         );
     }
-    println!("Fig. 4.20 scene (M_d = 0.05 N·m, eta_d = 3, eta_s = 100, 120 s, EM clutches, motor loop, encoders)");
-    let (reference, _) = fig_4_20(448);
-    let peak: Vec<f64> = (0..3)
-        .map(|i| reference.iter().map(|r| r[i].abs()).fold(0.0, f64::max))
-        .collect();
-    for m in [7u32, 14, 28, 56, 112, 224] {
-        let (run, wall) = fig_4_20(m);
-        let mut w = [0.0f64; 3];
-        for (a, b) in run.iter().zip(&reference) {
-            for i in 0..3 {
-                w[i] = w[i].max((a[i] - b[i]).abs() / peak[i]);
-            }
+    // The reference keeps the scene's solver iterations; `--iterations` sets the compared runs'.
+    let reference_scene = {
+        let mut c = RigConfig::fig_4_20();
+        c.steps_per_sample = reference_m;
+        c
+    };
+    let scene = |m: u32| {
+        let mut c = RigConfig::fig_4_20();
+        c.steps_per_sample = m;
+        if let Some(n) = iterations {
+            c.solver_iterations = n;
         }
+        c
+    };
+    println!(
+        "\nFig. 4.20 scene, 120 s, {} solver iterations: measures against {reference_m} steps/sample, {} iterations",
+        scene(1).solver_iterations,
+        reference_scene.solver_iterations
+    );
+    let (reference, decisions) =
+        measure_recorded(reference_scene, Box::new(VelocityZeroCrossing), 20.0).unwrap();
+    for (name, v) in reference.named() {
+        println!("  reference {name:18} {v:+.6}");
+    }
+    for replay in [false, true] {
         println!(
-            "  steps/sample {m:4} (dt {:.3} ms): error vs 448 steps/sample [theta1 u1 u2] {:.3} {:.3} {:.3} %, wall {:.3} s = {:.0}x real time",
-            56.45 / m as f64, 100.0 * w[0], 100.0 * w[1], 100.0 * w[2], wall, 120.0 / wall
+            "\n{}",
+            if replay {
+                "Same decisions: each run replays the reference's switching sequence"
+            } else {
+                "Closed loop: each run's velocity law decides for itself"
+            }
         );
+        table(
+            &reference,
+            |m| {
+                let law: Box<dyn SwitchingLaw> = if replay {
+                    Box::new(Replay(decisions.clone()))
+                } else {
+                    Box::new(VelocityZeroCrossing)
+                };
+                let cfg = scene(m);
+                (cfg.dt(), measure(cfg, law, 20.0).unwrap())
+            },
+            reference_m,
+        );
+    }
+}
+
+/// Prints the relative differences of every measure against the reference per step size and
+/// the coarsest step that is within 1 % there and at every finer step.
+fn table(reference: &RunMeasures, run: impl Fn(u32) -> (f64, RunMeasures), reference_m: u32) {
+    let names: Vec<String> = reference.named().into_iter().map(|(n, _)| n).collect();
+    println!("| steps/sample | dt [ms] | worst | {} |", names.join(" | "));
+    println!("|---|---|---|{}", "---|".repeat(names.len()));
+    let mut converged = None;
+    for m in [7u32, 14, 28, 56, 112, 224, 448] {
+        if m >= reference_m {
+            break;
+        }
+        let (dt, measures) = run(m);
+        let d = measures.relative_differences(reference);
+        let worst = d.iter().map(|x| x.1).fold(0.0, f64::max);
+        let cells: Vec<String> = d.iter().map(|x| format!("{:.2}", 100.0 * x.1)).collect();
+        println!(
+            "| {m} | {:.3} | {:.2} % | {} |",
+            dt * 1e3,
+            100.0 * worst,
+            cells.join(" | ")
+        );
+        if worst >= 0.01 {
+            converged = None;
+        } else if converged.is_none() {
+            converged = Some(m);
+        }
+    }
+    match converged {
+        Some(m) => println!(
+            "coarsest step with every measure within 1 % there and at every finer step: {m} steps/sample"
+        ),
+        None => println!("no step has every measure within 1 %"),
     }
 }

@@ -159,6 +159,16 @@ impl RigConfig {
         }
     }
 
+    /// The Fig. 4.20 experiment on the [`Self::table_4_2`] rig: M_d = 0.05 sin(3 ω01 t) N·m
+    /// (Eq. 4.30, η_d = 3 on ω01 = √(kθ1/J1)) for 120 s.
+    pub fn fig_4_20() -> Self {
+        let mut c = Self::table_4_2();
+        let omega01 = (c.springs[0].k / c.j1).sqrt();
+        c.disturbance = Disturbance::harmonic(0.05, 3.0 * omega01);
+        c.duration = 120.0;
+        c
+    }
+
     /// The ideal limit of Table 5.1: J1 = 0.121, kθ = 0.15 both, no friction, J2 → small,
     /// ideal instant clutches, ideal motor and sensors, θ̇1(0) = −1.75 rad/s, η_s = 100.
     pub fn ideal_table_5_1() -> Self {

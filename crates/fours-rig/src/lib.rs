@@ -7,6 +7,7 @@
 
 pub mod app;
 pub mod config;
+pub mod convergence;
 pub mod elements;
 pub mod physics;
 
