@@ -1,27 +1,198 @@
-//! Speed of the Fig. 4.20 scene (M̂_d = 0.05 N·m, η_d = 3, η_s = 100, 120 s) with the full
-//! rig (electromagnetic clutches, motor current loop, encoders): real-time factor per step size.
-//! `cargo bench -p fours-rig` (release profile).
+//! Speed of the multibody rig (issue 3), on one core, `cargo bench -p fours-rig`:
+//! 1. baselines: bare rapier3d-f64, two dynamic bodies on four revolute impulse joints (two
+//!    bearings per body) at the default solver settings and with 1 solver iteration, and the
+//!    rig's own two-DoF multibody (`RigWorld`) alone, per solver iteration count;
+//! 2. the bevy schedule's overhead: the Fig. 4.20 app with every stage switched off by a run
+//!    condition (the executor alone), with the physics stage off (executor + sense, control,
+//!    actuate, record), and whole;
+//! 3. the Fig. 4.20 scene (`RigConfig::fig_4_20`, 120 s) per steps per sample and solver
+//!    iterations: µs per step and the real-time factor.
+//!
+//! Figures by wall time and by the thread's CPU time (`/proc/thread-self/schedstat`), which
+//! stays meaningful on a loaded machine; the load average is printed first.
 
+use std::hint::black_box;
 use std::time::Instant;
 
-use fours_model::{Disturbance, VelocityZeroCrossing};
-use fours_rig::{run_rig, RigConfig};
+use bevy::ecs::schedule::IntoScheduleConfigs;
+use fours_model::VelocityZeroCrossing;
+use fours_rig::app::RigStep;
+use fours_rig::{build_app, run_rig, Dof, RigConfig, RigWorld, Stage};
+use rapier3d_f64::prelude::*;
+
+/// CPU time of this thread [s].
+fn cpu_seconds() -> f64 {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap_or_default();
+    s.split_whitespace()
+        .next()
+        .and_then(|ns| ns.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
+}
+
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default()
+}
+
+/// (wall, CPU) seconds of `f`.
+fn timed(f: impl FnOnce()) -> (f64, f64) {
+    let (w0, c0) = (Instant::now(), cpu_seconds());
+    f();
+    (w0.elapsed().as_secs_f64(), cpu_seconds() - c0)
+}
+
+fn per_step(label: &str, steps: u64, (wall, cpu): (f64, f64)) {
+    println!(
+        "{label}: {:.2} us/step wall, {:.2} us/step CPU",
+        wall / steps as f64 * 1e6,
+        cpu / steps as f64 * 1e6
+    );
+}
+
+const STEPS: u64 = 100_000;
+
+/// Two rotors on four revolute impulse joints about y: base → shaft and shaft → plate, each
+/// held by two bearings 0.1 m apart; spring-like torques keep them moving.
+fn bare_impulse(iterations: Option<usize>) -> (f64, f64) {
+    let mut w = PhysicsWorld::new();
+    w.gravity = Vector::ZERO;
+    w.integration_parameters.dt = 1e-3;
+    if let Some(n) = iterations {
+        w.integration_parameters.num_solver_iterations = n;
+    }
+    let rotor = |j: f64| {
+        RigidBodyBuilder::dynamic()
+            .additional_mass_properties(MassProperties::new(
+                Vector::ZERO,
+                1.0,
+                Vector::new(j, j, j),
+            ))
+            .can_sleep(false)
+    };
+    let base = w.insert_body(RigidBodyBuilder::fixed());
+    let shaft = w.insert_body(rotor(0.008));
+    let plate = w.insert_body(rotor(0.121));
+    for (a, b) in [(base, shaft), (shaft, plate)] {
+        for y in [-0.05, 0.05] {
+            let anchor = Vector::new(0.0, y, 0.0);
+            w.insert_impulse_joint(
+                a,
+                b,
+                RevoluteJointBuilder::new(Vector::Y)
+                    .local_anchor1(anchor)
+                    .local_anchor2(anchor),
+            );
+        }
+    }
+    w.bodies[plate].set_angvel(Vector::Y * 1.0, true);
+    timed(|| {
+        for _ in 0..STEPS {
+            let (a1, a2) = (
+                w.bodies[plate].rotation().to_scaled_axis().y,
+                w.bodies[shaft].rotation().to_scaled_axis().y,
+            );
+            for (h, m) in [(plate, -0.15 * (a1 - a2)), (shaft, -0.156 * a2)] {
+                let rb = &mut w.bodies[h];
+                rb.reset_torques(false);
+                rb.add_torque(Vector::Y * m, true);
+            }
+            w.step();
+        }
+        black_box(w.bodies[plate].angvel());
+    })
+}
+
+/// The rig's multibody alone: explicit spring torques, per-DoF damping and dry friction set
+/// every step as the physics stage does.
+fn bare_multibody(iterations: usize) -> (f64, f64) {
+    let mut rig = RigWorld::new(0.121, 0.008, 1e-3, iterations);
+    rig.set_state(Dof::Plate, 0.0, 1.0);
+    timed(|| {
+        for _ in 0..STEPS {
+            let (q2, _) = rig.dof(Dof::Shaft);
+            let (q1, _) = rig.dof(Dof::Plate);
+            rig.set_torques(-0.15 * q1, 0.15 * q1 - 0.156 * q2);
+            for d in [Dof::Shaft, Dof::Plate] {
+                rig.set_friction(d, 0.009);
+                rig.set_damping(d, 0.006);
+            }
+            rig.step();
+        }
+        black_box(rig.angles());
+    })
+}
+
+/// The Fig. 4.20 app at 56 steps per sample with the `off` stages switched off.
+fn app_with_stages_off(off: &[Stage]) -> (f64, f64) {
+    let mut app = build_app(RigConfig::fig_4_20(), Box::new(VelocityZeroCrossing)).unwrap();
+    for s in off {
+        app.configure_sets(RigStep, s.clone().run_if(|| false));
+    }
+    timed(|| {
+        for _ in 0..STEPS {
+            app.update();
+        }
+    })
+}
 
 fn main() {
-    let omega0 = (0.15f64 / 0.121).sqrt();
-    for m in [14u32, 28, 56] {
-        let mut cfg = RigConfig::table_4_2();
-        cfg.duration = 120.0;
-        cfg.steps_per_sample = m;
-        cfg.disturbance = Disturbance::harmonic(0.05, 3.0 * omega0);
-        let steps = (cfg.duration / cfg.dt()) as f64;
-        let t0 = Instant::now();
-        run_rig(cfg, Box::new(VelocityZeroCrossing), |_| {}, |_| {}).unwrap();
-        let wall = t0.elapsed().as_secs_f64();
-        println!(
-            "fig_4_20 steps/sample {m}: {wall:.3} s wall, {:.2} us/step, {:.0}x real time",
-            wall / steps * 1e6,
-            120.0 / wall
+    println!("load average {}", load_average());
+    println!("\n1. baselines, dt = 1 ms, {STEPS} steps");
+    per_step(
+        "bare rapier, 2 bodies + 4 revolute impulse joints, default solver (4 iterations)",
+        STEPS,
+        bare_impulse(None),
+    );
+    per_step(
+        "bare rapier, 2 bodies + 4 revolute impulse joints, 1 solver iteration",
+        STEPS,
+        bare_impulse(Some(1)),
+    );
+    for it in [4, 2, 1] {
+        per_step(
+            &format!("rig multibody alone (RigWorld), {it} solver iterations"),
+            STEPS,
+            bare_multibody(it),
         );
     }
+
+    println!("\n2. bevy schedule, Fig. 4.20 app at 56 steps/sample, {STEPS} steps");
+    use Stage::*;
+    let all = [Sense, Control, Actuate, Physics, Record];
+    per_step(
+        "every stage off (executor alone)",
+        STEPS,
+        app_with_stages_off(&all),
+    );
+    per_step("physics stage off", STEPS, app_with_stages_off(&[Physics]));
+    per_step("whole app", STEPS, app_with_stages_off(&[]));
+
+    println!("\n3. Fig. 4.20 scene, 120 s, EM clutches, motor current loop, encoders");
+    for (m, it) in [
+        (14u32, 4usize),
+        (28, 4),
+        (56, 4),
+        (56, 2),
+        (56, 1),
+        (112, 1),
+        (112, 4),
+    ] {
+        let mut cfg = RigConfig::fig_4_20();
+        cfg.steps_per_sample = m;
+        cfg.solver_iterations = it;
+        let steps = (cfg.duration / cfg.dt()).floor();
+        let t = cfg.duration;
+        let (wall, cpu) = timed(|| {
+            run_rig(cfg, Box::new(VelocityZeroCrossing), |_| {}, |_| {}).unwrap();
+        });
+        println!(
+            "steps/sample {m:3}, {it} iterations: {:.2} us/step wall, {:.2} us/step CPU; {:.0}x real time wall, {:.0}x CPU",
+            wall / steps * 1e6,
+            cpu / steps * 1e6,
+            t / wall,
+            t / cpu
+        );
+    }
+    println!("\nload average {}", load_average());
 }

@@ -12,8 +12,12 @@
 //! δ_r = 0 a seated magnet's force would be infinite).
 //!
 //! The coil, the ring and the clamp run on their own substep h (default 10 µs) inside one
-//! physics step: the ring crosses the gap in ≈ 5 ms (Eq. 4.21), far below a 1 ms rigid-body
-//! step, and the coil current ripples at the hysteresis band's rate.
+//! physics step while anything moves: the ring crosses the gap in ≈ 5 ms (Eq. 4.21), far
+//! below a 1 ms rigid-body step. Each substep solves the RL circuit exactly for its held
+//! voltage and gap and ends early where the hysteresis comparator switches, so the current
+//! ripple is exact. While the ring sits held on a plate its gaps are fixed and the circuits
+//! linear, so a substep spans the rest of the physics step, cut at each comparator switch and
+//! at the release of the ring (located by bisection).
 //!
 //! ## How N, R and A_em are chosen (F_em = 35 N at 1 A and 0.6 mm)
 //! With B = μ0 N i / (2δ) (Eq. 4.18) and F_em = n B² A_em / (2 μ0) (Eq. 4.17),
@@ -170,8 +174,8 @@ pub struct Coil {
 }
 
 impl Coil {
-    /// Hysteresis control (Fig. 4.10): powered, the bridge applies +U_s until i rises above
-    /// i_ref + band/2 and −U_s until it falls below i_ref − band/2; unpowered, it applies −U_s
+    /// Hysteresis control (Fig. 4.10): powered, the bridge applies +U_s until i rises to
+    /// i_ref + band/2 and −U_s until it falls to i_ref − band/2; unpowered, it applies −U_s
     /// while current flows (fast decay), then opens (i ≥ 0).
     fn drive(&mut self, cfg: &EmClutchConfig, powered: bool) -> f64 {
         if powered {
@@ -195,14 +199,42 @@ impl Coil {
         }
     }
 
-    /// One substep h at magnetic gap δ: dψ/dt = U − R i (Eq. 4.19), i = ψ / L(δ).
-    fn step(&mut self, cfg: &EmClutchConfig, powered: bool, delta: f64, h: f64) {
-        self.voltage = self.drive(cfg, powered);
-        self.psi += (self.voltage - cfg.resistance * self.current) * h;
-        if !powered && self.psi < 0.0 {
-            self.psi = 0.0;
+    /// The current at which the comparator switches next under `voltage` (an edge of the band,
+    /// or 0 A where fast decay ends), if the current heads for one.
+    fn switch_current(&self, cfg: &EmClutchConfig, powered: bool, voltage: f64) -> Option<f64> {
+        match (powered, voltage > 0.0) {
+            (true, true) => Some(cfg.i_ref + 0.5 * cfg.band),
+            (true, false) => Some(cfg.i_ref - 0.5 * cfg.band),
+            (false, _) if voltage < 0.0 => Some(0.0),
+            _ => None,
         }
-        self.current = self.psi / cfg.inductance(delta);
+    }
+
+    /// Time [s] until the current reaches `target` under `voltage` with the inductance `l`
+    /// held: i(t) = i∞ + (i0 − i∞) e^(−t/τ), i∞ = U/R, τ = L/R (Eq. 4.19 at a fixed gap).
+    fn time_to(&self, cfg: &EmClutchConfig, voltage: f64, l: f64, target: f64) -> f64 {
+        let i_inf = voltage / cfg.resistance;
+        let r = (target - i_inf) / (self.current - i_inf);
+        if r > 0.0 && r <= 1.0 {
+            -l / cfg.resistance * r.ln()
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Advances by h under `voltage` at inductance `l` (exact for a held gap, Eq. 4.19):
+    /// returns ∫ i dt and ∫ i² dt over h.
+    fn step(&mut self, cfg: &EmClutchConfig, voltage: f64, l: f64, h: f64) -> (f64, f64) {
+        self.voltage = voltage;
+        let tau = l / cfg.resistance;
+        let a = voltage / cfg.resistance;
+        let b = self.current - a;
+        let e = (-h / tau).exp();
+        self.current = a + b * e;
+        self.psi = l * self.current;
+        let int_i = a * h + b * tau * (1.0 - e);
+        let int_i2 = a * a * h + 2.0 * a * b * tau * (1.0 - e) + 0.5 * b * b * tau * (1.0 - e * e);
+        (int_i, int_i2)
     }
 }
 
@@ -272,24 +304,85 @@ impl ClutchPair {
         [c * self.normal[0], c * self.normal[1]]
     }
 
+    /// Whether the ring is held on a plate: seated there and pressed onto it.
+    fn held(&self, cfg: &EmClutchConfig) -> bool {
+        let f = self.axial_force(cfg);
+        (self.x <= 0.0 && f <= 0.0) || (self.x >= cfg.gap && f >= 0.0)
+    }
+
     /// Advances coils and ring by `dt` with coil j powered if `powered[j]`; returns the
-    /// time-mean clamping capacities over `dt` [N·m].
+    /// time-mean clamping capacities over `dt` [N·m] (trapezoid over the substeps).
     pub fn advance(&mut self, cfg: &EmClutchConfig, powered: [bool; 2], dt: f64) -> [f64; 2] {
-        let n = (dt / cfg.substep).ceil().max(1.0) as usize;
-        let h = dt / n as f64;
         let mut cap = [0.0; 2];
-        for _ in 0..n {
+        let mut c0 = self.capacity(cfg);
+        let mut t = 0.0;
+        while dt - t > 1e-12 * dt {
             let gaps = self.gaps(cfg);
+            let f = self.axial_force(cfg);
+            let held = self.held(cfg);
+            let rest = dt - t;
+            let mut h = if held { rest } else { cfg.substep.min(rest) };
+            // The flux is the state: at the present gap i = ψ / L(δ) (the motional term).
+            let mut volts = [0.0; 2];
+            let mut l = [0.0; 2];
+            let mut switch = [None; 2];
             for j in 0..2 {
-                self.coils[j].step(cfg, powered[j], gaps[j], h);
-                let c = &self.coils[j];
-                self.electrical_in += c.voltage * c.current * h;
-                self.ohmic += cfg.resistance * c.current * c.current * h;
+                l[j] = cfg.inductance(gaps[j]);
+                let coil = &mut self.coils[j];
+                coil.current = coil.psi / l[j];
+                volts[j] = coil.drive(cfg, powered[j]);
+                switch[j] = coil.switch_current(cfg, powered[j], volts[j]);
+            }
+            // End the substep where the first comparator switches.
+            let mut event = None;
+            for j in 0..2 {
+                if let Some(target) = switch[j] {
+                    let te = self.coils[j].time_to(cfg, volts[j], l[j], target);
+                    if te < h {
+                        h = te;
+                        event = Some((j, target));
+                    }
+                }
+            }
+            if held {
+                // Released within h: bisect for the first instant the ring is no longer held.
+                let start = self.coils.clone();
+                let trial = |pair: &mut Self, h: f64| {
+                    pair.coils = start.clone();
+                    for j in 0..2 {
+                        pair.coils[j].step(cfg, volts[j], l[j], h);
+                    }
+                    pair.held(cfg)
+                };
+                if !trial(self, h) {
+                    let (mut lo, mut hi) = (0.0, h);
+                    while hi - lo > 1e-9 {
+                        let mid = 0.5 * (lo + hi);
+                        if trial(self, mid) {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    h = hi;
+                    event = None;
+                }
+                self.coils = start;
+            }
+            for j in 0..2 {
+                let (int_i, int_i2) = self.coils[j].step(cfg, volts[j], l[j], h);
+                self.electrical_in += volts[j] * int_i;
+                self.ohmic += cfg.resistance * int_i2;
+            }
+            if let Some((j, target)) = event {
+                let c = &mut self.coils[j];
+                c.current = target;
+                c.psi = l[j] * target;
+                // At the band's edge the comparator flips; at 0 A the bridge opens.
+                c.high = powered[j] && target < cfg.i_ref;
             }
             // m2 ẍ = F (Eq. 4.12), semi-implicit Euler; the plates are plastic stops.
-            let f = self.axial_force(cfg);
-            let seated_hold = (self.x <= 0.0 && f <= 0.0) || (self.x >= cfg.gap && f >= 0.0);
-            if seated_hold {
+            if held {
                 self.v = 0.0;
             } else {
                 self.v += f / cfg.ring_mass * h;
@@ -303,9 +396,12 @@ impl ClutchPair {
                 }
             }
             self.update_normal(cfg);
-            let c = self.capacity(cfg);
-            cap[0] += c[0] / n as f64;
-            cap[1] += c[1] / n as f64;
+            let c1 = self.capacity(cfg);
+            for j in 0..2 {
+                cap[j] += 0.5 * (c0[j] + c1[j]) * h / dt;
+            }
+            c0 = c1;
+            t += h;
         }
         cap
     }
