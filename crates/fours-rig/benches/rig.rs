@@ -123,7 +123,7 @@ fn bare_multibody(iterations: usize) -> (f64, f64) {
     })
 }
 
-/// The Fig. 4.20 app at 56 steps per sample with the `off` stages switched off.
+/// The Fig. 4.20 app at its default step with the `off` stages switched off.
 fn app_with_stages_off(off: &[Stage]) -> (f64, f64) {
     let mut app = build_app(RigConfig::fig_4_20(), Box::new(VelocityZeroCrossing)).unwrap();
     for s in off {
@@ -157,7 +157,7 @@ fn main() {
         );
     }
 
-    println!("\n2. bevy schedule, Fig. 4.20 app at 56 steps/sample, {STEPS} steps");
+    println!("\n2. bevy schedule, Fig. 4.20 app at its default step, {STEPS} steps");
     use Stage::*;
     let all = [Sense, Control, Actuate, Physics, Record];
     per_step(
@@ -169,15 +169,13 @@ fn main() {
     per_step("whole app", STEPS, app_with_stages_off(&[]));
 
     println!("\n3. Fig. 4.20 scene, 120 s, EM clutches, motor current loop, encoders");
-    for (m, it) in [
-        (14u32, 4usize),
-        (28, 4),
-        (56, 4),
-        (56, 2),
-        (56, 1),
-        (112, 1),
-        (112, 4),
-    ] {
+    let default = RigConfig::fig_4_20();
+    let (m0, it0) = (default.steps_per_sample, default.solver_iterations);
+    let runs = [7u32, 14, 28, 56, 112, 224]
+        .map(|m| (m, it0))
+        .into_iter()
+        .chain([1, 2, 4].map(|it| (m0, it)));
+    for (m, it) in runs {
         let mut cfg = RigConfig::fig_4_20();
         cfg.steps_per_sample = m;
         cfg.solver_iterations = it;

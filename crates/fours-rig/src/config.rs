@@ -100,7 +100,8 @@ pub struct RigConfig {
     pub disturbance: Disturbance,
     /// Initial (θ1, θ̇1, θ2) [rad, rad/s, rad]; the shaft starts at rest.
     pub initial: State,
-    /// Rapier solver iterations per step.
+    /// Rapier solver iterations per step: each is a substep of dt for the multibody and its
+    /// friction constraints.
     pub solver_iterations: usize,
 }
 
@@ -151,11 +152,12 @@ impl RigConfig {
             motor: MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
             encoders: Some(EncoderConfig::default()),
             ts: ts_eta(100.0, k1, j1),
+            // Converged to 0.5 % on Fig. 4.20 (examples/convergence.rs, BENCHMARKS.md).
             steps_per_sample: 56,
             duration: 20.0,
             disturbance: Disturbance::none(),
             initial: State::default(),
-            solver_iterations: 4,
+            solver_iterations: 3,
         }
     }
 

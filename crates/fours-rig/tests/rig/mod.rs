@@ -1,5 +1,6 @@
 mod acceptance;
 mod clutch;
+mod convergence;
 mod decay;
 mod energy;
 mod ideal;
