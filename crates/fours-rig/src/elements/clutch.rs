@@ -95,7 +95,7 @@ pub struct EmClutchConfig {
     /// off (Table 4.1: 1.85). It fixes the product μ r_em of Eq. 4.16 written for the normal
     /// force: M_c = μ r_em F_n; a weaker normal force (a decaying current) clamps less.
     pub clamp_torque: f64,
-    /// Substep h [s].
+    /// Substep h [s] while the ring is not held on a plate.
     pub substep: f64,
 }
 
