@@ -9,9 +9,12 @@
 //!    iterations: µs per step and the real-time factor.
 //!
 //! Figures by wall time and by the thread's CPU time (`/proc/thread-self/schedstat`), which
-//! stays meaningful on a loaded machine; the load average is printed first.
+//! stays meaningful on a loaded machine, as the median (minimum) of five runs, and heap
+//! allocations per step (a counting global allocator); the load average is printed first.
 
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use bevy::ecs::schedule::IntoScheduleConfigs;
@@ -19,6 +22,28 @@ use fours_model::VelocityZeroCrossing;
 use fours_rig::app::RigStep;
 use fours_rig::{build_app, run_rig, Dof, RigConfig, RigWorld, Stage};
 use rapier3d_f64::prelude::*;
+
+/// The system allocator, counting allocations (for allocations per step).
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 /// CPU time of this thread [s].
 fn cpu_seconds() -> f64 {
@@ -35,18 +60,46 @@ fn load_average() -> String {
         .unwrap_or_default()
 }
 
-/// (wall, CPU) seconds of `f`.
-fn timed(f: impl FnOnce()) -> (f64, f64) {
-    let (w0, c0) = (Instant::now(), cpu_seconds());
+/// (wall seconds, CPU seconds, allocations) of `f`.
+fn timed(f: impl FnOnce()) -> (f64, f64, u64) {
+    let (w0, c0, a0) = (
+        Instant::now(),
+        cpu_seconds(),
+        ALLOCATIONS.load(Ordering::Relaxed),
+    );
     f();
-    (w0.elapsed().as_secs_f64(), cpu_seconds() - c0)
+    (
+        w0.elapsed().as_secs_f64(),
+        cpu_seconds() - c0,
+        ALLOCATIONS.load(Ordering::Relaxed) - a0,
+    )
 }
 
-fn per_step(label: &str, steps: u64, (wall, cpu): (f64, f64)) {
+/// Each figure is measured this many times; the median and the minimum are printed (the
+/// minimum is the least disturbed by the other loads on the machine).
+const REPEATS: usize = 5;
+
+/// (median, minimum) of `REPEATS` runs of `f`, per wall, CPU and allocations.
+fn repeated(f: impl Fn() -> (f64, f64, u64)) -> [(f64, f64); 3] {
+    let runs: Vec<(f64, f64, u64)> = (0..REPEATS).map(|_| f()).collect();
+    let stat = |g: &dyn Fn(&(f64, f64, u64)) -> f64| {
+        let mut v: Vec<f64> = runs.iter().map(g).collect();
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2], v[0])
+    };
+    [stat(&|r| r.0), stat(&|r| r.1), stat(&|r| r.2 as f64)]
+}
+
+fn per_step(label: &str, steps: u64, f: impl Fn() -> (f64, f64, u64)) {
+    let [wall, cpu, allocs] = repeated(f);
+    let us = |x: f64| x / steps as f64 * 1e6;
     println!(
-        "{label}: {:.2} us/step wall, {:.2} us/step CPU",
-        wall / steps as f64 * 1e6,
-        cpu / steps as f64 * 1e6
+        "{label}: {:.2} ({:.2}) us/step CPU, {:.2} ({:.2}) wall, {:.2} allocations/step",
+        us(cpu.0),
+        us(cpu.1),
+        us(wall.0),
+        us(wall.1),
+        allocs.0 / steps as f64
     );
 }
 
@@ -54,7 +107,7 @@ const STEPS: u64 = 100_000;
 
 /// Two rotors on four revolute impulse joints about y: base → shaft and shaft → plate, each
 /// held by two bearings 0.1 m apart; spring-like torques keep them moving.
-fn bare_impulse(iterations: Option<usize>) -> (f64, f64) {
+fn bare_impulse(iterations: Option<usize>) -> (f64, f64, u64) {
     let mut w = PhysicsWorld::new();
     w.gravity = Vector::ZERO;
     w.integration_parameters.dt = 1e-3;
@@ -105,7 +158,7 @@ fn bare_impulse(iterations: Option<usize>) -> (f64, f64) {
 
 /// The rig's multibody alone: explicit spring torques, per-DoF damping and dry friction set
 /// every step as the physics stage does.
-fn bare_multibody(iterations: usize) -> (f64, f64) {
+fn bare_multibody(iterations: usize) -> (f64, f64, u64) {
     let mut rig = RigWorld::new(0.121, 0.008, 1e-3, iterations);
     rig.set_state(Dof::Plate, 0.0, 1.0);
     timed(|| {
@@ -124,7 +177,7 @@ fn bare_multibody(iterations: usize) -> (f64, f64) {
 }
 
 /// The Fig. 4.20 app at its default step with the `off` stages switched off.
-fn app_with_stages_off(off: &[Stage]) -> (f64, f64) {
+fn app_with_stages_off(off: &[Stage]) -> (f64, f64, u64) {
     let mut app = build_app(RigConfig::fig_4_20(), Box::new(VelocityZeroCrossing)).unwrap();
     for s in off {
         app.configure_sets(RigStep, s.clone().run_if(|| false));
@@ -142,31 +195,31 @@ fn main() {
     per_step(
         "bare rapier, 2 bodies + 4 revolute impulse joints, default solver (4 iterations)",
         STEPS,
-        bare_impulse(None),
+        || bare_impulse(None),
     );
     per_step(
         "bare rapier, 2 bodies + 4 revolute impulse joints, 1 solver iteration",
         STEPS,
-        bare_impulse(Some(1)),
+        || bare_impulse(Some(1)),
     );
     for it in [4, 2, 1] {
         per_step(
             &format!("rig multibody alone (RigWorld), {it} solver iterations"),
             STEPS,
-            bare_multibody(it),
+            || bare_multibody(it),
         );
     }
 
     println!("\n2. bevy schedule, Fig. 4.20 app at its default step, {STEPS} steps");
     use Stage::*;
     let all = [Sense, Control, Actuate, Physics, Record];
-    per_step(
-        "every stage off (executor alone)",
-        STEPS,
-        app_with_stages_off(&all),
-    );
-    per_step("physics stage off", STEPS, app_with_stages_off(&[Physics]));
-    per_step("whole app", STEPS, app_with_stages_off(&[]));
+    per_step("every stage off (executor alone)", STEPS, || {
+        app_with_stages_off(&all)
+    });
+    per_step("physics stage off", STEPS, || {
+        app_with_stages_off(&[Physics])
+    });
+    per_step("whole app", STEPS, || app_with_stages_off(&[]));
 
     println!("\n3. Fig. 4.20 scene, 120 s, EM clutches, motor current loop, encoders");
     let default = RigConfig::fig_4_20();
@@ -179,17 +232,28 @@ fn main() {
         let mut cfg = RigConfig::fig_4_20();
         cfg.steps_per_sample = m;
         cfg.solver_iterations = it;
-        let steps = (cfg.duration / cfg.dt()).floor();
+        let steps = (cfg.duration / cfg.dt()).floor() as u64;
         let t = cfg.duration;
-        let (wall, cpu) = timed(|| {
-            run_rig(cfg, Box::new(VelocityZeroCrossing), |_| {}, |_| {}).unwrap();
-        });
+        let run = || {
+            let cfg = cfg.clone();
+            timed(|| {
+                run_rig(cfg, Box::new(VelocityZeroCrossing), |_| {}, |_| {}).unwrap();
+            })
+        };
+        let [wall, cpu, allocs] = repeated(run);
+        let us = |x: f64| x / steps as f64 * 1e6;
         println!(
-            "steps/sample {m:3}, {it} iterations: {:.2} us/step wall, {:.2} us/step CPU; {:.0}x real time wall, {:.0}x CPU",
-            wall / steps * 1e6,
-            cpu / steps * 1e6,
-            t / wall,
-            t / cpu
+            "steps/sample {m:3}, {it} iterations: {:.2} ({:.2}) us/step CPU, {:.2} ({:.2}) wall, \
+             {:.2} allocations/step; real time {:.0}x ({:.0}x) CPU, {:.0}x ({:.0}x) wall",
+            us(cpu.0),
+            us(cpu.1),
+            us(wall.0),
+            us(wall.1),
+            allocs.0 / steps as f64,
+            t / cpu.0,
+            t / cpu.1,
+            t / wall.0,
+            t / wall.1
         );
     }
     println!("\nload average {}", load_average());
