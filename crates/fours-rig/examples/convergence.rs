@@ -2,8 +2,10 @@
 //! 1. the ideal limit against ExactEngine (Table 5.1), pointwise: max |error| / peak;
 //! 2. the Fig. 4.20 scene (`RigConfig::fig_4_20`) through the measures of
 //!    `fours_rig::convergence` (20 s window means of u1 and u2, end spring energy, θ1 RMS and
-//!    peak) against a fine reference, at each steps_per_sample: the coarsest step at which every
-//!    measure is within 1 % is the converged one.
+//!    peak) against a fine reference, at each steps_per_sample, twice: closed loop (each run's
+//!    law decides; decisions near ties flip between step sizes) and with the reference's
+//!    decisions replayed (the physics step's own error). The coarsest step at which every
+//!    measure is within 1 % there and at every finer step is the converged one.
 //!
 //! `cargo run --release -p fours-rig --example convergence [-- --iterations N --reference M]`
 //! (rapier solver iterations, default the scene's; reference steps per sample, default 896).
