@@ -104,7 +104,8 @@ pub struct RigConfig {
     /// Initial absolute (θ1, θ̇1, θ2) [rad, rad/s, rad]; the shaft starts at rest relative to
     /// the base.
     pub initial: State,
-    /// Rapier solver iterations per step.
+    /// Rapier solver iterations per step: each is a substep of dt for the multibody and its
+    /// friction constraints.
     pub solver_iterations: usize,
 }
 
@@ -155,13 +156,24 @@ impl RigConfig {
             motor: MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
             encoders: Some(EncoderConfig::default()),
             ts: ts_eta(100.0, k1, j1),
+            // Converged to 0.5 % on Fig. 4.20 (examples/convergence.rs, BENCHMARKS.md).
             steps_per_sample: 56,
             duration: 20.0,
             disturbance: Disturbance::none(),
             base: None,
             initial: State::default(),
-            solver_iterations: 4,
+            solver_iterations: 3,
         }
+    }
+
+    /// The Fig. 4.20 experiment on the [`Self::table_4_2`] rig: M_d = 0.05 sin(3 ω01 t) N·m
+    /// (Eq. 4.30, η_d = 3 on ω01 = √(kθ1/J1)) for 120 s.
+    pub fn fig_4_20() -> Self {
+        let mut c = Self::table_4_2();
+        let omega01 = (c.springs[0].k / c.j1).sqrt();
+        c.disturbance = Disturbance::harmonic(0.05, 3.0 * omega01);
+        c.duration = 120.0;
+        c
     }
 
     /// The ideal limit of Table 5.1: J1 = 0.121, kθ = 0.15 both, no friction, J2 → small,

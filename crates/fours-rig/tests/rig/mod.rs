@@ -1,6 +1,7 @@
 mod acceptance;
 mod base;
 mod clutch;
+mod convergence;
 mod decay;
 mod energy;
 mod ideal;
