@@ -86,8 +86,8 @@ fn default_command_runs_fig_4_20_on_the_rig() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
     assert!(out.contains("Fig. 4.20 on the multibody rig"), "{out}");
-    // 120 s at T_s = 2π/(100 ω01), ω01 = √(0.15/0.121) rad/s: 2125 whole periods.
-    assert!(out.contains("2125 samples"), "{out}");
+    // 120 s at T_s = 2π/(100 ω01) = 56.432 ms, ω01 = √(0.15/0.121) rad/s: 2126 whole periods.
+    assert!(out.contains("2126 samples"), "{out}");
     assert!(out.contains("clutch locks"), "{out}");
 }
 
