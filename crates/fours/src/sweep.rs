@@ -550,6 +550,8 @@ impl TableWriter {
             let schema = Arc::new(Schema::new(fields));
             let props = WriterProperties::builder()
                 .set_compression(Compression::SNAPPY)
+                // Row groups of a bounded size: the writer buffers one in memory.
+                .set_max_row_group_row_count(Some(8192))
                 .build();
             let file = File::create(&p).map_err(|e| table_error(&p, e))?;
             let w = ArrowWriter::try_new(file, schema.clone(), Some(props))
