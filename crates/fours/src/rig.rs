@@ -4,7 +4,7 @@
 
 use crate::metrics::{add_rig, Collector};
 use crate::runner::{
-    bucket, progress, shock_note, Model, Outputs, RunError, RunOptions, Summary, INTERRUPTED,
+    bucket, close, progress, shock_note, Model, Outputs, RunError, RunOptions, Summary, INTERRUPTED,
 };
 use crate::scene::{LoadedScene, RigClutch, RigMotor};
 use fours_model::analysis::shock::ShockCriteria;
@@ -338,19 +338,10 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
             }
         },
     );
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
     decimator.flush(|r| keep(&mut out, r));
     let last = last.map(|s| as_sample(&s, &config)).unwrap_or_default();
-    if let Err(e) = &result {
-        out.event(last.n, last.t, Level::Error, e.to_string());
-    }
-    if interrupted {
-        out.event(last.n, last.t, Level::Warning, "interrupted".into());
-    }
-    let rows = out.rows;
-    let recordings = out.finish()?;
+    let error = result.as_ref().err().map(|e| e.to_string());
+    let (rows, recordings) = close(out, bar, last.n, last.t, error, interrupted)?;
     let mut notes = vec![format!(
         "rig        dt = {:.4e} s ({} steps a sample); {locks} clutch locks{}, {slips} slips, {overloads} spring overloads",
         config.dt(),

@@ -550,6 +550,44 @@ pub(crate) fn progress(opts: &RunOptions, total: u64) -> Option<indicatif::Progr
     })
 }
 
+/// Every 65 536 samples: moves the progress bar and sees whether Ctrl-C was pressed.
+pub(crate) fn interrupt_check(
+    n: u64,
+    bar: &Option<indicatif::ProgressBar>,
+    interrupted: &mut bool,
+) -> bool {
+    if n & 0xFFFF == 0 {
+        if let Some(b) = bar {
+            b.set_position(n);
+        }
+        *interrupted |= INTERRUPTED.load(Ordering::Relaxed);
+    }
+    *interrupted
+}
+
+/// Ends a run's outputs at sample `n`, time `t` [s]: its error and an interruption become
+/// events, then every file is closed. Returns the rows written and the recordings.
+pub(crate) fn close(
+    mut out: Outputs,
+    bar: Option<indicatif::ProgressBar>,
+    n: u64,
+    t: f64,
+    error: Option<String>,
+    interrupted: bool,
+) -> Result<(u64, Vec<PathBuf>), RunError> {
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    if let Some(e) = error {
+        out.event(n, t, Level::Error, e);
+    }
+    if interrupted {
+        out.event(n, t, Level::Warning, "interrupted".into());
+    }
+    let rows = out.rows;
+    Ok((rows, out.finish()?))
+}
+
 /// The bucket size for the scene's `[record]` rate and row cap.
 pub(crate) fn bucket(loaded: &LoadedScene, ts: f64, total: u64) -> u64 {
     let record = &loaded.scene.record;
@@ -620,30 +658,12 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
                 |r| keep(&mut out, r),
             );
         }
-        if s.n & 0xFFFF == 0 {
-            if let Some(b) = &bar {
-                b.set_position(s.n);
-            }
-            if INTERRUPTED.load(Ordering::Relaxed) {
-                interrupted = true;
-                return false;
-            }
-        }
-        out.error.is_none()
+        !interrupt_check(s.n, &bar, &mut interrupted) && out.error.is_none()
     });
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
     decimator.flush(|r| keep(&mut out, r));
     let last = engine.sample();
-    if let Err(e) = &result {
-        out.event(last.n, last.t, Level::Error, e.to_string());
-    }
-    if interrupted {
-        out.event(last.n, last.t, Level::Warning, "interrupted".into());
-    }
-    let rows = out.rows;
-    let recordings = out.finish()?;
+    let error = result.as_ref().err().map(|e| e.to_string());
+    let (rows, recordings) = close(out, bar, last.n, last.t, error, interrupted)?;
     Ok(Summary {
         samples_run: last.n,
         ts,
@@ -813,30 +833,12 @@ fn run_psss(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError
             previous = Some(s.closed);
             decimator.push(s.state.x1, s, |r| keep(&mut out, r));
         }
-        if s.n & 0xFFFF == 0 {
-            if let Some(b) = &bar {
-                b.set_position(s.n);
-            }
-            if INTERRUPTED.load(Ordering::Relaxed) {
-                interrupted = true;
-                return false;
-            }
-        }
-        out.error.is_none()
+        !interrupt_check(s.n, &bar, &mut interrupted) && out.error.is_none()
     });
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
     decimator.flush(|r| keep(&mut out, r));
     let last = engine.sample();
-    if let Err(e) = &result {
-        out.event(last.n, last.t, Level::Error, e.to_string());
-    }
-    if interrupted {
-        out.event(last.n, last.t, Level::Warning, "interrupted".into());
-    }
-    let rows = out.rows;
-    let recordings = out.finish()?;
+    let error = result.as_ref().err().map(|e| e.to_string());
+    let (rows, recordings) = close(out, bar, last.n, last.t, error, interrupted)?;
     Ok(Summary {
         samples_run: last.n,
         ts,
