@@ -142,14 +142,15 @@ impl<S: Copy + PartialEq> Collector<S> {
     }
 }
 
-/// The rig's own figures, added to the collector's.
+/// The rig's own figures, added to the collector's; `books` = (motor work, base work,
+/// residual) [J].
 pub fn add_rig(
     m: &mut Metrics,
     locks: u64,
     delay_sum: f64,
     slips: u64,
     overloads: u64,
-    books: Option<(f64, f64)>,
+    books: Option<(f64, f64, f64)>,
 ) {
     m.set("locks", locks as f64);
     m.set(
@@ -162,12 +163,10 @@ pub fn add_rig(
     );
     m.set("slips", slips as f64);
     m.set("overloads", overloads as f64);
-    if let Some((work, residual)) = books {
-        m.set("motor_work", work);
-        m.set(
-            "energy_residual",
-            residual / work.abs().max(f64::MIN_POSITIVE),
-        );
+    if let Some((motor, base, residual)) = books {
+        m.set("motor_work", motor);
+        let input = (motor.abs() + base.abs()).max(f64::MIN_POSITIVE);
+        m.set("energy_residual", residual / input);
     }
 }
 
