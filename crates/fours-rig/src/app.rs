@@ -408,11 +408,13 @@ fn apply_loads(
         w.drive_base(b.velocity(t + h));
     }
     applied.base_0 = w.base().0;
-    // Spring torques: M_k on the DoF acts −M_k on the child flange, +M_k on the parent.
+    // Spring torques, held over the step and so taken at the lead deflection: M_k on the DoF
+    // acts −M_k on the child flange, +M_k on the parent.
+    let lead = w.held_torque_lead();
     let (mut plate, mut shaft) = (act.motor_torque, 0.0);
     for mut sp in &mut springs {
-        let (q, _) = w.dof(sp.dof);
-        let m = spring::torque(&sp.cfg, q);
+        let (q, qd) = w.dof(sp.dof);
+        let m = spring::torque(&sp.cfg, q + lead * qd);
         if m.abs() > sp.cfg.m_kmax {
             if !sp.overloaded {
                 out.events.push(RigEvent::SpringOverload {

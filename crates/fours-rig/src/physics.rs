@@ -15,7 +15,8 @@
 //! damping; Coulomb friction and the clutch clamp are its per-DoF dry friction (rapier's
 //! `frictionloss`): a velocity constraint bounded by the friction torque, which sticks below
 //! the bound and slides with the bound above it. The springs are explicit joint torques
-//! (body torques on the two flanges), so that they can stiffen at the housing.
+//! (body torques on the two flanges), so that they can stiffen at the housing; they are held
+//! over rapier's substeps and taken ahead by [`RigWorld::held_torque_lead`].
 
 use parry3d_f64::mass_properties::MassProperties;
 use rapier3d_f64::prelude::*;
@@ -222,6 +223,17 @@ impl RigWorld {
         let rb = &mut self.world.bodies[self.base];
         rb.reset_torques(false);
         rb.add_torque(Vector::Y * torque, true);
+    }
+
+    /// Lead τ [s] at which a state-dependent torque held over the step is evaluated, at
+    /// q + τ q̇: rapier's n substeps (one per solver iteration) move q by dt q̇ + dt² a (n + 1)/(2n)
+    /// under a held acceleration a, so τ = dt (n − 1)/(2n) makes the step's map of a linear
+    /// spring area-preserving (determinant 1, like symplectic Euler's at n = 1, τ = 0), where
+    /// the torque at q gains 0.375 (ω0 dt)² of the energy per step at n = 4.
+    pub fn held_torque_lead(&self) -> f64 {
+        let p = &self.world.integration_parameters;
+        let n = p.num_solver_iterations as f64;
+        p.dt * (n - 1.0) / (2.0 * n)
     }
 
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].

@@ -22,13 +22,10 @@ fn energy_books_close_fig_4_20_scene() {
 /// amplitude (the lumped model's exact solution does; 0.1 %: a few times the −0.011 % measured
 /// with one solver iteration, where rapier's step is symplectic Euler).
 ///
-/// Fails at the default four iterations (measured: 0.08990 → 0.09106 rad from the first to
-/// the tenth period, +1.29 %; sixteen: +1.49 %): the spring torques are set once per step and
-/// held over rapier's substeps, so the position update takes h² a (n + 1)/(2n) instead of
-/// symplectic Euler's h² a: the step's map has determinant 1 + (n − 1)/(2n) (ω0 dt)², a gain
-/// of 0.375 (ω0 dt)² in energy per step at n = 4.
+/// Measured at the scene's four iterations: 0.089815 → 0.089777 rad from the first to the
+/// tenth period, −0.042 %. With the spring torque taken at q (held over the four substeps) it
+/// was +1.29 %: see `RigWorld::held_torque_lead`.
 #[test]
-#[ignore = "undamped amplitude grows +1.29 % in 56 s with 4 substeps (see doc)"]
 fn free_oscillation_keeps_its_amplitude() {
     let mut cfg = RigConfig::ideal_table_5_1();
     cfg.initial = State {
