@@ -374,8 +374,9 @@ pub struct Applied {
     pub bound: [f64; 2],
     pub clutch: [f64; 2],
     pub damping: [f64; 2],
-    /// q before the step [shaft, plate].
+    /// q and q̇ before the step [shaft, plate].
     pub q0: [f64; 2],
+    pub qd0: [f64; 2],
     pub theta1_0: f64,
     /// θ̇1 before the step.
     pub omega1_0: f64,
@@ -447,7 +448,7 @@ fn apply_loads(
     for d in [Dof::Shaft, Dof::Plate] {
         w.set_friction(d, applied.bound[idx(d)]);
         w.set_damping(d, applied.damping[idx(d)]);
-        applied.q0[idx(d)] = w.dof(d).0;
+        (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
     }
     let (th1, w1, _, w2) = w.angles();
     applied.theta1_0 = th1;
@@ -500,10 +501,12 @@ fn account(
         b.viscous += applied.damping[i] * qd * qd * h;
         let slide = (q - applied.q0[i]).abs();
         let bound = applied.bound[i];
-        // Sliding friction works at its bound; a stuck DoF (|q̇| below the stick threshold)
-        // only creeps through the solver's compliance and transmits less than the bound, so
-        // its creep is not booked as friction work.
-        if bound > 0.0 && bound.is_finite() && qd.abs() >= 1e-6 {
+        // Sliding friction works at its bound, also over the step in which the DoF sticks; a
+        // DoF stuck through the step (|q̇| below the stick threshold before and after) only
+        // creeps through the solver's compliance and transmits less than the bound, so its
+        // creep is not booked as friction work.
+        let slid = qd.abs() >= 1e-6 || applied.qd0[i].abs() >= 1e-6;
+        if bound > 0.0 && bound.is_finite() && slid {
             b.slip += applied.clutch[i] * slide;
             b.coulomb += (bound - applied.clutch[i]) * slide;
         }

@@ -47,6 +47,13 @@ pub struct RigWorld {
 /// shaft, while the mass matrix stays well conditioned in f64.
 const DRIVEN_BASE_INERTIA: f64 = 1e6;
 
+/// Projected Gauss–Seidel passes over the dry-friction rows per substep. Two stuck DoFs are
+/// coupled through the mass matrix, and each pass only cuts the error of their rows by
+/// J1/(J1 + J2) (0.938 for Table 4.2; rapier starts each substep from zero impulses): a shaft
+/// clamped beside a stuck plate creeps 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7
+/// with 96. The cost is ≈ 0.04 µs per pass and substep (BENCHMARKS.md).
+const PGS_PASSES: usize = 96;
+
 /// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,
 /// the translations are held by the joints).
 fn rotor(j: f64) -> MassProperties {
@@ -79,6 +86,7 @@ impl RigWorld {
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = dt;
         world.integration_parameters.num_solver_iterations = solver_iterations.max(1);
+        world.integration_parameters.num_internal_pgs_iterations = PGS_PASSES;
         let body = |j| {
             RigidBodyBuilder::dynamic()
                 .additional_mass_properties(rotor(j))

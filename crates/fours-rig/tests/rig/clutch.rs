@@ -70,14 +70,12 @@ fn spring_torque_above_clamping_torque_slips() {
 /// (1e-6 rad over 10 s: the creep the books treat as stuck, 1e-6 rad/s, for a tenth of a
 /// second).
 ///
-/// Fails (measured: u2 drifts −7.3e-4 rad in 10 s while the plate stays within 3e-10 rad):
-/// the two stuck DoFs are coupled through the multibody's mass matrix and rapier solves their
-/// dry-friction rows with one projected Gauss–Seidel pass per substep
-/// (`num_internal_pgs_iterations` = 1). In `scenes/rig/base-shock-versine.toml` with the law
-/// fixed at k1 and no base the same creep is −1.2e-4 rad/s; 4 passes give −4.4e-5, 16 give
-/// −8.4e-6 rad/s. The slip book takes 1.85 N·m times the creep (−1.4e-2 J residual in 60 s).
+/// Measured: u2 drifts −2.66e-7 rad in 10 s, the plate stays within 4.5e-10 rad. The two
+/// stuck DoFs are coupled through the multibody's mass matrix, and each projected Gauss–Seidel
+/// pass over their dry-friction rows cuts the error only by J1/(J1 + J2) = 0.938; with rapier's
+/// one pass per substep the shaft crept −9.7e-4 rad (64 passes: −2.1e-6, 96: −2.7e-7, see
+/// `PGS_PASSES` in physics.rs).
 #[test]
-#[ignore = "a clamped shaft creeps at 7e-5 rad/s beside a stuck plate (see doc)"]
 fn clamped_shaft_holds_beside_a_stuck_plate() {
     let mut cfg = RigConfig::table_4_2();
     cfg.motor = MotorModel::Ideal;
