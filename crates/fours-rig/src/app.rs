@@ -450,6 +450,13 @@ fn apply_loads(
         w.set_damping(d, applied.damping[idx(d)]);
         (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
     }
+    // A DoF may stick when it has dry friction and its clutch holds it or it is slow: slower
+    // than 1e-3 rad/s, well above the speed of a stuck DoF (3e-10 rad in 10 s for the plate
+    // beside the clamped shaft) and passed within a few steps at a reversal.
+    let may_stick = |i: usize| {
+        applied.bound[i] > 0.0 && (applied.clutch[i] > 0.0 || applied.qd0[i].abs() < 1e-3)
+    };
+    w.set_both_may_stick(may_stick(0) && may_stick(1));
     let (th1, w1, _, w2) = w.angles();
     applied.theta1_0 = th1;
     applied.omega1_0 = w1;

@@ -47,12 +47,18 @@ pub struct RigWorld {
 /// shaft, while the mass matrix stays well conditioned in f64.
 const DRIVEN_BASE_INERTIA: f64 = 1e6;
 
-/// Projected Gauss–Seidel passes over the dry-friction rows per substep. Two stuck DoFs are
-/// coupled through the mass matrix, and each pass only cuts the error of their rows by
-/// J1/(J1 + J2) (0.938 for Table 4.2; rapier starts each substep from zero impulses): a shaft
-/// clamped beside a stuck plate creeps 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7
-/// with 96. The cost is ≈ 0.04 µs per pass and substep (BENCHMARKS.md).
-const PGS_PASSES: usize = 96;
+/// Projected Gauss–Seidel passes over the dry-friction rows per substep while both DoFs may
+/// stick (see [`RigWorld::set_both_may_stick`]). Two stuck DoFs are coupled through the mass
+/// matrix, and each pass only cuts the error of their rows by J1/(J1 + J2) (0.938 for Table
+/// 4.2; rapier starts each substep from zero impulses): a shaft clamped beside a stuck plate
+/// creeps 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7 with 96. Each pass costs
+/// ≈ 0.04 µs per substep (BENCHMARKS.md).
+const PGS_PASSES_STUCK: usize = 96;
+
+/// Passes otherwise: with one DoF sliding, its row sits at its bound from the first pass on
+/// and the second pass settles the other row (rapier's default is one; the Fig. 4.20 books
+/// close to 0.78 % with two as with 96 everywhere, to 1.64 % with one).
+const PGS_PASSES_SLIDING: usize = 2;
 
 /// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,
 /// the translations are held by the joints).
@@ -86,7 +92,6 @@ impl RigWorld {
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = dt;
         world.integration_parameters.num_solver_iterations = solver_iterations.max(1);
-        world.integration_parameters.num_internal_pgs_iterations = PGS_PASSES;
         let body = |j| {
             RigidBodyBuilder::dynamic()
                 .additional_mass_properties(rotor(j))
@@ -171,6 +176,18 @@ impl RigWorld {
     /// Per-DoF viscous coefficient [N·m·s/rad].
     pub fn set_damping(&mut self, d: Dof, c: f64) {
         self.with_dof(d, |mb, i| mb.damping_mut()[i] = c);
+    }
+
+    /// Solves the dry-friction rows with [`PGS_PASSES_STUCK`] passes per substep when both DoFs
+    /// may stick, else with [`PGS_PASSES_SLIDING`].
+    pub fn set_both_may_stick(&mut self, both: bool) {
+        self.world
+            .integration_parameters
+            .num_internal_pgs_iterations = if both {
+            PGS_PASSES_STUCK
+        } else {
+            PGS_PASSES_SLIDING
+        };
     }
 
     /// Per-DoF dry-friction bound [N·m].
