@@ -74,7 +74,7 @@ fn spring_torque_above_clamping_torque_slips() {
 /// stuck DoFs are coupled through the multibody's mass matrix, and each projected Gauss–Seidel
 /// pass over their dry-friction rows cuts the error only by J1/(J1 + J2) = 0.938; with rapier's
 /// one pass per substep the shaft crept −9.7e-4 rad (64 passes: −2.1e-6, 96: −2.7e-7, see
-/// `PGS_PASSES` in physics.rs).
+/// `PGS_PASSES_STUCK` in physics.rs).
 #[test]
 fn clamped_shaft_holds_beside_a_stuck_plate() {
     let mut cfg = RigConfig::table_4_2();
