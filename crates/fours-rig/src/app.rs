@@ -374,8 +374,9 @@ pub struct Applied {
     pub bound: [f64; 2],
     pub clutch: [f64; 2],
     pub damping: [f64; 2],
-    /// q before the step [shaft, plate].
+    /// q and q̇ before the step [shaft, plate].
     pub q0: [f64; 2],
+    pub qd0: [f64; 2],
     pub theta1_0: f64,
     /// θ̇1 before the step.
     pub omega1_0: f64,
@@ -408,11 +409,13 @@ fn apply_loads(
         w.drive_base(b.velocity(t + h));
     }
     applied.base_0 = w.base().0;
-    // Spring torques: M_k on the DoF acts −M_k on the child flange, +M_k on the parent.
+    // Spring torques, held over the step and so taken at the lead deflection: M_k on the DoF
+    // acts −M_k on the child flange, +M_k on the parent.
+    let lead = w.held_torque_lead();
     let (mut plate, mut shaft) = (act.motor_torque, 0.0);
     for mut sp in &mut springs {
-        let (q, _) = w.dof(sp.dof);
-        let m = spring::torque(&sp.cfg, q);
+        let (q, qd) = w.dof(sp.dof);
+        let m = spring::torque(&sp.cfg, q + lead * qd);
         if m.abs() > sp.cfg.m_kmax {
             if !sp.overloaded {
                 out.events.push(RigEvent::SpringOverload {
@@ -445,8 +448,15 @@ fn apply_loads(
     for d in [Dof::Shaft, Dof::Plate] {
         w.set_friction(d, applied.bound[idx(d)]);
         w.set_damping(d, applied.damping[idx(d)]);
-        applied.q0[idx(d)] = w.dof(d).0;
+        (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
     }
+    // A DoF may stick when it has dry friction and its clutch holds it or it is slow: slower
+    // than 1e-3 rad/s, well above the speed of a stuck DoF (3e-10 rad in 10 s for the plate
+    // beside the clamped shaft) and passed within a few steps at a reversal.
+    let may_stick = |i: usize| {
+        applied.bound[i] > 0.0 && (applied.clutch[i] > 0.0 || applied.qd0[i].abs() < 1e-3)
+    };
+    w.set_both_may_stick(may_stick(0) && may_stick(1));
     let (th1, w1, _, w2) = w.angles();
     applied.theta1_0 = th1;
     applied.omega1_0 = w1;
@@ -498,10 +508,12 @@ fn account(
         b.viscous += applied.damping[i] * qd * qd * h;
         let slide = (q - applied.q0[i]).abs();
         let bound = applied.bound[i];
-        // Sliding friction works at its bound; a stuck DoF (|q̇| below the stick threshold)
-        // only creeps through the solver's compliance and transmits less than the bound, so
-        // its creep is not booked as friction work.
-        if bound > 0.0 && bound.is_finite() && qd.abs() >= 1e-6 {
+        // Sliding friction works at its bound, also over the step in which the DoF sticks; a
+        // DoF stuck through the step (|q̇| below the stick threshold before and after) only
+        // creeps through the solver's compliance and transmits less than the bound, so its
+        // creep is not booked as friction work.
+        let slid = qd.abs() >= 1e-6 || applied.qd0[i].abs() >= 1e-6;
+        if bound > 0.0 && bound.is_finite() && slid {
             b.slip += applied.clutch[i] * slide;
             b.coulomb += (bound - applied.clutch[i]) * slide;
         }

@@ -15,7 +15,8 @@
 //! damping; Coulomb friction and the clutch clamp are its per-DoF dry friction (rapier's
 //! `frictionloss`): a velocity constraint bounded by the friction torque, which sticks below
 //! the bound and slides with the bound above it. The springs are explicit joint torques
-//! (body torques on the two flanges), so that they can stiffen at the housing.
+//! (body torques on the two flanges), so that they can stiffen at the housing; they are held
+//! over rapier's substeps and taken ahead by [`RigWorld::held_torque_lead`].
 
 use parry3d_f64::mass_properties::MassProperties;
 use rapier3d_f64::prelude::*;
@@ -45,6 +46,19 @@ pub struct RigWorld {
 /// changes its acceleration within a step by at most 1e-6 of that torque's effect on the
 /// shaft, while the mass matrix stays well conditioned in f64.
 const DRIVEN_BASE_INERTIA: f64 = 1e6;
+
+/// Projected Gauss–Seidel passes over the dry-friction rows per substep while both DoFs may
+/// stick (see [`RigWorld::set_both_may_stick`]). Two stuck DoFs are coupled through the mass
+/// matrix, and each pass only cuts the error of their rows by J1/(J1 + J2) (0.938 for Table
+/// 4.2; rapier starts each substep from zero impulses): a shaft clamped beside a stuck plate
+/// creeps 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7 with 96. Each pass costs
+/// ≈ 0.04 µs per substep (BENCHMARKS.md).
+const PGS_PASSES_STUCK: usize = 96;
+
+/// Passes otherwise: with one DoF sliding, its row sits at its bound from the first pass on
+/// and the second pass settles the other row (rapier's default is one; the Fig. 4.20 books
+/// close to 0.78 % with two as with 96 everywhere, to 1.64 % with one).
+const PGS_PASSES_SLIDING: usize = 2;
 
 /// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,
 /// the translations are held by the joints).
@@ -164,6 +178,18 @@ impl RigWorld {
         self.with_dof(d, |mb, i| mb.damping_mut()[i] = c);
     }
 
+    /// Solves the dry-friction rows with [`PGS_PASSES_STUCK`] passes per substep when both DoFs
+    /// may stick, else with [`PGS_PASSES_SLIDING`].
+    pub fn set_both_may_stick(&mut self, both: bool) {
+        self.world
+            .integration_parameters
+            .num_internal_pgs_iterations = if both {
+            PGS_PASSES_STUCK
+        } else {
+            PGS_PASSES_SLIDING
+        };
+    }
+
     /// Per-DoF dry-friction bound [N·m].
     pub fn set_friction(&mut self, d: Dof, m: f64) {
         self.with_dof(d, |mb, i| mb.frictions_mut()[i] = m);
@@ -222,6 +248,17 @@ impl RigWorld {
         let rb = &mut self.world.bodies[self.base];
         rb.reset_torques(false);
         rb.add_torque(Vector::Y * torque, true);
+    }
+
+    /// Lead τ [s] at which a state-dependent torque held over the step is evaluated, at
+    /// q + τ q̇: rapier's n substeps (one per solver iteration) move q by dt q̇ + dt² a (n + 1)/(2n)
+    /// under a held acceleration a, so τ = dt (n − 1)/(2n) makes the step's map of a linear
+    /// spring area-preserving (determinant 1, like symplectic Euler's at n = 1, τ = 0), where
+    /// the torque at q gains 0.375 (ω0 dt)² of the energy per step at n = 4.
+    pub fn held_torque_lead(&self) -> f64 {
+        let p = &self.world.integration_parameters;
+        let n = p.num_solver_iterations as f64;
+        p.dt * (n - 1.0) / (2.0 * n)
     }
 
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].
