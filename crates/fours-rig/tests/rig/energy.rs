@@ -3,19 +3,36 @@
 use fours_model::{Disturbance, Fixed, State, SwitchState, VelocityZeroCrossing};
 use fours_rig::RigConfig;
 
-#[test]
-fn energy_books_close_fig_4_20_scene() {
+/// Motor work against kinetic + spring energy + losses over the first `seconds` of the
+/// Fig. 4.20 scene, relative to the input.
+fn fig_4_20_residual(seconds: f64) -> f64 {
     let mut cfg = RigConfig::table_4_2();
-    cfg.duration = 30.0;
+    cfg.duration = seconds;
     let omega0 = (0.15f64 / 0.121).sqrt();
     cfg.disturbance = Disturbance::harmonic(0.05, 3.0 * omega0);
     let (_, _, b) = super::run(cfg, Box::new(VelocityZeroCrossing));
     let rel = b.residual() / (b.initial + b.motor_work);
     eprintln!(
-        "energy books after 30 s: {b:?}; residual {:.3} % of the input",
+        "energy books after {seconds} s: {b:?}; residual {:.3} % of the input",
         100.0 * rel
     );
-    assert!(rel.abs() < 0.01, "{b:?}");
+    rel
+}
+
+#[test]
+fn energy_books_close_fig_4_20_scene() {
+    let rel = fig_4_20_residual(30.0);
+    assert!(rel.abs() < 0.01, "{rel}");
+}
+
+/// The whole 120 s scene. Measured: 2.29 % (1.449e-3 J of 6.32e-2 J); the residual grows
+/// about linearly, 0.77 / 1.50 / 1.99 / 2.29 % after 30 / 60 / 90 / 120 s, i.e. some loss or
+/// storage is booked at a slightly wrong rate (not found yet).
+#[test]
+#[ignore = "the books' residual reaches 2.29 % over the 120 s scene (see doc)"]
+fn energy_books_close_over_the_whole_fig_4_20_scene() {
+    let rel = fig_4_20_residual(120.0);
+    assert!(rel.abs() < 0.01, "{rel}");
 }
 
 /// Ideal limit, spring 1 alone, no losses: the free oscillation θ1 = 0.1/ω0 sin ω0 t keeps its
