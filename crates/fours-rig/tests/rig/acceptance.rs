@@ -45,13 +45,15 @@ fn harmonic_torque_stores_energy_in_both_springs_fig_4_20() {
 /// Fig. 4.18, 4.19: step M_d = 0.0585 N·m. θ1 reaches its first peak within half a damped
 /// period and never falls more than 2 % below it; u1 peaks between 25 and 45 s.
 ///
-/// Fails on the multibody rig (measured at the default step, 56 steps × 3 solver iterations:
-/// first peak 0.6421 rad at 2.82 s = T_d/2, never more than 0.12 % below it — both pass — but
-/// u1 peaks at that first peak, 0.641 rad, and falls to 0.450 rad by 120 s while u2 rises to
-/// 0.217 rad). The lumped model with ideal clutches passes the same test (u1 peaks at 29.6 s,
-/// `reduced_rig` in the model crate): here each release of a clutch takes ~20 ms, the springs
-/// are briefly free and the decaying clamp slips (422 slips in the run), which releases the
-/// stored energy the thesis's Simulink model keeps.
+/// Fails on the multibody rig (measured at the default step, 56 steps × 3 solver iterations,
+/// after the stuck-friction fix: first peak 0.641 rad at 2.82 s = T_d/2 and never 2 % below
+/// it afterwards — both pass — but u1 peaks at that first peak and ends at 0.448 rad while
+/// u2 rises to 0.231 rad; 0 slips). Each of two element models removes the late peak on its
+/// own: with ideal clutches and exact velocities (`encoders: None`) the rig passes (u1 peaks
+/// at 28.95 s, as the lumped model's 29.6 s in `reduced_rig`), but the encoders' velocity
+/// estimate (a backward difference over T_s, lagging by T_s/2) or the electromagnetic
+/// clutches' ~20 ms switching each keep u1 at its first peak. The thesis's measured rig has
+/// both and shows the late peak, so its velocity estimate is probably not ours.
 #[test]
 #[ignore = "fails on the multibody rig: u1 peaks at 2.8 s, not between 25 and 45 s (see doc)"]
 fn step_torque_has_no_overshoot_and_u1_peaks_late_fig_4_18() {
