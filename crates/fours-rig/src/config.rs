@@ -80,7 +80,7 @@ pub struct RigConfig {
     /// Primary plate (with motor rotor and auxiliary block) J1 [kg·m²] (Table 4.1: 0.121).
     pub j1: f64,
     /// Armature shaft with the armature ring J2 [kg·m²] (Table 4.1: 0.008); see
-    /// [`crate::ring_inertia`] for the ring's share from geometry.
+    /// [`crate::rotor_inertia`] for the ring's share from geometry.
     pub j2: f64,
     /// Spiral spring 1 (shaft–plate, u1 = θ1 − θ2) and 2 (base–shaft, u2 = θ2) (Eq. 4.2).
     pub springs: [SpiralSpringConfig; 2],

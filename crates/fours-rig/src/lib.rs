@@ -18,4 +18,4 @@ pub use config::{
 };
 pub use elements::clutch::{ClutchPair, EmClutchConfig, TriangleSpring};
 pub use elements::motor::DcMotorConfig;
-pub use physics::{body_meshes, ring_inertia, Dof, RigWorld};
+pub use physics::{body_meshes, rotor_inertia, Dof, RigWorld};

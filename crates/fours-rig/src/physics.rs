@@ -66,14 +66,22 @@ fn rotor(j: f64) -> MassProperties {
     MassProperties::new(Vector::ZERO, 1.0, Vector::new(j, j, j))
 }
 
-/// Axial moment of inertia of the armature ring from its geometry through parry's mass
-/// properties: a hollow cylinder of mass `m` [kg], radii `r_in` < `r_out` and thickness `h` [m].
-pub fn ring_inertia(m: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
-    let vol = std::f64::consts::PI * (r_out * r_out - r_in * r_in) * h;
-    let rho = m / vol;
-    let outer = MassProperties::from_cylinder(rho, 0.5 * h, r_out);
-    let inner = MassProperties::from_cylinder(rho, 0.5 * h, r_in);
-    (outer - inner).principal_inertia().y
+/// Axial moment of inertia [kg·m²] of a rotor from its geometry through parry's mass
+/// properties: a hollow cylinder of density `rho` [kg/m³], radii `r_in` < `r_out` and
+/// thickness `h` [m] (`r_in` = 0: a disc). For a scene's plate or shaft, and the armature ring.
+pub fn rotor_inertia(rho: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
+    let axial = |r: f64| {
+        MassProperties::from_cylinder(rho, 0.5 * h, r)
+            .principal_inertia()
+            .y
+    };
+    // Coaxial, so the axial inertias subtract. (parry's `MassProperties - MassProperties`
+    // gives half the hollow cylinder's here: measured 7.55e-4 for 1.50e-3 kg·m².)
+    if r_in <= 0.0 {
+        axial(r_out)
+    } else {
+        axial(r_out) - axial(r_in)
+    }
 }
 
 impl RigWorld {

@@ -38,7 +38,7 @@ impl Model {
     pub fn from_scene(scene: &Scene) -> Result<Self, ModelError> {
         let p = &scene.plant;
         let plant = Plant {
-            m1: p.m1,
+            m1: scene.m1(),
             m2: scene.m2(),
             k1: scene.k1(),
             k2: p.k2.unwrap_or(scene.k1()),
@@ -154,7 +154,7 @@ impl PsssModel {
     pub fn from_scene(scene: &Scene) -> Result<Self, ModelError> {
         let p = &scene.plant;
         let psss = Psss {
-            m1: p.m1,
+            m1: scene.m1(),
             k: scene.k1(),
             kappa: p.kappa.unwrap_or(f64::NAN),
             delta_d: p.delta_d.unwrap_or(f64::NAN),

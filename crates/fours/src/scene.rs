@@ -90,11 +90,60 @@ pub struct RigSection {
     /// Inertia ratio J1/J2 [-], 1 ≤ ratio ≤ 10⁴, instead of `plant.m2`: J2 = J1/ratio (the
     /// rig designer's knob; the thesis's rig has 15.37 with its auxiliary block).
     pub inertia_ratio: Option<f64>,
+    /// J1 from the plate's geometry instead of `plant.m1`.
+    pub plate: Option<RotorGeometry>,
+    /// J2 from the armature shaft's (with its ring) geometry instead of `plant.m2`.
+    pub shaft: Option<RotorGeometry>,
     /// Deflection where a spiral spring's coils touch its housing (Sec. 4.4.2, Fig. 4.8)
     /// [rad], > 0; both springs; give it with housing_stiffness (default: no contact).
     pub housing_angle: Option<f64>,
     /// Stiffness the housing adds beyond housing_angle [N·m/rad], > 0.
     pub housing_stiffness: Option<f64>,
+}
+
+/// A rotor's axial inertia from its geometry, a (hollow) cylinder through parry3d's mass
+/// properties, plus what the shape leaves out: J = J_cylinder + extra_inertia [kg·m²].
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorGeometry {
+    /// ρ [kg/m³], > 0 (steel ≈ 7850, aluminium ≈ 2700).
+    pub density: f64,
+    /// Outer radius [m], > 0.
+    pub outer_radius: f64,
+    /// Inner radius [m], 0 ≤ r_in < outer_radius (default 0: a disc).
+    #[serde(default)]
+    pub inner_radius: f64,
+    /// Axial thickness [m], > 0.
+    pub thickness: f64,
+    /// Inertia the shape leaves out (motor rotor, auxiliary block, hub) [kg·m²], ≥ 0
+    /// (default 0).
+    #[serde(default)]
+    pub extra_inertia: f64,
+}
+
+impl RotorGeometry {
+    /// J [kg·m²].
+    pub fn inertia(&self) -> f64 {
+        fours_rig::rotor_inertia(
+            self.density,
+            self.inner_radius,
+            self.outer_radius,
+            self.thickness,
+        ) + self.extra_inertia
+    }
+
+    fn validate(&self, c: &mut Checker, key: &str) {
+        c.positive(&format!("{key}.density"), self.density);
+        c.positive(&format!("{key}.outer_radius"), self.outer_radius);
+        c.positive(&format!("{key}.thickness"), self.thickness);
+        c.non_negative(&format!("{key}.extra_inertia"), self.extra_inertia);
+        c.check(
+            &format!("{key}.inner_radius"),
+            self.inner_radius,
+            self.inner_radius >= 0.0 && self.inner_radius < self.outer_radius,
+            "0 <= inner_radius < outer_radius",
+        );
+    }
 }
 
 #[derive(Copy, Clone, Debug, Default, Deserialize, PartialEq)]
@@ -157,8 +206,9 @@ pub enum PlantKind {
 #[serde(deny_unknown_fields)]
 pub struct PlantSection {
     pub kind: PlantKind,
-    /// Payload mass m1 or plate inertia J1 [kg | kg·m²], > 0.
-    pub m1: f64,
+    /// Payload mass m1 or plate inertia J1 [kg | kg·m²], > 0. Required, except on the rig
+    /// with `[rig] plate` (J1 from geometry).
+    pub m1: Option<f64>,
     /// Connection-point mass m2 or shaft inertia J2 [kg | kg·m²], ≥ 0 (default 0).
     #[serde(default)]
     pub m2: f64,
@@ -595,7 +645,19 @@ impl Scene {
     pub fn validate(&self) -> Result<(), Violation> {
         let mut c = Checker(vec![]);
         let p = &self.plant;
-        c.positive("plant.m1", p.m1);
+        let plate = self.rig.as_ref().and_then(|r| r.plate.as_ref());
+        match (p.m1, plate) {
+            (Some(m1), None) => c.positive("plant.m1", m1),
+            (None, Some(g)) => g.validate(&mut c, "rig.plate"),
+            (None, None) => c.fail(
+                "plant.m1",
+                "is required (on the rig, [rig] plate can give J1 from geometry instead)".into(),
+            ),
+            (Some(_), Some(_)) => c.fail(
+                "rig.plate",
+                "give either plant.m1 (J1) or rig.plate (J1 from geometry)".into(),
+            ),
+        }
         c.non_negative("plant.m2", p.m2);
         match (p.k1, self.shock_period()) {
             (Some(k1), None) => c.positive("plant.k1", k1),
@@ -666,7 +728,7 @@ impl Scene {
         self.validate_base(&mut c);
         self.validate_psss(&mut c);
         if c.0.is_empty() {
-            let omega0 = (self.k1() / p.m1).sqrt();
+            let omega0 = (self.k1() / self.m1()).sqrt();
             let samples = self.t_end() * eta_s * omega0 / std::f64::consts::TAU;
             if samples > MAX_SAMPLES {
                 c.fail(
@@ -945,7 +1007,17 @@ impl Scene {
             }
             (PlantKind::Rig, rig) => {
                 let r = rig.clone().unwrap_or_default();
+                if let Some(g) = &r.shaft {
+                    g.validate(c, "rig.shaft");
+                    if self.plant.m2 != 0.0 || r.inertia_ratio.is_some() {
+                        c.fail(
+                            "rig.shaft",
+                            "give one of plant.m2, rig.inertia_ratio and rig.shaft for J2".into(),
+                        );
+                    }
+                }
                 match r.inertia_ratio {
+                    None if r.shaft.is_some() => {}
                     None => c.positive("plant.m2", self.plant.m2),
                     Some(q) => {
                         c.check(
@@ -1037,16 +1109,32 @@ impl Scene {
     pub fn k1(&self) -> f64 {
         match (self.plant.k1, self.shock_period()) {
             (Some(k1), _) => k1,
-            (None, Some(t0)) => self.plant.m1 * (std::f64::consts::TAU / t0).powi(2),
+            (None, Some(t0)) => self.m1() * (std::f64::consts::TAU / t0).powi(2),
             (None, None) => f64::NAN,
         }
     }
 
-    /// m2 or J2 [kg | kg·m²]: `plant.m2`, or J1 / `rig.inertia_ratio`.
+    /// m2 or J2 [kg | kg·m²]: `plant.m2`, J1 / `rig.inertia_ratio`, or the inertia of
+    /// `rig.shaft`.
     pub fn m2(&self) -> f64 {
         match self.rig.as_ref().and_then(|r| r.inertia_ratio) {
-            Some(q) => self.plant.m1 / q,
-            None => self.plant.m2,
+            Some(q) => self.m1() / q,
+            None => match self.rig.as_ref().and_then(|r| r.shaft.as_ref()) {
+                Some(g) => g.inertia(),
+                None => self.plant.m2,
+            },
+        }
+    }
+
+    /// m1 or J1 [kg | kg·m²]: `plant.m1`, or the inertia of `rig.plate`.
+    pub fn m1(&self) -> f64 {
+        match (
+            self.plant.m1,
+            self.rig.as_ref().and_then(|r| r.plate.as_ref()),
+        ) {
+            (Some(m1), _) => m1,
+            (None, Some(g)) => g.inertia(),
+            (None, None) => f64::NAN,
         }
     }
 
@@ -1062,7 +1150,7 @@ impl Scene {
     /// from k1 and m1).
     pub fn shock_window_end(&self) -> Option<f64> {
         let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
-        let t0 = std::f64::consts::TAU / (self.k1() / self.plant.m1).sqrt();
+        let t0 = std::f64::consts::TAU / (self.k1() / self.m1()).sqrt();
         let tau = b.tau.or(b.eta_d.map(|e| t0 / e))?;
         let n = b
             .residual_period
@@ -1073,7 +1161,7 @@ impl Scene {
     /// Simulated duration [s]: `run.t_end`, or one sampling period past the end of the
     /// window of Eq. 6.10 (so its last instant is sampled).
     pub fn t_end(&self) -> f64 {
-        let ts = std::f64::consts::TAU / (self.sampling.eta_s * (self.k1() / self.plant.m1).sqrt());
+        let ts = std::f64::consts::TAU / (self.sampling.eta_s * (self.k1() / self.m1()).sqrt());
         self.run
             .t_end
             .or_else(|| self.shock_window_end().map(|e| e + ts))
@@ -1140,5 +1228,36 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
         } else if p.extension().is_some_and(|x| x == "toml") {
             out.push(p);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotor_inertia_from_geometry_is_the_cylinders() {
+        // J = ½ ρ π h (r_o⁴ − r_i⁴) for a hollow cylinder about its axis, plus the extra.
+        let g = RotorGeometry {
+            density: 7850.0,
+            outer_radius: 0.06,
+            inner_radius: 0.03,
+            thickness: 0.01,
+            extra_inertia: 2e-3,
+        };
+        let closed =
+            0.5 * 7850.0 * std::f64::consts::PI * 0.01 * (0.06f64.powi(4) - 0.03f64.powi(4));
+        assert!(
+            (g.inertia() - (closed + 2e-3)).abs() < 1e-12 * closed,
+            "{}",
+            g.inertia()
+        );
+        let disc = RotorGeometry {
+            inner_radius: 0.0,
+            extra_inertia: 0.0,
+            ..g
+        };
+        let closed = 0.5 * 7850.0 * std::f64::consts::PI * 0.01 * 0.06f64.powi(4);
+        assert!((disc.inertia() - closed).abs() < 1e-12 * closed);
     }
 }

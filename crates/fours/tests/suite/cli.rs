@@ -533,6 +533,48 @@ fn rig_keys_are_validated() {
 /// Issue 3's bad input on a rig scene: each names the file, the key and the allowed range or
 /// the names that exist.
 #[test]
+fn rig_inertias_can_come_from_geometry() {
+    // A steel disc of 0.2 m radius and 12.2 mm: J1 = ½ ρ π h r⁴ = 0.2407 kg·m², plus
+    // 0.01 kg·m² of rotor; the run's ω0 = √(kθ1/J1) shows J1 reached the rig. J2 from a ring.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/rig/fig-4.20-harmonic.toml"
+    ))
+    .unwrap()
+    .replace("m1 = 0.121", "")
+    .replace("m2 = 0.008", "")
+    .replace(
+        "[rig]",
+        "[rig]\nplate = { density = 7850.0, outer_radius = 0.2, thickness = 0.0122, extra_inertia = 0.01 }\nshaft = { density = 7850.0, outer_radius = 0.06, inner_radius = 0.03, thickness = 0.01, extra_inertia = 0.0065 }",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = scene_file(dir.path(), &text);
+    let o = fours(&["run", path.to_str().unwrap(), "--set", "run.t_end=2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j1 = 0.5 * 7850.0 * std::f64::consts::PI * 0.0122 * 0.2f64.powi(4) + 0.01;
+    let want = format!("ω0 = {:.6} rad/s", (0.15 / j1).sqrt());
+    assert!(stdout(&o).contains(&want), "{want} in {}", stdout(&o));
+    rejects(
+        &text,
+        &["plant.m1=0.121"],
+        &["rig.plate", "either plant.m1 (J1) or rig.plate"],
+    );
+    rejects(
+        &text,
+        &["rig.plate.inner_radius=0.3"],
+        &["rig.plate.inner_radius", "0 <= inner_radius < outer_radius"],
+    );
+    rejects(
+        &text,
+        &["rig.inertia_ratio=10"],
+        &[
+            "rig.shaft",
+            "one of plant.m2, rig.inertia_ratio and rig.shaft",
+        ],
+    );
+}
+
+#[test]
 fn bad_rig_input_names_the_key_and_the_range() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
