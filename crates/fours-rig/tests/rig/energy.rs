@@ -25,9 +25,11 @@ fn energy_books_close_fig_4_20_scene() {
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
-/// The whole 120 s scene. Measured: 2.29 % (1.449e-3 J of 6.32e-2 J); the residual grows
-/// about linearly, 0.77 / 1.50 / 1.99 / 2.29 % after 30 / 60 / 90 / 120 s, i.e. some loss or
-/// storage is booked at a slightly wrong rate (not found yet).
+/// The whole 120 s scene. Measured: 2.29 % (1.449e-3 J of 6.32e-2 J). The residual grows
+/// about linearly in time, 0.77 / 1.50 / 1.99 / 2.29 % after 30 / 60 / 90 / 120 s, and is
+/// first order in the step: 4.3 / 2.29 / 1.22 / 0.60 % at 28 / 56 / 112 / 224 steps a sample
+/// (`fours run scenes/rig/fig-4.20-harmonic.toml --set rig.steps_per_sample=N`). Some term of
+/// the books is integrated to first order only (not found yet).
 #[test]
 #[ignore = "the books' residual reaches 2.29 % over the 120 s scene (see doc)"]
 fn energy_books_close_over_the_whole_fig_4_20_scene() {
