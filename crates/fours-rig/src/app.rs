@@ -229,13 +229,12 @@ fn sense(
         return;
     }
     let (th1, w1, th2, _) = phys.0.angles();
-    // The ideal sensor's velocity at t_n: rapier's semi-implicit Euler velocity after a step
-    // belongs to the middle of that step, so it is extrapolated by half a step,
-    // v(t_n) ≈ 1.5 v_k − 0.5 v_(k−1) (second order; exact at t = 0).
+    // The ideal sensor's velocity at t_n: rapier's velocity after a step lags its angles by
+    // half a substep (second order after the extrapolation; exact at t = 0).
     let w1 = if clock.k == 0 {
         w1
     } else {
-        1.5 * w1 - 0.5 * applied.omega1_0
+        w1 + phys.0.velocity_extrapolation() * (w1 - applied.omega1_0)
     };
     let n = clock.k / s.steps_per_sample as u64;
     let t = n as f64 * s.ts;

@@ -269,6 +269,15 @@ impl RigWorld {
         p.dt * (n - 1.0) / (2.0 * n)
     }
 
+    /// Fraction of the last step's velocity change by which a step's end velocity is
+    /// extrapolated to the step's end time: rapier's n substeps leave q̇ at the middle of the
+    /// last substep, dt/(2n) behind q (measured on a linear spring with the held torque's
+    /// lead: −dt a/(2n), and 1e-7 rad/s after this correction at ω0 dt = 1.1e-3), so
+    /// q̇(t_k) ≈ q̇_k + (q̇_k − q̇_(k−1))/(2n).
+    pub fn velocity_extrapolation(&self) -> f64 {
+        0.5 / self.world.integration_parameters.num_solver_iterations as f64
+    }
+
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].
     pub fn set_torques(&mut self, plate: f64, shaft: f64) {
         for (h, m) in [(self.plate, plate), (self.shaft, shaft)] {

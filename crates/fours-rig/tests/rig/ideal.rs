@@ -1,8 +1,59 @@
 //! Ideal limit: frictionless, equal springs, tiny J2, ideal instant clutches, ideal motor
 //! and sensors reproduce the model crate's ExactEngine on Table 5.1.
 
-use fours_model::{simulate, ExactEngine, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing};
+use std::sync::{Arc, Mutex};
+
+use fours_model::{
+    simulate, Decision, ExactEngine, Observation, SwitchState, SwitchingLaw, SwitchingSurface,
+    VelocityZeroCrossing,
+};
 use fours_rig::RigConfig;
+
+/// Plays back the exact engine's decisions on the rig, and asks `shadow` (the same law) what
+/// it would decide from the rig's own samples.
+struct Replay {
+    decisions: Vec<SwitchState>,
+    shadow: Box<dyn SwitchingLaw>,
+    /// (n, the shadow's state, the rig's sampled θ̇1).
+    seen: Arc<Mutex<Vec<(u64, SwitchState, f64)>>>,
+}
+
+impl SwitchingLaw for Replay {
+    fn name(&self) -> &'static str {
+        "replay"
+    }
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        let own = self.shadow.decide(obs);
+        self.seen.lock().unwrap().push((obs.n, own.state, obs.v1));
+        let state = self.decisions[(obs.n as usize).min(self.decisions.len() - 1)];
+        Decision {
+            state,
+            variable: own.variable,
+        }
+    }
+}
+
+/// The exact engine's decisions over the ideal Table 5.1 scene, and the sampled θ̇1 it made
+/// them from.
+fn exact_decisions(law: &mut dyn SwitchingLaw) -> Vec<(SwitchState, f64)> {
+    let cfg = RigConfig::ideal_table_5_1();
+    let mut engine = ExactEngine::new(
+        cfg.lumped_plant(),
+        cfg.disturbance.clone(),
+        cfg.ts,
+        cfg.initial,
+        false,
+    )
+    .unwrap();
+    let n = (cfg.duration / cfg.ts).floor() as u64 + 1;
+    let mut out = vec![];
+    simulate(&mut engine, law, n, |s, d| {
+        out.push((d.state, s.state.v1));
+        true
+    })
+    .unwrap();
+    out
+}
 
 fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
     let cfg = RigConfig::ideal_table_5_1();
@@ -57,14 +108,52 @@ fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
     }
 }
 
-/// Known failure, kept visible: Table 5.1 puts every quarter period on the sampling grid
-/// (η_s = 100, T0/4 = 25 T_s), so θ̇1(t_25) = 0 to 1e-5 rad/s in the exact solution and the
-/// law's decision at n = 25 is a tie that the rig's ≈ 6e-4 rad/s velocity error at dt = T_s/56
-/// resolves the other way; the runs then differ by one switching period (3.8 % / 6.8 % / 1.0 %).
+/// The velocity law on Table 5.1 meets exact ties: η_s = 100 puts every quarter period on
+/// the sampling grid (T0/4 = 25 T_s), so a switch falls where θ̇1(t_n) = 0 to rounding in the
+/// exact engine (θ̇1(t_51) = −1.5e-16 rad/s after the switch at n = 26), and which side of 0
+/// it reads is no property of the model. Run closed loop, the rig reads that one +4.95e-5
+/// rad/s and runs on another switching sequence from there: 2.47 / 4.59 / 0.67 % (measured).
+/// So the rig plays the exact engine's decisions back and must match θ1, u1, u2 within 2 % of
+/// their peaks over 20 s (measured 0.08 / 0.11 / 0.11 %); and the law, run on the rig's own
+/// samples alongside, must decide alike except where the exact θ̇1 is within the rig's
+/// sensing error of 0 (measured: 5.65e-4 rad/s, 0.03 % of the 1.75 rad/s peak, the half
+/// substep each switch leaves in the velocity; ties at n = 51, 85, 239 of 710).
 #[test]
-#[ignore = "sampling-grid tie at n = 25 (see doc comment); run with --ignored"]
 fn ideal_limit_matches_exact_engine_velocity_law() {
-    compare(|| Box::new(VelocityZeroCrossing), "velocity");
+    let exact = exact_decisions(&mut VelocityZeroCrossing);
+    let seen = Arc::new(Mutex::new(vec![]));
+    let decisions: Vec<SwitchState> = exact.iter().map(|e| e.0).collect();
+    compare(
+        || {
+            Box::new(Replay {
+                decisions: decisions.clone(),
+                shadow: Box::new(VelocityZeroCrossing),
+                seen: seen.clone(),
+            })
+        },
+        "velocity, exact decisions played back",
+    );
+    let seen = seen.lock().unwrap();
+    let error = seen
+        .iter()
+        .map(|&(n, _, v)| (v - exact[n as usize].1).abs())
+        .fold(0.0, f64::max);
+    let mut ties = vec![];
+    for &(n, own, v) in seen.iter() {
+        let (state, v_exact) = exact[n as usize];
+        if own != state {
+            assert!(
+                v_exact.abs() <= error,
+                "n = {n}: the law on the rig decides {own:?} (θ̇1 = {v}), the exact engine {state:?} (θ̇1 = {v_exact}), beyond the sensing error {error}"
+            );
+            ties.push((n, v_exact));
+        }
+    }
+    eprintln!(
+        "  {} decisions; sensed θ̇1 within {error:.2e} rad/s of the exact; read the other way at (n, exact θ̇1): {ties:?}",
+        seen.len()
+    );
+    assert!(error < 1e-3, "sensed θ̇1 off by {error}");
 }
 
 #[test]
