@@ -159,7 +159,7 @@ fn bare_impulse(iterations: Option<usize>) -> (f64, f64, u64) {
 /// The rig's multibody alone: explicit spring torques, per-DoF damping and dry friction set
 /// every step as the physics stage does.
 fn bare_multibody(iterations: usize) -> (f64, f64, u64) {
-    let mut rig = RigWorld::new(0.121, 0.008, 1e-3, iterations);
+    let mut rig = RigWorld::new(0.121, 0.008, None, 1e-3, iterations);
     rig.set_state(Dof::Plate, 0.0, 1.0);
     timed(|| {
         for _ in 0..STEPS {

@@ -196,6 +196,9 @@ pub struct Encoders {
     pub plate: VelocityEstimator,
 }
 
+/// Where an ideal clutch's ring is drawn on plate 2 [m]: the thesis's working air gap.
+const IDEAL_RING_TRAVEL: f64 = 0.6e-3;
+
 fn dt(scene: &RigConfig) -> f64 {
     scene.dt()
 }
@@ -309,6 +312,7 @@ fn actuate_clutches(
     cmd: Res<Command>,
     mut q: Query<&mut Clutches>,
     mut act: ResMut<Actuation>,
+    mut phys: ResMut<Physics>,
 ) {
     let h = dt(&scene.0);
     let want = powered(cmd.decision.state);
@@ -316,7 +320,11 @@ fn actuate_clutches(
         let c = &mut *c;
         act.capacity = match (&c.model, c.pair.as_mut()) {
             (ClutchModel::Ideal { capacity }, _) => want.map(|p| if p { *capacity } else { 0.0 }),
-            (ClutchModel::Electromagnetic(cfg), Some(pair)) => pair.advance(cfg, want, h),
+            (ClutchModel::Electromagnetic(cfg), Some(pair)) => {
+                let capacity = pair.advance(cfg, want, h);
+                phys.0.set_ring(pair.x);
+                capacity
+            }
             _ => [0.0; 2],
         };
     }
@@ -662,9 +670,15 @@ fn snapshot(
         match (&c.model, &c.pair) {
             (_, Some(p)) => {
                 currents = [p.coils[0].current, p.coils[1].current];
-                ring_x = p.x;
+                ring_x = w.ring().map_or(p.x, |r| r.0);
             }
-            _ => ring_x = if powered(state)[0] { 0.0 } else { 1.0 },
+            _ => {
+                ring_x = if powered(state)[0] {
+                    0.0
+                } else {
+                    IDEAL_RING_TRAVEL
+                }
+            }
         }
     }
     RigSample {
@@ -717,6 +731,19 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
     if c.springs.iter().any(|s| !(s.k > 0.0)) {
         return bad("spring stiffness must be > 0");
     }
+    if let Some(g) = c.ring {
+        if !(g.inner_radius >= 0.0 && g.outer_radius > g.inner_radius) {
+            return bad("ring radii must be 0 <= inner_radius < outer_radius");
+        }
+    }
+    if let Some(r) = c.ring_body() {
+        if !(r.inertia < c.j2) {
+            return Err(RigError::Config(format!(
+                "the armature ring's inertia {:.4e} kg·m² (mass {} kg, Eq. 4.12) must be below J2 = {:.4e} kg·m², which includes it",
+                r.inertia, r.mass, c.j2
+            )));
+        }
+    }
     c.disturbance.validate()?;
     if let Some(b) = &c.base {
         b.validate()?;
@@ -733,11 +760,16 @@ pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, R
         .base
         .as_ref()
         .map_or((0.0, 0.0), |b| (b.displacement(0.0), b.velocity(0.0)));
+    let (j1, j2, ring, dt, iters) = (
+        config.j1,
+        config.j2,
+        config.ring_body(),
+        config.dt(),
+        config.solver_iterations,
+    );
     let mut rig = match config.base {
-        Some(_) => {
-            RigWorld::with_driven_base(config.j1, config.j2, config.dt(), config.solver_iterations)
-        }
-        None => RigWorld::new(config.j1, config.j2, config.dt(), config.solver_iterations),
+        Some(_) => RigWorld::with_driven_base(j1, j2, ring, dt, iters),
+        None => RigWorld::new(j1, j2, ring, dt, iters),
     };
     rig.set_base(th0, w0);
     rig.set_state(Dof::Shaft, init.x2 - th0, 0.0);
@@ -746,6 +778,9 @@ pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, R
         ClutchModel::Electromagnetic(c) => Some(ClutchPair::seated(c, 1)),
         ClutchModel::Ideal { .. } => None,
     };
+    if let Some(p) = &pair {
+        rig.set_ring(p.x);
+    }
     let motor = match &config.motor {
         MotorModel::Ideal => None,
         MotorModel::CurrentLoop(c) => Some((c.clone(), DcMotor::default())),

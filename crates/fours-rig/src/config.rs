@@ -74,14 +74,35 @@ impl Default for EncoderConfig {
     }
 }
 
+/// The armature ring's radii (Sec. 4.3.2: a hollow ring of structural steel, its inner
+/// radius set by the spiral spring's outer one). The thesis gives its mass (0.33 kg), not its
+/// size: the defaults are plausible for the 0.008 kg·m² shaft, and give the ring
+/// 0.33 (0.05² + 0.07²)/2 = 1.22e-3 kg·m² of J2.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct RingGeometry {
+    pub inner_radius: f64,
+    pub outer_radius: f64,
+}
+
+impl Default for RingGeometry {
+    fn default() -> Self {
+        RingGeometry {
+            inner_radius: 0.05,
+            outer_radius: 0.07,
+        }
+    }
+}
+
 /// A rig scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RigConfig {
     /// Primary plate (with motor rotor and auxiliary block) J1 [kg·m²] (Table 4.1: 0.121).
     pub j1: f64,
-    /// Armature shaft with the armature ring J2 [kg·m²] (Table 4.1: 0.008); see
-    /// [`crate::rotor_inertia`] for the ring's share from geometry.
+    /// Armature shaft with the armature ring J2 [kg·m²] (Table 4.1: 0.008).
     pub j2: f64,
+    /// With electromagnetic clutches, the armature ring is a body of its own (mass m2 of the
+    /// clutch, these radii), its inertia part of J2; `None`, or ideal clutches: no ring body.
+    pub ring: Option<RingGeometry>,
     /// Spiral spring 1 (shaft–plate, u1 = θ1 − θ2) and 2 (base–shaft, u2 = θ2) (Eq. 4.2).
     pub springs: [SpiralSpringConfig; 2],
     /// Bearing friction of subsystem 1 (on θ̇1 − θ̇2, Eq. 4.4) and 2 (on θ̇2, Eq. 4.5).
@@ -141,6 +162,7 @@ impl RigConfig {
         RigConfig {
             j1,
             j2,
+            ring: Some(RingGeometry::default()),
             springs: [spring(k1), spring(k2)],
             bearings: [
                 BearingConfig {
@@ -192,6 +214,7 @@ impl RigConfig {
         RigConfig {
             j1,
             j2: 1e-6,
+            ring: None,
             springs: [spring.clone(), spring],
             bearings: [free, free],
             clutch: ClutchModel::Ideal { capacity: 1e9 },
@@ -208,6 +231,18 @@ impl RigConfig {
                 x2: 0.0,
             },
             solver_iterations: 4,
+        }
+    }
+
+    /// The ring body of [`Self::ring`], if the clutches are electromagnetic.
+    pub fn ring_body(&self) -> Option<crate::RingBody> {
+        match (&self.clutch, self.ring) {
+            (ClutchModel::Electromagnetic(c), Some(g)) => Some(crate::RingBody::flat(
+                c.ring_mass,
+                g.inner_radius,
+                g.outer_radius,
+            )),
+            _ => None,
         }
     }
 

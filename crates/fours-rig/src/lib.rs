@@ -14,8 +14,8 @@ pub mod physics;
 pub use app::{build_app, run_rig, run_rig_while, RigBooks, RigError, RigEvent, RigSample, Stage};
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,
-    SpiralSpringConfig,
+    RingGeometry, SpiralSpringConfig,
 };
 pub use elements::clutch::{ClutchPair, EmClutchConfig, TriangleSpring};
 pub use elements::motor::DcMotorConfig;
-pub use physics::{body_meshes, rotor_inertia, Dof, RigWorld};
+pub use physics::{body_meshes, rotor_inertia, Dof, RigWorld, RingBody};

@@ -1,5 +1,15 @@
 //! The rapier3d-f64 multibody: fixed base → armature shaft (J2, revolute about the rig axis
-//! y, coordinate θ2 = u2) → primary plate (J1, revolute, coordinate θ1 − θ2 = u1).
+//! y, coordinate θ2 = u2) → primary plate (J1, revolute, coordinate θ1 − θ2 = u1); and, on
+//! the shaft, the armature ring (mass m2): a link fixed to the shaft in rotation, its share of
+//! J2 its own body's inertia (the shaft body carries the rest), at its axial position x from
+//! electromagnet plate 1 across the working air gap.
+//!
+//! The ring's axial motion (Eq. 4.12) is the clutch element's: it is integrated with the coils
+//! on a 10 µs substep (crate::elements::clutch), far below the rigid-body step, and the ring's
+//! joint is moved to it each step it moves ([`RigWorld::set_ring`]). A fixed joint with a
+//! moving anchor rather than a prismatic DoF: the axial motion does not couple to the
+//! rotations, and a DoF in rapier's multibody would cost every step (+25 % on the Fig. 4.20
+//! scene, measured, against +9–14 % for the fixed link).
 //!
 //! With a prescribed base rotation θ0(t) (issue 5, Sec. 7.2) the base is a dynamic body on a
 //! revolute joint to a fixed ground, velocity-driven along θ0(t) (see [`RigWorld::drive_base`]):
@@ -38,8 +48,31 @@ pub struct RigWorld {
     pub shaft: RigidBodyHandle,
     pub plate: RigidBodyHandle,
     joints: [MultibodyJointHandle; 2],
+    /// The armature ring and its prismatic joint on the shaft.
+    ring: Option<(RigidBodyHandle, MultibodyJointHandle)>,
     /// The driven base's joint to the ground and its inertia [kg·m²].
     base_joint: Option<(MultibodyJointHandle, f64)>,
+}
+
+/// The armature ring as a body: mass m2 [kg] (Eq. 4.12: 0.33) and axial inertia [kg·m²],
+/// part of J2.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct RingBody {
+    pub mass: f64,
+    pub inertia: f64,
+}
+
+impl RingBody {
+    /// A flat ring of mass `mass` [kg] between radii `r_in` < `r_out` [m]: its axial inertia
+    /// m (r_in² + r_out²)/2 through [`rotor_inertia`] (independent of the thickness for a
+    /// given mass).
+    pub fn flat(mass: f64, r_in: f64, r_out: f64) -> Self {
+        let rho = mass / (std::f64::consts::PI * (r_out * r_out - r_in * r_in));
+        RingBody {
+            mass,
+            inertia: rotor_inertia(rho, r_in, r_out, 1.0),
+        }
+    }
 }
 
 /// Inertia of a driven base relative to J1 + J2: the torque through clutch 2 and bearing 2
@@ -85,17 +118,37 @@ pub fn rotor_inertia(rho: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
 }
 
 impl RigWorld {
-    /// The rig on a fixed base.
-    pub fn new(j1: f64, j2: f64, dt: f64, solver_iterations: usize) -> Self {
-        Self::build(j1, j2, dt, solver_iterations, false)
+    /// The rig on a fixed base: plate J1 and shaft J2 [kg·m²], J2 including the `ring`'s
+    /// inertia if it is given.
+    pub fn new(
+        j1: f64,
+        j2: f64,
+        ring: Option<RingBody>,
+        dt: f64,
+        solver_iterations: usize,
+    ) -> Self {
+        Self::build(j1, j2, ring, dt, solver_iterations, false)
     }
 
     /// The rig on a base driven by [`RigWorld::drive_base`].
-    pub fn with_driven_base(j1: f64, j2: f64, dt: f64, solver_iterations: usize) -> Self {
-        Self::build(j1, j2, dt, solver_iterations, true)
+    pub fn with_driven_base(
+        j1: f64,
+        j2: f64,
+        ring: Option<RingBody>,
+        dt: f64,
+        solver_iterations: usize,
+    ) -> Self {
+        Self::build(j1, j2, ring, dt, solver_iterations, true)
     }
 
-    fn build(j1: f64, j2: f64, dt: f64, solver_iterations: usize, driven: bool) -> Self {
+    fn build(
+        j1: f64,
+        j2: f64,
+        ring: Option<RingBody>,
+        dt: f64,
+        solver_iterations: usize,
+        driven: bool,
+    ) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = dt;
@@ -116,7 +169,8 @@ impl RigWorld {
         } else {
             (world.insert_body(RigidBodyBuilder::fixed()), None)
         };
-        let shaft = world.insert_body(body(j2));
+        let j_ring = ring.map_or(0.0, |r| r.inertia);
+        let shaft = world.insert_body(body(j2 - j_ring));
         let plate = world.insert_body(body(j1));
         let j_shaft = world
             .insert_multibody_joint(base, shaft, RevoluteJointBuilder::new(Vector::Y))
@@ -124,12 +178,28 @@ impl RigWorld {
         let j_plate = world
             .insert_multibody_joint(shaft, plate, RevoluteJointBuilder::new(Vector::Y))
             .expect("shaft-plate joint");
+        let ring = ring.map(|r| {
+            let b = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .additional_mass_properties(MassProperties::new(
+                        Vector::ZERO,
+                        r.mass,
+                        Vector::new(0.5 * r.inertia, r.inertia, 0.5 * r.inertia),
+                    ))
+                    .can_sleep(false),
+            );
+            let j = world
+                .insert_multibody_joint(shaft, b, FixedJointBuilder::new())
+                .expect("shaft-ring joint");
+            (b, j)
+        });
         let mut rig = RigWorld {
             world,
             base,
             shaft,
             plate,
             joints: [j_shaft, j_plate],
+            ring,
             base_joint,
         };
         // No default joint damping: all losses are the scene's.
@@ -158,6 +228,7 @@ impl RigWorld {
         self.coordinate(self.handle(d))
     }
 
+    /// A revolute joint's angle and speed (its free DoF is the joint frame's x rotation).
     fn coordinate(&self, h: MultibodyJointHandle) -> (f64, f64) {
         let (mb, id) = self.world.multibody_joints.get(h).expect("joint");
         let link = mb.link(id).expect("link");
@@ -218,6 +289,38 @@ impl RigWorld {
         mb.generalized_velocity_mut()[idx] = qd;
         mb.forward_kinematics(&self.world.bodies, false);
         mb.update_rigid_bodies(&mut self.world.bodies, false);
+    }
+
+    /// Places the armature ring at `x` [m] from electromagnet plate 1 (the clutch element's
+    /// ring position). A no-op without a ring body.
+    pub fn set_ring(&mut self, x: f64) {
+        if let Some((_, h)) = self.ring {
+            if self.ring_x(h) != x {
+                let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
+                mb.link_mut(id)
+                    .expect("link")
+                    .joint
+                    .data
+                    .set_local_anchor1(Vector::new(0.0, x, 0.0));
+                mb.forward_kinematics(&self.world.bodies, false);
+                mb.update_rigid_bodies(&mut self.world.bodies, false);
+            }
+        }
+    }
+
+    fn ring_x(&self, h: MultibodyJointHandle) -> f64 {
+        let (mb, id) = self.world.multibody_joints.get(h).expect("joint");
+        mb.link(id).expect("link").joint().data.local_anchor1().y
+    }
+
+    /// The ring body's position from plate 1 [m] and its twist against the shaft [rad] (0:
+    /// it turns with the shaft), read from the bodies' poses; `None` without a ring body.
+    pub fn ring(&self) -> Option<(f64, f64)> {
+        let (b, h) = self.ring?;
+        let x = self.ring_x(h);
+        let twist =
+            self.world.bodies[self.shaft].rotation().inverse() * *self.world.bodies[b].rotation();
+        Some((x, twist.to_axis_angle().1))
     }
 
     /// Absolute rig angles and speeds (θ1, θ̇1, θ2, θ̇2).

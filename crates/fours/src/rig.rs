@@ -13,7 +13,7 @@ use fours_model::{EnergyBooks, Sample, State, SwitchState};
 use fours_record::{Body, Layout, Level, Mesh, Pose, Signal, View};
 use fours_rig::{
     ClutchModel, DcMotorConfig, EmClutchConfig, EncoderConfig, HousingContact, MotorModel,
-    RigConfig, RigEvent, RigSample,
+    RigConfig, RigEvent, RigSample, RingGeometry,
 };
 use std::sync::atomic::Ordering;
 use std::time::Instant;
@@ -53,6 +53,10 @@ pub fn config(loaded: &LoadedScene, model: &Model) -> RigConfig {
             ClutchModel::Electromagnetic(e)
         }
     };
+    c.ring = r.ring_body.then_some(RingGeometry {
+        inner_radius: r.ring_inner_radius,
+        outer_radius: r.ring_outer_radius,
+    });
     c.motor = match r.motor {
         RigMotor::Ideal => MotorModel::Ideal,
         RigMotor::CurrentLoop => MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),

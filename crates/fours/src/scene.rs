@@ -94,6 +94,17 @@ pub struct RigSection {
     pub plate: Option<RotorGeometry>,
     /// J2 from the armature shaft's (with its ring) geometry instead of `plant.m2`.
     pub shaft: Option<RotorGeometry>,
+    /// The armature ring as a body of its own (mass m2 = 0.33 kg, its inertia part of J2;
+    /// electromagnetic clutches only); false lumps it into the shaft (default true).
+    #[serde(default = "yes")]
+    pub ring_body: bool,
+    /// The ring's inner and outer radius [m], 0 ≤ inner < outer ≤ 1 (defaults 0.05 and
+    /// 0.07: the thesis gives the mass, not the size); its inertia m2 (r_in² + r_out²)/2 must
+    /// stay below J2.
+    #[serde(default = "default_ring_inner")]
+    pub ring_inner_radius: f64,
+    #[serde(default = "default_ring_outer")]
+    pub ring_outer_radius: f64,
     /// Deflection where a spiral spring's coils touch its housing (Sec. 4.4.2, Fig. 4.8)
     /// [rad], > 0; both springs; give it with housing_stiffness (default: no contact).
     pub housing_angle: Option<f64>,
@@ -170,6 +181,12 @@ fn default_gap() -> f64 {
 }
 fn yes() -> bool {
     true
+}
+fn default_ring_inner() -> f64 {
+    fours_rig::RingGeometry::default().inner_radius
+}
+fn default_ring_outer() -> f64 {
+    fours_rig::RingGeometry::default().outer_radius
 }
 fn default_steps() -> u32 {
     56
@@ -1036,6 +1053,36 @@ impl Scene {
                     }
                 }
                 c.positive("rig.clamping_torque", r.clamping_torque);
+                let (ri, ro) = (r.ring_inner_radius, r.ring_outer_radius);
+                c.check(
+                    "rig.ring_inner_radius",
+                    ri,
+                    ri >= 0.0 && ri < ro,
+                    "0 <= ring_inner_radius < ring_outer_radius",
+                );
+                c.check(
+                    "rig.ring_outer_radius",
+                    ro,
+                    ro > 0.0 && ro <= 1.0,
+                    "0 < ring_outer_radius <= 1 m",
+                );
+                if r.ring_body && r.clutch == RigClutch::Electromagnetic && ri < ro {
+                    let (j_ring, j2) = (
+                        fours_rig::RingBody::flat(
+                            fours_rig::EmClutchConfig::thesis().ring_mass,
+                            ri,
+                            ro,
+                        )
+                        .inertia,
+                        self.m2(),
+                    );
+                    c.check(
+                        "rig.ring_outer_radius",
+                        ro,
+                        j_ring < j2,
+                        &format!("a ring inertia m2 (r_in² + r_out²)/2 = {j_ring:.4e} kg·m² below J2 = {j2:.4e} kg·m², which includes it"),
+                    );
+                }
                 c.check(
                     "rig.air_gap",
                     r.air_gap,

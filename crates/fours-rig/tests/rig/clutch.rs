@@ -91,3 +91,49 @@ fn clamped_shaft_holds_beside_a_stuck_plate() {
     eprintln!("u2 drift over 10 s: {drift:.3e} rad; plate moves at most {plate:.3e} rad");
     assert!(drift.abs() < 1e-6, "u2 drifts {drift}");
 }
+
+/// The armature ring is a body of its own, on a prismatic joint of the shaft: it turns with
+/// the shaft, sits where the clutch's ring model puts it, and carries its share of J2 without
+/// changing the rig's motion (the same 20 s of Fig. 4.20 with the ring's inertia lumped into
+/// the shaft body instead).
+#[test]
+fn armature_ring_is_a_body_turning_with_the_shaft() {
+    use fours_model::VelocityZeroCrossing;
+    use fours_rig::app::Physics;
+    use fours_rig::build_app;
+    let mut cfg = RigConfig::fig_4_20();
+    cfg.duration = 20.0;
+    let ring = cfg.ring_body().expect("a ring body");
+    let mut app = build_app(cfg.clone(), Box::new(VelocityZeroCrossing)).unwrap();
+    let gap = match &cfg.clutch {
+        ClutchModel::Electromagnetic(c) => c.gap,
+        _ => unreachable!(),
+    };
+    let (mut twist, mut seen) = (0.0f64, [false; 2]);
+    let steps = (cfg.duration / cfg.dt()) as usize;
+    for _ in 0..steps {
+        app.update();
+        let w = &app.world().resource::<Physics>().0;
+        let (x, tw) = w.ring().expect("ring");
+        twist = twist.max(tw.abs());
+        assert!((-1e-12..=gap + 1e-12).contains(&x), "ring at {x}");
+        seen[0] |= x < 1e-9;
+        seen[1] |= x > gap - 1e-9;
+    }
+    let with_ring = super::run(cfg.clone(), Box::new(VelocityZeroCrossing)).0;
+    let mut lumped = cfg;
+    lumped.ring = None;
+    let without = super::run(lumped, Box::new(VelocityZeroCrossing)).0;
+    let diff = with_ring
+        .iter()
+        .zip(&without)
+        .map(|(a, b)| (a.theta1 - b.theta1).abs().max((a.theta2 - b.theta2).abs()))
+        .fold(0.0, f64::max);
+    eprintln!(
+        "ring body: {:.3e} kg·m² of J2, twist against the shaft {twist:.1e} rad, seated on both plates {seen:?}; θ1, θ2 against the lumped shaft within {diff:.2e} rad",
+        ring.inertia
+    );
+    assert!(twist < 1e-9, "twist {twist}");
+    assert!(seen == [true, true], "{seen:?}");
+    assert!(diff < 1e-6, "{diff}");
+}

@@ -602,6 +602,18 @@ fn bad_rig_input_names_the_key_and_the_range() {
             "rig.housing_angle=0.5",
             ["rig.housing_angle", "together with rig.housing_stiffness"],
         ),
+        (
+            "rig.ring_inner_radius=0.08",
+            [
+                "rig.ring_inner_radius",
+                "0 <= ring_inner_radius < ring_outer_radius",
+            ],
+        ),
+        // 0.33 kg at 0.05…0.3 m: 1.53e-2 kg·m², more than the whole J2 = 0.008.
+        (
+            "rig.ring_outer_radius=0.3",
+            ["rig.ring_outer_radius", "below J2 = 8.0000e-3"],
+        ),
     ] {
         rejects(&text, &[set], &expect);
     }
