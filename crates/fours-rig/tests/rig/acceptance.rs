@@ -42,20 +42,40 @@ fn harmonic_torque_stores_energy_in_both_springs_fig_4_20() {
     assert!(peak < 0.05 / 0.15, "θ1 {peak}");
 }
 
-/// Fig. 4.18, 4.19: step M_d = 0.0585 N·m. θ1 reaches its first peak within half a damped
-/// period and never falls more than 2 % below it; u1 peaks between 25 and 45 s.
+/// Fig. 4.18, 4.19: step M_d = 0.0585 N·m. θ1 reaches its first peak within half a damped period
+/// and never falls more than 2 % below it; u1 peaks between 25 and 45 s.
 ///
-/// Fails on the multibody rig (measured at the default step, 56 steps × 3 solver iterations,
-/// after the stuck-friction fix: first peak 0.641 rad at 2.82 s = T_d/2 and never 2 % below
-/// it afterwards — both pass — but u1 peaks at that first peak and ends at 0.448 rad while
-/// u2 rises to 0.231 rad; 0 slips). Each of two element models removes the late peak on its
-/// own: with ideal clutches and exact velocities (`encoders: None`) the rig passes (u1 peaks
-/// at 28.95 s, as the lumped model's 29.6 s in `reduced_rig`), but the encoders' velocity
-/// estimate (a backward difference over T_s, lagging by T_s/2) or the electromagnetic
-/// clutches' ~20 ms switching each keep u1 at its first peak. The thesis's measured rig has
-/// both and shows the late peak, so its velocity estimate is probably not ours.
+/// Fails on the multibody rig (default step, 56 steps × 3 solver iterations): first peak 0.641 rad
+/// at 2.82 s = T_d/2, never 2 % below it (both pass), but u1 peaks there and ends at 0.448 rad (u2
+/// 0.231 rad; 0 slips). The late peak is the thesis's ideal-switch lumped simulation (Fig. 4.19 a);
+/// the rig experiment of Fig. 4.18 was stopped early (Sec. 4.4.2).
+///
+/// Mechanism (measured at 10 s): with exact velocities and ideal clutches (u1 peak 0.6845 rad at
+/// 28.95 s) the law locks into a 2-cycle K1, K2, K1, …: each K1 period starts at θ̇1 = +0.0165
+/// rad/s and ends at −0.0046 rad/s, so its mean speed is positive and u1 gains 0.29 mrad; each K2
+/// period winds u2 by 0.37 mrad. The K1-start speed settles where K1's speed drop equals K2's rise;
+/// u1 rises along the cycle until u2 has cut the K2 acceleration. At that deceleration (0.373
+/// rad/s²) the plate reverses only 12 ms before each K2 decision, so a delay of the switch into K2
+/// (clutch 1 engaging) beyond a few ms keeps K1 on into negative speed: spring 1 gives back energy,
+/// a second K1 period follows and the cycle breaks. `examples/step_delay.rs` (lumped exact engine,
+/// decisions applied late): u1 peaks at 28.16 / 26.35 / 23.53 / 10.44 / 2.82 s for 2 / 4 / 6 / 10 /
+/// 15 ms delay into K2; a delay into K1 prolongs the rise (38.7 s at 5 ms, 48.3 s at 10 ms) and
+/// offsets a delay into K2 only up to ≈ 10 ms each way; at 20 ms into K2 every delay into K1 of
+/// 0–30 ms gives 2.82 or 10.89 s. The thesis measured 21 ms into K2 and 24 ms into K1 (Fig. 4.16);
+/// our electromagnetic clutches lock 20.1 ms after the command (mean of 1957 locks, exact
+/// velocities), and while both are free the shaft is pulled toward the plate by spring 1, so u1
+/// also drops 0.30–0.46 mrad in a K2 period instead of being held (pattern 121121211212…, as the
+/// lumped engine with a 14 ms delay). The encoders' backward difference lags θ̇1 by T_s/2 = 28 ms
+/// (lumped: 11.91 s; rig with ideal clutches: 2.82 s); a second-order difference, exact for
+/// constant acceleration, errs by T_s (a_n − a_(n−1)) / 4 ≈ 0.011 rad/s when the acceleration flips
+/// every period (lumped: 2.82 s unquantised, 20.94 s at 16384 counts). Finally, at 0.373 rad/s² a
+/// K1 period's forward travel is 3.7e-4 rad, one count of the plate encoder (3.8e-4 rad), and the
+/// reversal before the sample is 0.07 counts, so an estimate from this encoder cannot resolve it in
+/// time. No clutch model that keeps the measured ≈ 21 ms switching delay (and the 15–30 ms
+/// lock-delay test) can show the late peak, whatever the velocity estimate (the lumped runs above
+/// use exact velocities).
 #[test]
-#[ignore = "fails on the multibody rig: u1 peaks at 2.8 s, not between 25 and 45 s (see doc)"]
+#[ignore = "u1 peaks at 2.8 s: the late peak needs a switch into K2 within ~5 ms (see doc)"]
 fn step_torque_has_no_overshoot_and_u1_peaks_late_fig_4_18() {
     let s = rig_run(Disturbance::step(0.0585, 0.0));
     let td = std::f64::consts::TAU / (omega01() * (1.0f64 - 0.023 * 0.023).sqrt());
