@@ -2,7 +2,7 @@
 //! (Fig. 4.20) torque under the velocity law, Table 4.2 rig with every element on.
 
 use fours_model::{Disturbance, VelocityZeroCrossing};
-use fours_rig::{RigConfig, RigSample};
+use fours_rig::{ClutchModel, RigConfig, RigSample};
 
 fn omega01() -> f64 {
     (0.15f64 / 0.121).sqrt()
@@ -42,12 +42,18 @@ fn harmonic_torque_stores_energy_in_both_springs_fig_4_20() {
     assert!(peak < 0.05 / 0.15, "θ1 {peak}");
 }
 
-/// Fig. 4.18, 4.19: step M_d = 0.0585 N·m. θ1 reaches its first peak within half a damped period
-/// and never falls more than 2 % below it; u1 peaks between 25 and 45 s.
+/// Fig. 4.18: step M_d = 0.0585 N·m on the full rig. θ1 reaches its first peak within half a
+/// damped period and never falls more than 2 % below it (measured: 0.6409 rad at 2.822 s =
+/// T_d/2, lowest after it 0.6400 rad).
+#[test]
+fn step_torque_has_no_overshoot_fig_4_18() {
+    StepMeasures::of(&rig_run(Disturbance::step(0.0585, 0.0))).assert_no_overshoot();
+}
+
+/// Fig. 4.19 on the full rig: u1 peaks between 25 and 45 s.
 ///
-/// Fails on the multibody rig (default step, 56 steps × 3 solver iterations): first peak 0.641 rad
-/// at 2.82 s = T_d/2, never 2 % below it (both pass), but u1 peaks there and ends at 0.448 rad (u2
-/// 0.231 rad; 0 slips). The late peak is the thesis's ideal-switch lumped simulation (Fig. 4.19 a);
+/// Fails (default step, 56 steps × 3 solver iterations): u1 peaks at the first θ1 peak, 2.82 s,
+/// and ends at 0.448 rad (u2 0.231 rad; 0 slips). The late peak is the thesis's ideal-switch lumped simulation (Fig. 4.19 a);
 /// the rig experiment of Fig. 4.18 was stopped early (Sec. 4.4.2).
 ///
 /// Mechanism (measured at 10 s): with exact velocities and ideal clutches (u1 peak 0.6845 rad at
@@ -76,31 +82,90 @@ fn harmonic_torque_stores_energy_in_both_springs_fig_4_20() {
 /// use exact velocities).
 #[test]
 #[ignore = "u1 peaks at 2.8 s: the late peak needs a switch into K2 within ~5 ms (see doc)"]
-fn step_torque_has_no_overshoot_and_u1_peaks_late_fig_4_18() {
-    let s = rig_run(Disturbance::step(0.0585, 0.0));
-    let td = std::f64::consts::TAU / (omega01() * (1.0f64 - 0.023 * 0.023).sqrt());
-    let first = s
-        .windows(3)
-        .find(|w| w[1].theta1 >= w[0].theta1 && w[1].theta1 > w[2].theta1)
-        .map(|w| w[1].clone())
-        .unwrap();
-    let lowest = s
-        .iter()
-        .filter(|x| x.t > first.t)
-        .map(|x| x.theta1)
-        .fold(f64::INFINITY, f64::min);
-    let u1_peak = s.iter().max_by(|a, b| a.u1.total_cmp(&b.u1)).unwrap();
-    eprintln!("first peak {:.4} rad at {:.3} s (T_d/2 = {:.3} s), lowest after {lowest:.4}, u1 peak {:.4} at {:.2} s", first.theta1, first.t, td / 2.0, u1_peak.u1, u1_peak.t);
-    // One sampling period of slack: the peak is seen at the samples.
-    assert!(first.t <= td / 2.0 + 0.06, "first peak at {}", first.t);
-    assert!(
-        lowest >= 0.98 * first.theta1,
-        "{lowest} vs {}",
-        first.theta1
-    );
-    assert!(
-        (25.0..=45.0).contains(&u1_peak.t),
-        "u1 peaks at {} s",
-        u1_peak.t
-    );
+fn step_torque_on_the_full_rig_has_u1_peak_late_fig_4_19() {
+    StepMeasures::of(&rig_run(Disturbance::step(0.0585, 0.0))).assert_u1_peaks_late();
+}
+
+/// Fig. 4.19 is the thesis's long simulation of the Fig. 4.18 step, with ideal switches and
+/// the controller seeing θ̇1 itself (Sec. 4.2.2: the clamping device "simplified to be an
+/// ideal switch"): the rig with those two elements so, the rest as Table 4.2 (bearings,
+/// motor current loop), meets all three criteria (measured: u1 peaks at 28.95 s, the lumped
+/// engine's 29.6 s in the model crate's `reduced_rig`).
+#[test]
+fn step_torque_with_ideal_switches_has_u1_peak_late_fig_4_19() {
+    let mut cfg = RigConfig::table_4_2();
+    cfg.duration = 120.0;
+    cfg.disturbance = Disturbance::step(0.0585, 0.0);
+    cfg.clutch = ClutchModel::Ideal { capacity: 1.85 };
+    cfg.encoders = None;
+    let m = StepMeasures::of(&super::run(cfg, Box::new(VelocityZeroCrossing)).0);
+    m.assert_no_overshoot();
+    m.assert_u1_peaks_late();
+}
+
+/// What the step criteria look at: θ1's first peak and its lowest value after it, u1's peak.
+struct StepMeasures {
+    first: RigSample,
+    lowest: f64,
+    u1_peak: RigSample,
+}
+
+impl StepMeasures {
+    fn of(s: &[RigSample]) -> Self {
+        let first = s
+            .windows(3)
+            .find(|w| w[1].theta1 >= w[0].theta1 && w[1].theta1 > w[2].theta1)
+            .map(|w| w[1].clone())
+            .unwrap();
+        let lowest = s
+            .iter()
+            .filter(|x| x.t > first.t)
+            .map(|x| x.theta1)
+            .fold(f64::INFINITY, f64::min);
+        let u1_peak = s
+            .iter()
+            .max_by(|a, b| a.u1.total_cmp(&b.u1))
+            .unwrap()
+            .clone();
+        let m = StepMeasures {
+            first,
+            lowest,
+            u1_peak,
+        };
+        eprintln!(
+            "first peak {:.4} rad at {:.3} s (T_d/2 = {:.3} s), lowest after {:.4}, u1 peak {:.4} at {:.2} s",
+            m.first.theta1, m.first.t, 0.5 * damped_period(), m.lowest, m.u1_peak.u1, m.u1_peak.t
+        );
+        m
+    }
+
+    /// θ1 reaches its first peak within half a damped period (one sampling period of slack:
+    /// the peak is seen at the samples) and never falls more than 2 % below it.
+    fn assert_no_overshoot(&self) {
+        assert!(
+            self.first.t <= 0.5 * damped_period() + 0.06,
+            "first peak at {}",
+            self.first.t
+        );
+        assert!(
+            self.lowest >= 0.98 * self.first.theta1,
+            "{} vs {}",
+            self.lowest,
+            self.first.theta1
+        );
+    }
+
+    /// u1 peaks between 25 and 45 s.
+    fn assert_u1_peaks_late(&self) {
+        assert!(
+            (25.0..=45.0).contains(&self.u1_peak.t),
+            "u1 peaks at {} s",
+            self.u1_peak.t
+        );
+    }
+}
+
+/// T_d of subsystem 1 (D1 = 0.023) [s].
+fn damped_period() -> f64 {
+    std::f64::consts::TAU / (omega01() * (1.0f64 - 0.023 * 0.023).sqrt())
 }
