@@ -159,7 +159,7 @@ fn bare_impulse(iterations: Option<usize>) -> (f64, f64, u64) {
 /// The rig's multibody alone: explicit spring torques, per-DoF damping and dry friction set
 /// every step as the physics stage does.
 fn bare_multibody(iterations: usize) -> (f64, f64, u64) {
-    let mut rig = RigWorld::new(0.121, 0.008, None, 1e-3, iterations);
+    let mut rig = RigWorld::new(0.121, 0.008, None, 1e-3, iterations, false);
     rig.set_state(Dof::Plate, 0.0, 1.0);
     timed(|| {
         for _ in 0..STEPS {
@@ -225,13 +225,18 @@ fn main() {
     let default = RigConfig::fig_4_20();
     let (m0, it0) = (default.steps_per_sample, default.solver_iterations);
     let runs = [7u32, 14, 28, 56, 112, 224]
-        .map(|m| (m, it0))
+        .map(|m| (m, it0, true))
         .into_iter()
-        .chain([1, 2, 4].map(|it| (m0, it)));
-    for (m, it) in runs {
+        .chain([1, 2, 4].map(|it| (m0, it, true)))
+        .chain([(m0, it0, false)]);
+    for (m, it, ring) in runs {
         let mut cfg = RigConfig::fig_4_20();
         cfg.steps_per_sample = m;
         cfg.solver_iterations = it;
+        if !ring {
+            cfg.ring = None;
+            print!("ring lumped into the shaft: ");
+        }
         let steps = (cfg.duration / cfg.dt()).floor() as u64;
         let t = cfg.duration;
         let run = || {

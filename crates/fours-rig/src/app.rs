@@ -767,10 +767,7 @@ pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, R
         config.dt(),
         config.solver_iterations,
     );
-    let mut rig = match config.base {
-        Some(_) => RigWorld::with_driven_base(j1, j2, ring, dt, iters),
-        None => RigWorld::new(j1, j2, ring, dt, iters),
-    };
+    let mut rig = RigWorld::new(j1, j2, ring, dt, iters, config.base.is_some());
     rig.set_base(th0, w0);
     rig.set_state(Dof::Shaft, init.x2 - th0, 0.0);
     rig.set_state(Dof::Plate, init.x1 - init.x2, init.v1 - w0);

@@ -118,36 +118,16 @@ pub fn rotor_inertia(rho: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
 }
 
 impl RigWorld {
-    /// The rig on a fixed base: plate J1 and shaft J2 [kg·m²], J2 including the `ring`'s
-    /// inertia if it is given.
+    /// The rig: plate J1 and shaft J2 [kg·m²], J2 including the `ring`'s inertia if it is
+    /// given; on a fixed base, or with `driven_base` on a base driven by
+    /// [`RigWorld::drive_base`].
     pub fn new(
         j1: f64,
         j2: f64,
         ring: Option<RingBody>,
         dt: f64,
         solver_iterations: usize,
-    ) -> Self {
-        Self::build(j1, j2, ring, dt, solver_iterations, false)
-    }
-
-    /// The rig on a base driven by [`RigWorld::drive_base`].
-    pub fn with_driven_base(
-        j1: f64,
-        j2: f64,
-        ring: Option<RingBody>,
-        dt: f64,
-        solver_iterations: usize,
-    ) -> Self {
-        Self::build(j1, j2, ring, dt, solver_iterations, true)
-    }
-
-    fn build(
-        j1: f64,
-        j2: f64,
-        ring: Option<RingBody>,
-        dt: f64,
-        solver_iterations: usize,
-        driven: bool,
+        driven_base: bool,
     ) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
@@ -158,7 +138,7 @@ impl RigWorld {
                 .additional_mass_properties(rotor(j))
                 .can_sleep(false)
         };
-        let (base, base_joint) = if driven {
+        let (base, base_joint) = if driven_base {
             let ground = world.insert_body(RigidBodyBuilder::fixed());
             let jb = DRIVEN_BASE_INERTIA * (j1 + j2);
             let base = world.insert_body(body(jb));
