@@ -15,7 +15,7 @@ use crate::elements::clutch::ClutchPair;
 use crate::elements::encoder::{quantise, VelocityEstimator};
 use crate::elements::motor::DcMotor;
 use crate::elements::spring;
-use crate::physics::{Dof, RigWorld};
+use crate::physics::{Dof, RigWorld, STICK_SPEED};
 
 /// The schedule run by `app.update()`.
 #[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
@@ -437,6 +437,7 @@ fn apply_loads(
     }
     w.set_torques(plate, shaft);
     // Clutch 1 clamps the plate DoF, clutch 2 the shaft DoF.
+    let last_bound = applied.bound;
     applied.clutch = [act.capacity[1], act.capacity[0]];
     applied.bound = applied.clutch;
     applied.damping = [0.0; 2];
@@ -447,6 +448,12 @@ fn apply_loads(
     for d in [Dof::Shaft, Dof::Plate] {
         w.set_friction(d, applied.bound[idx(d)]);
         w.set_damping(d, applied.damping[idx(d)]);
+    }
+    // A clamp changed since the last step: its jump acts from the step's start.
+    if clock.k > 0 {
+        w.restart_at_friction_jump(last_bound, applied.bound);
+    }
+    for d in [Dof::Shaft, Dof::Plate] {
         (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
     }
     // A DoF may stick when it has dry friction and its clutch holds it or it is slow: slower
@@ -511,7 +518,7 @@ fn account(
         // DoF stuck through the step (|q̇| below the stick threshold before and after) only
         // creeps through the solver's compliance and transmits less than the bound, so its
         // creep is not booked as friction work.
-        let slid = qd.abs() >= 1e-6 || applied.qd0[i].abs() >= 1e-6;
+        let slid = qd.abs() >= STICK_SPEED || applied.qd0[i].abs() >= STICK_SPEED;
         if bound > 0.0 && bound.is_finite() && slid {
             b.slip += applied.clutch[i] * slide;
             b.coulomb += (bound - applied.clutch[i]) * slide;
@@ -519,7 +526,6 @@ fn account(
     }
     // Clutch j (1: plate DoF, 2: shaft DoF): locked once its ring is seated by command and the
     // DoF has stuck; slipping when a locked clutch's DoF moves again.
-    const STICK: f64 = 1e-6;
     const SLIP: f64 = 1e-4;
     let want = powered(cmd.decision.state);
     for mut c in &mut clutches {
@@ -533,7 +539,7 @@ fn account(
                 continue;
             }
             if !c.locked[j] {
-                if v < STICK {
+                if v < STICK_SPEED {
                     c.locked[j] = true;
                     out.events.push(RigEvent::Locked {
                         t,
@@ -549,7 +555,7 @@ fn account(
                     torque: mk[0].abs() + mk[1].abs(),
                     capacity: cap,
                 });
-            } else if c.slipping[j] && v < STICK {
+            } else if c.slipping[j] && v < STICK_SPEED {
                 c.slipping[j] = false;
                 out.events.push(RigEvent::SlipEnd {
                     t,

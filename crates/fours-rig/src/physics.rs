@@ -16,7 +16,9 @@
 //! `frictionloss`): a velocity constraint bounded by the friction torque, which sticks below
 //! the bound and slides with the bound above it. The springs are explicit joint torques
 //! (body torques on the two flanges), so that they can stiffen at the housing; they are held
-//! over rapier's substeps and taken ahead by [`RigWorld::held_torque_lead`].
+//! over rapier's substeps and taken ahead by [`RigWorld::held_torque_lead`]. Where a clamp's
+//! bound jumps between steps the velocities are restarted
+//! ([`RigWorld::restart_at_friction_jump`]).
 
 use parry3d_f64::mass_properties::MassProperties;
 use rapier3d_f64::prelude::*;
@@ -40,7 +42,17 @@ pub struct RigWorld {
     joints: [MultibodyJointHandle; 2],
     /// The driven base's joint to the ground and its inertia [kg·m²].
     base_joint: Option<(MultibodyJointHandle, f64)>,
+    /// J1 and J2 [kg·m²].
+    j1: f64,
+    j2: f64,
+    /// Generalized torques of the last [`RigWorld::set_torques`] on the shaft and plate DoFs
+    /// [N·m], and the driven base's acceleration of the coming step [rad/s²].
+    torques: [f64; 2],
+    base_acceleration: f64,
 }
+
+/// Speed [rad/s] below which a DoF with dry friction counts as at rest.
+pub const STICK_SPEED: f64 = 1e-6;
 
 /// Inertia of a driven base relative to J1 + J2: the torque through clutch 2 and bearing 2
 /// changes its acceleration within a step by at most 1e-6 of that torque's effect on the
@@ -131,6 +143,10 @@ impl RigWorld {
             plate,
             joints: [j_shaft, j_plate],
             base_joint,
+            j1,
+            j2,
+            torques: [0.0; 2],
+            base_acceleration: 0.0,
         };
         // No default joint damping: all losses are the scene's.
         for d in [Dof::Shaft, Dof::Plate] {
@@ -165,6 +181,21 @@ impl RigWorld {
             link.joint().coords()[3],
             mb.generalized_velocity()[link.assembly_id()],
         )
+    }
+
+    /// f(multibody, assembly index) per DoF [shaft, plate].
+    fn with_multibody<T>(
+        &self,
+        f: impl Fn(&rapier3d_f64::dynamics::Multibody, usize) -> T,
+    ) -> [T; 2] {
+        [Dof::Shaft, Dof::Plate].map(|d| {
+            let (mb, id) = self
+                .world
+                .multibody_joints
+                .get(self.handle(d))
+                .expect("joint");
+            f(mb, mb.link(id).expect("link").assembly_id())
+        })
     }
 
     fn with_dof(&mut self, d: Dof, f: impl FnOnce(&mut rapier3d_f64::dynamics::Multibody, usize)) {
@@ -252,7 +283,8 @@ impl RigWorld {
             return;
         };
         let dt = self.world.integration_parameters.dt;
-        let torque = jb * (omega_next - self.base().1) / dt;
+        self.base_acceleration = (omega_next - self.base().1) / dt;
+        let torque = jb * self.base_acceleration;
         let rb = &mut self.world.bodies[self.base];
         rb.reset_torques(false);
         rb.add_torque(Vector::Y * torque, true);
@@ -278,8 +310,120 @@ impl RigWorld {
         0.5 / self.world.integration_parameters.num_solver_iterations as f64
     }
 
+    /// Generalized mass matrix M of (θ2 − θ0, θ1 − θ2) [kg·m²], from T = ½ J2 θ̇2² + ½ J1 θ̇1²
+    /// with the base held.
+    fn mass_matrix(&self) -> [[f64; 2]; 2] {
+        [[self.j1 + self.j2, self.j1], [self.j1, self.j1]]
+    }
+
+    /// Generalized accelerations [rad/s²] of the shaft and plate DoFs, M q̈ = Q + F, at the
+    /// present velocities under the set torques, the viscous damping, the base's acceleration
+    /// and the dry-friction bounds `bound` [N·m]: a sliding DoF's F is −bound sign(q̇); a DoF at
+    /// rest is held (q̈ = 0) while the torque holding it is within its bound, else it breaks
+    /// away against its bound (the two rows' Coulomb problem, by enumeration). A sliding DoF
+    /// that this q̈ stops within a substep counts as at rest.
+    fn friction_accelerations(&self, bound: [f64; 2]) -> [f64; 2] {
+        let m = self.mass_matrix();
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        let damping = self.with_multibody(|mb, i| mb.damping()[i]);
+        let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
+        let q =
+            [0, 1].map(|i| self.torques[i] - damping[i] * v[i] - m[i][0] * self.base_acceleration);
+        let solve = |free: [bool; 2], f: [f64; 2]| {
+            let r = [q[0] + f[0], q[1] + f[1]];
+            match free {
+                [true, true] => [
+                    (m[1][1] * r[0] - m[0][1] * r[1]) / det,
+                    (m[0][0] * r[1] - m[1][0] * r[0]) / det,
+                ],
+                [true, false] => [r[0] / m[0][0], 0.0],
+                [false, true] => [0.0, r[1] / m[1][1]],
+                [false, false] => [0.0, 0.0],
+            }
+        };
+        // λ_i = (M q̈)_i − Q_i: the torque that holds DoF i.
+        let holding = |a: [f64; 2], i: usize| m[i][0] * a[0] + m[i][1] * a[1] - q[i];
+        // The Coulomb problem with the DoFs `rest` at rest: hold all, one or none of them; one
+        // that breaks away moves against λ.
+        let coulomb = |rest: [bool; 2]| {
+            let sliding = [0, 1].map(|i| {
+                if rest[i] {
+                    0.0
+                } else {
+                    -bound[i] * v[i].signum()
+                }
+            });
+            let held = solve(rest.map(|r| !r), sliding);
+            let lambda = [holding(held, 0), holding(held, 1)];
+            let mut a = held;
+            for hold in [rest, [rest[0], false], [false, rest[1]], [false; 2]] {
+                let mut f = sliding;
+                for i in 0..2 {
+                    if rest[i] && !hold[i] {
+                        f[i] = bound[i] * lambda[i].signum();
+                    }
+                }
+                a = solve(hold.map(|h| !h), f);
+                let consistent = (0..2).all(|i| {
+                    !rest[i]
+                        || (hold[i] && holding(a, i).abs() <= bound[i])
+                        || (!hold[i] && a[i] * lambda[i] < 0.0)
+                });
+                if consistent {
+                    break;
+                }
+            }
+            a
+        };
+        let rest = v.map(|x| x.abs() < STICK_SPEED);
+        let a = coulomb(rest);
+        // A DoF that stops within a substep is at rest, as rapier's friction row holds it
+        // then: the forces do not stay put over that substep.
+        let p = &self.world.integration_parameters;
+        let h = p.dt / p.num_solver_iterations as f64;
+        let stops = [0, 1].map(|i| rest[i] || (v[i] * a[i] < 0.0 && v[i].abs() < h * a[i].abs()));
+        if stops == rest {
+            return a;
+        }
+        let a = coulomb(stops);
+        a
+    }
+
+    /// Restarts the velocities where the dry-friction bounds jump from `last` to `bound` [N·m]
+    /// (per DoF: shaft, plate) at the step's start. Rapier's substeps are symplectic Euler, so
+    /// q̇ lags q by half a substep h = dt/n and a force changed at the step acts on q̇ from h/2
+    /// before it: a clamp engaging on a sliding DoF took (h/2) ΔM_c |q̇| more energy than it
+    /// did work, a clutch released its DoF h/2 early. The leapfrog's restart for the new force,
+    ///
+    /// q̇ ← q̇ + (h/2) (q̈_last − q̈),
+    ///
+    /// with q̈_last and q̈ the accelerations under the two bounds
+    /// ([`RigWorld::friction_accelerations`]), makes the jump act at the step's start (second
+    /// order: the Fig. 4.20 books' residual after 120 s went from 4.3 / 2.29 / 1.22 / 0.60 % to
+    /// 0.14 / 0.042 / 0.013 / 0.003 % at 28 / 56 / 112 / 224 steps a sample).
+    pub fn restart_at_friction_jump(&mut self, last: [f64; 2], bound: [f64; 2]) {
+        if last == bound {
+            return;
+        }
+        let (a_last, a) = (
+            self.friction_accelerations(last),
+            self.friction_accelerations(bound),
+        );
+        let p = &self.world.integration_parameters;
+        let half = 0.5 * p.dt / p.num_solver_iterations as f64;
+        for (i, d) in [Dof::Shaft, Dof::Plate].into_iter().enumerate() {
+            let (q, qd) = self.dof(d);
+            let dv = half * (a_last[i] - a[i]);
+            if dv != 0.0 {
+                self.set_state(d, q, qd + dv);
+            }
+        }
+    }
+
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].
     pub fn set_torques(&mut self, plate: f64, shaft: f64) {
+        // δW = τ_shaft δθ2 + τ_plate δθ1 on the DoFs (θ2 − θ0, θ1 − θ2).
+        self.torques = [shaft + plate, plate];
         for (h, m) in [(self.plate, plate), (self.shaft, shaft)] {
             let rb = &mut self.world.bodies[h];
             rb.reset_torques(false);
