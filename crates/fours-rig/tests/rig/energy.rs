@@ -25,13 +25,14 @@ fn energy_books_close_fig_4_20_scene() {
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
-/// The whole 120 s scene. Measured: 2.29 % (1.449e-3 J of 6.32e-2 J). The residual grows
-/// about linearly in time, 0.77 / 1.50 / 1.99 / 2.29 % after 30 / 60 / 90 / 120 s, and is
-/// first order in the step: 4.3 / 2.29 / 1.22 / 0.60 % at 28 / 56 / 112 / 224 steps a sample
-/// (`fours run scenes/rig/fig-4.20-harmonic.toml --set rig.steps_per_sample=N`). Some term of
-/// the books is integrated to first order only (not found yet).
+/// The whole 120 s scene. Measured: 0.042 % (2.57e-5 J of 6.11e-2 J), flat in time (0.042 /
+/// 0.046 / 0.044 / 0.042 % after 30 / 60 / 90 / 120 s) and second order in the step (0.144 /
+/// 0.042 / 0.013 / 0.003 % at 28 / 56 / 112 / 224 steps a sample). Before the velocities were
+/// restarted at each jump of a clutch's clamp (`RigWorld::restart_at_friction_jump`) it was
+/// 2.29 %, growing linearly in time and first order in the step (4.3 / 2.29 / 1.22 / 0.60 %):
+/// an engaging clamp acted on the staggered velocity half a substep early, taking
+/// (h/2) ΔM_c |q̇| more energy than its work (that sum predicted 1.419e-3 of the 1.449e-3 J).
 #[test]
-#[ignore = "the books' residual reaches 2.29 % over the 120 s scene (see doc)"]
 fn energy_books_close_over_the_whole_fig_4_20_scene() {
     let rel = fig_4_20_residual(120.0);
     assert!(rel.abs() < 0.01, "{rel}");
