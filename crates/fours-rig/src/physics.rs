@@ -68,8 +68,8 @@ const DRIVEN_BASE_INERTIA: f64 = 1e6;
 const PGS_PASSES_STUCK: usize = 96;
 
 /// Passes otherwise: with one DoF sliding, its row sits at its bound from the first pass on
-/// and the second pass settles the other row (rapier's default is one; the Fig. 4.20 books
-/// close to 0.78 % with two as with 96 everywhere, to 1.64 % with one).
+/// and the second pass settles the other row (rapier's default is one; the 120 s Fig. 4.20
+/// books close to 0.042 % with two as to 0.044 % with 96 everywhere, to 1.30 % with one).
 const PGS_PASSES_SLIDING: usize = 2;
 
 /// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,

@@ -10,7 +10,8 @@ use fours_rig::RigConfig;
 /// a sampled decision near a tie flips between step sizes and the runs part by a switching
 /// period (measured with 4 solver iterations: 2–17 % apart at every step size up to 448 per
 /// sample against 896), which is the law's sensitivity, not the step's error. 1 % is the issue's
-/// criterion; measured: worst 0.54 % (θ1 RMS), the other measures ≤ 0.40 %.
+/// criterion; measured: worst 0.365 % (end spring energy), θ1 RMS 0.106 %, the window means
+/// ≤ 0.213 % (0.54 % on θ1 RMS before the velocity restart at clamp jumps).
 #[test]
 fn default_step_converged_to_one_percent_fig_4_20() {
     let coarse = RigConfig::fig_4_20();
