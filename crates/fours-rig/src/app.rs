@@ -382,6 +382,8 @@ pub struct Applied {
     /// Angular momentum J1 θ̇1 + J2 θ̇2 and base angle θ0 before the step.
     pub momentum_0: f64,
     pub base_0: f64,
+    /// Motor torque M_d held over the step [N·m].
+    pub motor: f64,
 }
 
 fn idx(d: Dof) -> usize {
@@ -449,9 +451,9 @@ fn apply_loads(
         w.set_friction(d, applied.bound[idx(d)]);
         w.set_damping(d, applied.damping[idx(d)]);
     }
-    // A clamp changed since the last step: its jump acts from the step's start.
+    // The clamps' and the motor's jumps since the last step act from the step's start.
     if clock.k > 0 {
-        w.restart_at_friction_jump(last_bound, applied.bound);
+        w.restart_at_jump(last_bound, applied.bound, act.motor_torque - applied.motor);
     }
     for d in [Dof::Shaft, Dof::Plate] {
         (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
@@ -463,6 +465,7 @@ fn apply_loads(
         applied.bound[i] > 0.0 && (applied.clutch[i] > 0.0 || applied.qd0[i].abs() < 1e-3)
     };
     w.set_both_may_stick(may_stick(0) && may_stick(1));
+    applied.motor = act.motor_torque;
     let (th1, w1, _, w2) = w.angles();
     applied.theta1_0 = th1;
     applied.omega1_0 = w1;

@@ -17,8 +17,8 @@
 //! the bound and slides with the bound above it. The springs are explicit joint torques
 //! (body torques on the two flanges), so that they can stiffen at the housing; they are held
 //! over rapier's substeps and taken ahead by [`RigWorld::held_torque_lead`]. Where a clamp's
-//! bound jumps between steps the velocities are restarted
-//! ([`RigWorld::restart_at_friction_jump`]).
+//! bound or the motor's torque jumps between steps the velocities are restarted
+//! ([`RigWorld::restart_at_jump`]).
 
 use parry3d_f64::mass_properties::MassProperties;
 use rapier3d_f64::prelude::*;
@@ -69,7 +69,7 @@ const PGS_PASSES_STUCK: usize = 96;
 
 /// Passes otherwise: with one DoF sliding, its row sits at its bound from the first pass on
 /// and the second pass settles the other row (rapier's default is one; the 120 s Fig. 4.20
-/// books close to 0.042 % with two as to 0.044 % with 96 everywhere, to 1.30 % with one).
+/// books close to 0.031 % with two as to 0.034 % with 96 everywhere, to 1.21 % with one).
 const PGS_PASSES_SLIDING: usize = 2;
 
 /// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,
@@ -317,18 +317,20 @@ impl RigWorld {
     }
 
     /// Generalized accelerations [rad/s²] of the shaft and plate DoFs, M q̈ = Q + F, at the
-    /// present velocities under the set torques, the viscous damping, the base's acceleration
-    /// and the dry-friction bounds `bound` [N·m]: a sliding DoF's F is −bound sign(q̇); a DoF at
-    /// rest is held (q̈ = 0) while the torque holding it is within its bound, else it breaks
-    /// away against its bound (the two rows' Coulomb problem, by enumeration). A sliding DoF
-    /// that this q̈ stops within a substep counts as at rest.
-    fn friction_accelerations(&self, bound: [f64; 2]) -> [f64; 2] {
+    /// present velocities under the set torques with `plate_offset` [N·m] more on the plate,
+    /// the viscous damping, the base's acceleration and the dry-friction bounds `bound` [N·m]:
+    /// a sliding DoF's F is −bound sign(q̇); a DoF at rest is held (q̈ = 0) while the torque
+    /// holding it is within its bound, else it breaks away against its bound (the two rows'
+    /// Coulomb problem, by enumeration). A sliding DoF that this q̈ stops within a substep
+    /// counts as at rest.
+    fn friction_accelerations(&self, bound: [f64; 2], plate_offset: f64) -> [f64; 2] {
         let m = self.mass_matrix();
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
         let damping = self.with_multibody(|mb, i| mb.damping()[i]);
         let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
-        let q =
-            [0, 1].map(|i| self.torques[i] - damping[i] * v[i] - m[i][0] * self.base_acceleration);
+        let q = [0, 1].map(|i| {
+            self.torques[i] + plate_offset - damping[i] * v[i] - m[i][0] * self.base_acceleration
+        });
         let solve = |free: [bool; 2], f: [f64; 2]| {
             let r = [q[0] + f[0], q[1] + f[1]];
             match free {
@@ -389,25 +391,27 @@ impl RigWorld {
         a
     }
 
-    /// Restarts the velocities where the dry-friction bounds jump from `last` to `bound` [N·m]
-    /// (per DoF: shaft, plate) at the step's start. Rapier's substeps are symplectic Euler, so
-    /// q̇ lags q by half a substep h = dt/n and a force changed at the step acts on q̇ from h/2
-    /// before it: a clamp engaging on a sliding DoF took (h/2) ΔM_c |q̇| more energy than it
-    /// did work, a clutch released its DoF h/2 early. The leapfrog's restart for the new force,
+    /// Restarts the velocities where the held external loads jump at the step's start: the
+    /// dry-friction bounds from `last` to `bound` [N·m] (per DoF: shaft, plate) and the torque
+    /// on the plate (the motor's) by `plate_jump` [N·m]. Rapier's substeps are symplectic
+    /// Euler, so q̇ lags q by half a substep h = dt/n and a load changed at the step acts on q̇
+    /// from h/2 before it: a clamp engaging on a sliding DoF took (h/2) ΔM_c |q̇| more energy
+    /// than it did work, a clutch released its DoF h/2 early, and the motor's step-to-step
+    /// changes did (h/2) Σ ΔM_d θ̇1 more work than M_d Δθ1. The leapfrog's restart,
     ///
     /// q̇ ← q̇ + (h/2) (q̈_last − q̈),
     ///
-    /// with q̈_last and q̈ the accelerations under the two bounds
-    /// ([`RigWorld::friction_accelerations`]), makes the jump act at the step's start (second
-    /// order: the Fig. 4.20 books' residual after 120 s went from 4.3 / 2.29 / 1.22 / 0.60 % to
-    /// 0.14 / 0.042 / 0.013 / 0.003 % at 28 / 56 / 112 / 224 steps a sample).
-    pub fn restart_at_friction_jump(&mut self, last: [f64; 2], bound: [f64; 2]) {
-        if last == bound {
+    /// with q̈_last and q̈ the accelerations under the last and the new loads
+    /// ([`RigWorld::friction_accelerations`]), makes the jump act at the step's start. The
+    /// springs' held torques are not restarted: their lead ([`RigWorld::held_torque_lead`])
+    /// already makes their map area-preserving.
+    pub fn restart_at_jump(&mut self, last: [f64; 2], bound: [f64; 2], plate_jump: f64) {
+        if last == bound && plate_jump == 0.0 {
             return;
         }
         let (a_last, a) = (
-            self.friction_accelerations(last),
-            self.friction_accelerations(bound),
+            self.friction_accelerations(last, -plate_jump),
+            self.friction_accelerations(bound, 0.0),
         );
         let p = &self.world.integration_parameters;
         let half = 0.5 * p.dt / p.num_solver_iterations as f64;

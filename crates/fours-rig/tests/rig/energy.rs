@@ -25,13 +25,14 @@ fn energy_books_close_fig_4_20_scene() {
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
-/// The whole 120 s scene. Measured: 0.042 % (2.57e-5 J of 6.11e-2 J), flat in time (0.042 /
-/// 0.046 / 0.044 / 0.042 % after 30 / 60 / 90 / 120 s) and second order in the step (0.144 /
-/// 0.042 / 0.013 / 0.003 % at 28 / 56 / 112 / 224 steps a sample). Before the velocities were
-/// restarted at each jump of a clutch's clamp (`RigWorld::restart_at_friction_jump`) it was
-/// 2.29 %, growing linearly in time and first order in the step (4.3 / 2.29 / 1.22 / 0.60 %):
-/// an engaging clamp acted on the staggered velocity half a substep early, taking
-/// (h/2) ΔM_c |q̇| more energy than its work (that sum predicted 1.419e-3 of the 1.449e-3 J).
+/// The whole 120 s scene. Measured: 0.031 % (1.98e-5 J of 6.36e-2 J), 0.013 / 0.024 / 0.029 /
+/// 0.031 % after 30 / 60 / 90 / 120 s, and second order in the step: 0.128 / 0.031 / 0.009 /
+/// 0.002 % at 28 / 56 / 112 / 224 steps a sample. It was 2.29 %, growing linearly in time and
+/// first order in the step (4.3 / 2.29 / 1.22 / 0.60 %), before the velocities were restarted
+/// where the held loads jump between steps (`RigWorld::restart_at_jump`): an engaging clamp
+/// acted on rapier's staggered velocity half a substep early and took (h/2) ΔM_c |q̇| more
+/// energy than its work (that sum predicted 1.419e-3 of the 1.449e-3 J); the motor's
+/// step-to-step changes likewise left 0.23 % under a fixed S = [1, 0] (0.001 % restarted).
 #[test]
 fn energy_books_close_over_the_whole_fig_4_20_scene() {
     let rel = fig_4_20_residual(120.0);
