@@ -416,11 +416,9 @@ impl RigWorld {
         let p = &self.world.integration_parameters;
         let half = 0.5 * p.dt / p.num_solver_iterations as f64;
         for (i, d) in [Dof::Shaft, Dof::Plate].into_iter().enumerate() {
-            let (q, qd) = self.dof(d);
+            // The poses stay: only the generalized velocity changes, which the step reads.
             let dv = half * (a_last[i] - a[i]);
-            if dv != 0.0 {
-                self.set_state(d, q, qd + dv);
-            }
+            self.with_dof(d, |mb, j| mb.generalized_velocity_mut()[j] += dv);
         }
     }
 
