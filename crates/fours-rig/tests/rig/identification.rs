@@ -101,14 +101,14 @@ fn sweep_regression_recovers_the_stiffnesses_of_table_4_2() {
 
 /// Issue 3 asks for the Coulomb torques within 3 % by the thesis's regression as well.
 ///
-/// Not met (measured on the full rig: M_fc1 = 0.00923 N·m, +6.14 %; M_fc2 = 0.00971 N·m,
-/// +5.56 %), the same bias as the lumped model's (+5.9 %, `reduced_rig` in the model crate):
+/// Not met (measured on the full rig: M_fc1 = 0.00924 N·m, +6.15 %; M_fc2 = 0.00971 N·m,
+/// +5.57 %), the same bias as the lumped model's (+5.9 %, `reduced_rig` in the model crate):
 /// the lines' intercepts take the mean viscous torque d |θ̇1| (3.2e-4 / 2.8e-4 N·m, 3–4 % of
 /// M_fc), and the inertia ((Ω/ω0)² ≈ 1 %) with the free oscillation excited at every
 /// break-away lowers the slope. Not the solver: 16 instead of 4 iterations moves the figures by
 /// at most 0.35 points. The two tests below show both effects on the rig.
 #[test]
-#[ignore = "the regression's Coulomb estimate is biased by +6.14 / +5.56 % on the rig (see doc)"]
+#[ignore = "the regression's Coulomb estimate is biased by +6.15 / +5.57 % on the rig (see doc)"]
 fn sweep_regression_recovers_the_coulomb_torques_of_table_4_2() {
     for (state, _, fc) in TABLE_4_2 {
         let (fit, _, _) = sweep(RigConfig::table_4_2(), state);
