@@ -108,18 +108,19 @@ fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
     }
 }
 
-/// The velocity law on Table 5.1 meets exact ties: η_s = 100 puts every quarter period on
-/// the sampling grid (T0/4 = 25 T_s), so a switch falls where θ̇1(t_n) = 0 to rounding in the
-/// exact engine (θ̇1(t_51) = −1.5e-16 rad/s after the switch at n = 26), and which side of 0
-/// it reads is no property of the model. Run closed loop, the rig reads that one +4.95e-5
-/// rad/s and runs on another switching sequence from there: 2.47 / 4.59 / 0.67 % (measured).
-/// So the rig plays the exact engine's decisions back and must match θ1, u1, u2 within 2 % of
-/// their peaks over 20 s (measured 0.08 / 0.11 / 0.11 %); and the law, run on the rig's own
-/// samples alongside, must decide alike except where the exact θ̇1 is within the rig's
-/// sensing error of 0 (measured: 5.65e-4 rad/s, 0.03 % of the 1.75 rad/s peak, the half
-/// substep each switch leaves in the velocity; ties at n = 51, 85, 239 of 710).
+/// The velocity law on Table 5.1, closed loop as issue 3 asks (measured: 0.68 / 1.48 / 0.26
+/// % for θ1, u1, u2). That comparison is weaker than it looks: η_s = 100 puts every quarter
+/// period on the sampling grid (T0/4 = 25 T_s), so a switch falls where θ̇1(t_n) = 0 to
+/// rounding in the exact engine (θ̇1(t_51) = −1.5e-16 rad/s after the switch at n = 26), and
+/// which side of 0 it reads is no property of the model; the rig reads it the other way and
+/// runs on another switching sequence from n = 51 on. So the rig also plays the exact
+/// engine's decisions back and must match within 2 % (measured 0.024 / 0.037 / 0.039 %); and
+/// the law, run on the rig's own samples alongside, must decide alike except where the exact
+/// θ̇1 is within the rig's sensing error of 0 (measured 7.7e-5 rad/s, 0.004 % of the 1.75
+/// rad/s peak; ties at n = 51 and 239 of 710).
 #[test]
 fn ideal_limit_matches_exact_engine_velocity_law() {
+    compare(|| Box::new(VelocityZeroCrossing), "velocity, closed loop");
     let exact = exact_decisions(&mut VelocityZeroCrossing);
     let seen = Arc::new(Mutex::new(vec![]));
     let decisions: Vec<SwitchState> = exact.iter().map(|e| e.0).collect();
