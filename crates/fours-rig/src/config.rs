@@ -178,13 +178,14 @@ impl RigConfig {
             motor: MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
             encoders: Some(EncoderConfig::default()),
             ts: ts_eta(100.0, k1, j1),
-            // Converged to 0.5 % on Fig. 4.20 (examples/convergence.rs, BENCHMARKS.md).
+            // With 2 solver iterations: Fig. 4.20 converged to 0.26 % (examples/convergence.rs,
+            // BENCHMARKS.md), as with 3 (0.28 %) since the velocity restart, and ≈ 25 % faster.
             steps_per_sample: 56,
             duration: 20.0,
             disturbance: Disturbance::none(),
             base: None,
             initial: State::default(),
-            solver_iterations: 3,
+            solver_iterations: 2,
         }
     }
 

@@ -96,13 +96,14 @@ const DRIVEN_BASE_INERTIA: f64 = 1e6;
 /// stick (see [`RigWorld::set_both_may_stick`]). Two stuck DoFs are coupled through the mass
 /// matrix, and each pass only cuts the error of their rows by J1/(J1 + J2) (0.938 for Table
 /// 4.2; rapier starts each substep from zero impulses): a shaft clamped beside a stuck plate
-/// creeps 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7 with 96. Each pass costs
-/// ≈ 0.04 µs per substep (BENCHMARKS.md).
+/// creeps 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7 with 96 (3 solver
+/// iterations). Each pass costs ≈ 0.04 µs per substep (BENCHMARKS.md).
 const PGS_PASSES_STUCK: usize = 96;
 
 /// Passes otherwise: with one DoF sliding, its row sits at its bound from the first pass on
-/// and the second pass settles the other row (rapier's default is one; the 120 s Fig. 4.20
-/// books close to 0.031 % with two as to 0.034 % with 96 everywhere, to 1.21 % with one).
+/// and the second pass settles the other row (rapier's default is one; at 3 solver iterations
+/// the 120 s Fig. 4.20 books close to 0.031 % with two as to 0.034 % with 96 everywhere, to
+/// 1.21 % with one).
 const PGS_PASSES_SLIDING: usize = 2;
 
 /// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,

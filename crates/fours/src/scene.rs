@@ -83,7 +83,7 @@ pub struct RigSection {
     /// Physics steps per sampling period, 1 ≤ n ≤ 10000 (default 56: dt ≈ 1 ms at η_s = 100).
     #[serde(default = "default_steps")]
     pub steps_per_sample: u32,
-    /// Rapier solver iterations per step, 1 ≤ n ≤ 100 (default 3: the Fig. 4.20 scene has
+    /// Rapier solver iterations per step, 1 ≤ n ≤ 100 (default 2: the Fig. 4.20 scene has
     /// converged to 1 % at 56 steps a sample with it, `fours-rig`'s convergence test).
     #[serde(default = "default_iterations")]
     pub solver_iterations: u32,
@@ -192,7 +192,7 @@ fn default_steps() -> u32 {
     56
 }
 fn default_iterations() -> u32 {
-    3
+    2
 }
 
 impl Default for RigSection {

@@ -52,12 +52,12 @@ fn step_torque_has_no_overshoot_fig_4_18() {
 
 /// Fig. 4.19 on the full rig: u1 peaks between 25 and 45 s.
 ///
-/// Fails (default step, 56 steps × 3 solver iterations): u1 peaks at the first θ1 peak, 2.82 s,
-/// and ends at 0.448 rad (u2 0.223 rad; 0 slips). The late peak is the thesis's ideal-switch lumped simulation (Fig. 4.19 a);
+/// Fails (default step, 56 steps × 2 solver iterations): u1 peaks at the first θ1 peak, 2.82 s,
+/// and ends at 0.448 rad (u2 0.228 rad; 0 slips). The late peak is the thesis's ideal-switch lumped simulation (Fig. 4.19 a);
 /// the rig experiment of Fig. 4.18 was stopped early (Sec. 4.4.2).
 ///
 /// Mechanism (measured at 10 s, before the restart at clamp jumps of `RigWorld::restart_at_jump`,
-/// which moved the ideal-switch peak from 28.95 to 29.40 s): with exact velocities and ideal
+/// which moved the ideal-switch peak from 28.95 to 29.18 s): with exact velocities and ideal
 /// clutches the law locks into a 2-cycle K1, K2, K1, …: each K1 period starts at θ̇1 = +0.0165
 /// rad/s and ends at −0.0046 rad/s, so its mean speed is positive and u1 gains 0.29 mrad; each K2
 /// period winds u2 by 0.37 mrad. The K1-start speed settles where K1's speed drop equals K2's rise;
@@ -90,7 +90,7 @@ fn step_torque_on_the_full_rig_has_u1_peak_late_fig_4_19() {
 /// Fig. 4.19 is the thesis's long simulation of the Fig. 4.18 step, with ideal switches and
 /// the controller seeing θ̇1 itself (Sec. 4.2.2: the clamping device "simplified to be an
 /// ideal switch"): the rig with those two elements so, the rest as Table 4.2 (bearings,
-/// motor current loop), meets all three criteria (measured: u1 peaks at 29.40 s, the lumped
+/// motor current loop), meets all three criteria (measured: u1 peaks at 29.18 s, the lumped
 /// engine's 29.6 s in the model crate's `reduced_rig`).
 #[test]
 fn step_torque_with_ideal_switches_has_u1_peak_late_fig_4_19() {

@@ -70,11 +70,12 @@ fn spring_torque_above_clamping_torque_slips() {
 /// (1e-6 rad over 10 s: the creep the books treat as stuck, 1e-6 rad/s, for a tenth of a
 /// second).
 ///
-/// Measured: u2 drifts −2.66e-7 rad in 10 s, the plate stays within 4.5e-10 rad. The two
-/// stuck DoFs are coupled through the multibody's mass matrix, and each projected Gauss–Seidel
-/// pass over their dry-friction rows cuts the error only by J1/(J1 + J2) = 0.938; with rapier's
-/// one pass per substep the shaft crept −9.7e-4 rad (64 passes: −2.1e-6, 96: −2.7e-7, see
-/// `PGS_PASSES_STUCK` in physics.rs).
+/// Measured at the default 2 solver iterations: u2 drifts −3.99e-7 rad in 10 s, the plate
+/// stays within 3.0e-10 rad (3 iterations: −2.66e-7 and 4.5e-10). The two stuck DoFs are
+/// coupled through the multibody's mass matrix, and each projected Gauss–Seidel pass over
+/// their dry-friction rows cuts the error only by J1/(J1 + J2) = 0.938; with rapier's one pass
+/// per substep the shaft crept −9.7e-4 rad (64 passes: −2.1e-6, 96: −2.7e-7, at 3 iterations;
+/// see `PGS_PASSES_STUCK` in physics.rs).
 #[test]
 fn clamped_shaft_holds_beside_a_stuck_plate() {
     let mut cfg = RigConfig::table_4_2();

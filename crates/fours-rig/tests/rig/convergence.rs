@@ -10,8 +10,9 @@ use fours_rig::RigConfig;
 /// a sampled decision near a tie flips between step sizes and the runs part by a switching
 /// period (measured with 4 solver iterations: 2–17 % apart at every step size up to 448 per
 /// sample against 896), which is the law's sensitivity, not the step's error. 1 % is the issue's
-/// criterion; measured: worst 0.302 % (end spring energy), θ1 RMS 0.156 %, θ1 peak 0.149 %,
-/// the window means ≤ 0.180 % (0.54 % on θ1 RMS before `RigWorld::restart_at_jump`).
+/// criterion; measured at the default 2 solver iterations: worst 0.211 % (end spring energy),
+/// θ1 RMS 0.097 %, θ1 peak 0.085 %, the window means ≤ 0.147 % (at 3 iterations 0.302 %, and
+/// 0.54 % on θ1 RMS before `RigWorld::restart_at_jump`).
 #[test]
 fn default_step_converged_to_one_percent_fig_4_20() {
     let coarse = RigConfig::fig_4_20();

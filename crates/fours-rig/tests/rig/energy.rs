@@ -25,10 +25,12 @@ fn energy_books_close_fig_4_20_scene() {
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
-/// The whole 120 s scene. Measured: 0.031 % (1.98e-5 J of 6.36e-2 J), 0.013 / 0.024 / 0.029 /
-/// 0.031 % after 30 / 60 / 90 / 120 s, and second order in the step: 0.128 / 0.031 / 0.009 /
-/// 0.002 % at 28 / 56 / 112 / 224 steps a sample. It was 2.29 %, growing linearly in time and
-/// first order in the step (4.3 / 2.29 / 1.22 / 0.60 %), before the velocities were restarted
+/// The whole 120 s scene. Measured at the default 2 solver iterations: 0.074 % (4.43e-5 J of
+/// 6.03e-2 J), 0.033 / 0.055 / 0.066 / 0.074 % after 30 / 60 / 90 / 120 s, and second order
+/// in the step: 0.38 / 0.074 / 0.017 / 0.004 % at 28 / 56 / 112 / 224 steps a sample (at 3
+/// iterations 0.128 / 0.031 / 0.009 / 0.002 %). At 3 iterations it was 2.29 %, growing
+/// linearly in time and first order in the step (4.3 / 2.29 / 1.22 / 0.60 %), before the
+/// velocities were restarted
 /// where the held loads jump between steps (`RigWorld::restart_at_jump`): an engaging clamp
 /// acted on rapier's staggered velocity half a substep early and took (h/2) ΔM_c |q̇| more
 /// energy than its work (that sum predicted 1.419e-3 of the 1.449e-3 J); the motor's

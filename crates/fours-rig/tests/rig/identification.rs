@@ -65,9 +65,9 @@ fn pct(got: f64, want: f64) -> f64 {
 }
 
 /// The regression lines on the full rig (electromagnetic clutches, current-loop motor,
-/// encoders) recover kθ1 and kθ2 within the 3 % of issue 3 (measured: 0.14586, −2.76 %;
-/// 0.15239, −2.31 %). The dynamic fit of the model crate, which also regresses on θ̈1 and θ̇1,
-/// gives kθ −0.49 % / +0.00 % and M_fc +0.37 % / −0.03 %.
+/// encoders) recover kθ1 and kθ2 within the 3 % of issue 3 (measured: 0.14658, −2.28 %;
+/// 0.15236, −2.33 %). The dynamic fit of the model crate, which also regresses on θ̈1 and θ̇1,
+/// gives kθ +0.00 % / +0.00 % and M_fc −0.01 % / −0.01 %.
 #[test]
 fn sweep_regression_recovers_the_stiffnesses_of_table_4_2() {
     for (state, k, fc) in TABLE_4_2 {
