@@ -227,7 +227,12 @@ fn main() {
     let runs = [7u32, 14, 28, 56, 112, 224]
         .map(|m| (m, it0, true))
         .into_iter()
-        .chain([1, 2, 4].map(|it| (m0, it, true)))
+        .chain(
+            [1, 2, 3, 4]
+                .into_iter()
+                .filter(|&it| it != it0)
+                .map(|it| (m0, it, true)),
+        )
         .chain([(m0, it0, false)]);
     for (m, it, ring) in runs {
         let mut cfg = RigConfig::fig_4_20();
