@@ -379,6 +379,8 @@ impl Plugin for MotorPlugin {
 pub struct Applied {
     /// Dry-friction bound per DoF [shaft, plate] and its clutch share.
     pub bound: [f64; 2],
+    /// The bound rose at this step's start (a clamp engaging).
+    pub rose: [bool; 2],
     pub clutch: [f64; 2],
     pub damping: [f64; 2],
     /// q and q̇ before the step [shaft, plate].
@@ -459,6 +461,7 @@ fn apply_loads(
         w.set_friction(d, applied.bound[idx(d)]);
         w.set_damping(d, applied.damping[idx(d)]);
     }
+    applied.rose = [0, 1].map(|i| applied.bound[i] > last_bound[i]);
     // The clamps' and the motor's jumps since the last step act from the step's start.
     if clock.k > 0 {
         w.restart_at_jump(last_bound, applied.bound, act.motor_torque - applied.motor);
@@ -518,22 +521,36 @@ fn account(
     b.springs = pot;
     b.kinetic = 0.5 * s.j1 * w1 * w1 + 0.5 * s.j2 * w2 * w2;
     let mut rel = [0.0; 2];
+    let stuck = |i: usize, qd: f64| qd.abs() < STICK_SPEED && applied.qd0[i].abs() < STICK_SPEED;
+    let held = [Dof::Shaft, Dof::Plate].map(|d| stuck(idx(d), w.dof(d).1));
     for d in [Dof::Shaft, Dof::Plate] {
         let i = idx(d);
         let (q, qd) = w.dof(d);
         rel[i] = qd;
         b.viscous += applied.damping[i] * qd * qd * h;
-        let slide = (q - applied.q0[i]).abs();
         let bound = applied.bound[i];
-        // Sliding friction works at its bound, also over the step in which the DoF sticks; a
-        // DoF stuck through the step (|q̇| below the stick threshold before and after) only
-        // creeps through the solver's compliance and transmits less than the bound, so its
-        // creep is not booked as friction work.
-        let slid = qd.abs() >= STICK_SPEED || applied.qd0[i].abs() >= STICK_SPEED;
-        if bound > 0.0 && bound.is_finite() && slid {
-            b.slip += applied.clutch[i] * slide;
-            b.coulomb += (bound - applied.clutch[i]) * slide;
+        if !(bound > 0.0 && bound.is_finite()) || held[i] {
+            // A DoF stuck through the step (|q̇| below the stick threshold before and after)
+            // only creeps through the solver's compliance and transmits less than the bound,
+            // so its creep is not booked as friction work.
+            continue;
         }
+        // Sliding friction works at its bound over the slide. A clamp that engages and stops
+        // its DoF in rapier's first substep (an ideal clutch, or a ring seating on a slow
+        // DoF) leaves no slide to show: its work is then the kinetic energy of the stop,
+        // ½ J_stop q̇², as for an impulsive stop.
+        let v0 = applied.qd0[i];
+        let j_stop = w.stopping_inertia(d, held[1 - i]);
+        let slide = (q - applied.q0[i]).abs();
+        let impulsive = applied.rose[i] && slide < 1e-3 * v0.abs() * w.substep();
+        let work = if qd.abs() < STICK_SPEED && impulsive {
+            0.5 * j_stop * v0 * v0
+        } else {
+            bound * (q - applied.q0[i]).abs()
+        };
+        let clutch_share = applied.clutch[i] / bound;
+        b.slip += clutch_share * work;
+        b.coulomb += (1.0 - clutch_share) * work;
     }
     // Clutch j (1: plate DoF, 2: shaft DoF): locked once its ring is seated by command and the
     // DoF has stuck; slipping when a locked clutch's DoF moves again.

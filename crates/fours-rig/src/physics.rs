@@ -474,6 +474,29 @@ impl RigWorld {
         coulomb(stops)
     }
 
+    /// Inertia [kg·m²] a dry-friction row meets when it stops its DoF at once: J2 for the shaft
+    /// and the reduced J1 J2/(J1 + J2) for the plate while the other DoF is free (1/(M⁻¹)_ii),
+    /// J1 + J2 and J1 while the other is held (M_ii).
+    pub fn stopping_inertia(&self, d: Dof, other_held: bool) -> f64 {
+        let m = self.mass_matrix();
+        let i = match d {
+            Dof::Shaft => 0,
+            Dof::Plate => 1,
+        };
+        if other_held {
+            m[i][i]
+        } else {
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            det / m[1 - i][1 - i]
+        }
+    }
+
+    /// Substep h = dt / n [s].
+    pub fn substep(&self) -> f64 {
+        let p = &self.world.integration_parameters;
+        p.dt / p.num_solver_iterations as f64
+    }
+
     /// Restarts the velocities where the held external loads jump at the step's start: the
     /// dry-friction bounds from `last` to `bound` [N·m] (per DoF: shaft, plate) and the torque
     /// on the plate (the motor's) by `plate_jump` [N·m]. Rapier's substeps are symplectic

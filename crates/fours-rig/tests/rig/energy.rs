@@ -6,7 +6,11 @@ use fours_rig::RigConfig;
 /// Motor work against kinetic + spring energy + losses over the first `seconds` of the
 /// Fig. 4.20 scene, relative to the input.
 fn fig_4_20_residual(seconds: f64) -> f64 {
-    let mut cfg = RigConfig::table_4_2();
+    books_residual(RigConfig::table_4_2(), seconds)
+}
+
+fn books_residual(cfg: RigConfig, seconds: f64) -> f64 {
+    let mut cfg = cfg;
     cfg.duration = seconds;
     let omega0 = (0.15f64 / 0.121).sqrt();
     cfg.disturbance = Disturbance::harmonic(0.05, 3.0 * omega0);
@@ -25,10 +29,12 @@ fn energy_books_close_fig_4_20_scene() {
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
-/// The whole 120 s scene. Measured at the default 2 solver iterations: 0.074 % (4.43e-5 J of
-/// 6.03e-2 J), 0.033 / 0.055 / 0.066 / 0.074 % after 30 / 60 / 90 / 120 s, and second order
-/// in the step: 0.38 / 0.074 / 0.017 / 0.004 % at 28 / 56 / 112 / 224 steps a sample (at 3
-/// iterations 0.128 / 0.031 / 0.009 / 0.002 %). At 3 iterations it was 2.29 %, growing
+/// The whole 120 s scene. Measured at the default 2 solver iterations: −0.048 % (−2.9e-5 J of
+/// 6.03e-2 J), −0.011 / −0.010 / −0.029 / −0.048 % after 30 / 60 / 90 / 120 s, and
+/// −0.123 / −0.048 / −0.007 / −0.002 % at 28 / 56 / 112 / 224 steps a sample; before the
+/// impulsive stops were booked (see `energy_books_close_with_ideal_clutches`) +0.074 %, and
+/// +0.38 / +0.074 / +0.017 / +0.004 % (at 3 iterations 0.128 / 0.031 / 0.009 / 0.002 %).
+/// At 3 iterations it was 2.29 %, growing
 /// linearly in time and first order in the step (4.3 / 2.29 / 1.22 / 0.60 %), before the
 /// velocities were restarted
 /// where the held loads jump between steps (`RigWorld::restart_at_jump`): an engaging clamp
@@ -38,6 +44,21 @@ fn energy_books_close_fig_4_20_scene() {
 #[test]
 fn energy_books_close_over_the_whole_fig_4_20_scene() {
     let rel = fig_4_20_residual(120.0);
+    assert!(rel.abs() < 0.01, "{rel}");
+}
+
+/// The same 120 s with ideal clutches: each engages at once on a moving shaft or plate, and
+/// rapier's friction row stops it in its first substep with no slide, so the books take the
+/// stop's kinetic energy ½ J_stop q̇² as the clamp's work. Measured 0.126 % (the scene file
+/// with `rig.clutch = "ideal"`: 0.022 / 0.125 / 0.066 / 0.127 % at 28 / 56 / 112 / 224 steps a
+/// sample); booked as bound × slide only it was 3.66 %.
+#[test]
+fn energy_books_close_with_ideal_clutches() {
+    let mut cfg = RigConfig::table_4_2();
+    cfg.clutch = fours_rig::ClutchModel::Ideal { capacity: 1.85 };
+    let omega0 = (0.15f64 / 0.121).sqrt();
+    cfg.disturbance = Disturbance::harmonic(0.05, 3.0 * omega0);
+    let rel = books_residual(cfg, 120.0);
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
