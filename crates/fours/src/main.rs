@@ -200,6 +200,9 @@ fn main() -> ExitCode {
         },
         Command::Check { scene, set } => match scene::load(&scene, &set) {
             Ok(s) => {
+                for w in &s.warnings {
+                    eprintln!("warning: {}: {w}", scene.display());
+                }
                 println!("ok: {}: {}", scene.display(), s.scene.description);
                 ExitCode::SUCCESS
             }

@@ -1080,7 +1080,7 @@ impl Scene {
                         "rig.ring_outer_radius",
                         ro,
                         j_ring < j2,
-                        &format!("a ring inertia m2 (r_in² + r_out²)/2 = {j_ring:.4e} kg·m² below J2 = {j2:.4e} kg·m², which includes it"),
+                        &format!("a ring inertia m2 (r_in² + r_out²)/2 = {j_ring:.4e} kg·m² below J2 = {j2:.4e} kg·m², which includes it (or rig.ring_body = false)"),
                     );
                 }
                 c.check(
@@ -1124,25 +1124,32 @@ impl Scene {
     }
 
     /// Allowed values that are probably not meant: a clamping torque below what the two
-    /// springs can reach together (Eq. 4.15 with M_kmax of Eq. 4.23, Table 4.1: 0.677 N·m).
+    /// springs can reach together (Eq. 4.15 with M_kmax of Eq. 4.23, Table 4.1: 0.677 N·m);
+    /// a shaft so light against the plate that the rig's step loses accuracy (fours-rig's
+    /// `free_decay_follows_the_formula_up_to_inertia_ratio_500`).
     pub fn warnings(&self) -> Vec<String> {
         const M_KMAX: f64 = 0.677;
-        match (&self.plant.kind, &self.rig) {
-            (PlantKind::Rig, rig) => {
-                let m_c = rig
-                    .as_ref()
-                    .map_or(default_clamping(), |r| r.clamping_torque);
-                if m_c < 2.0 * M_KMAX {
-                    vec![format!(
-                        "rig.clamping_torque = {m_c} N·m is below the springs' reachable torque 2 M_kmax = {} N·m (Eq. 4.15): the clutches will slip before the springs are full",
-                        2.0 * M_KMAX
-                    )]
-                } else {
-                    vec![]
-                }
-            }
-            _ => vec![],
+        const VERIFIED_RATIO: f64 = 500.0;
+        if self.plant.kind != PlantKind::Rig {
+            return vec![];
         }
+        let r = self.rig.clone().unwrap_or_default();
+        let mut w = vec![];
+        if r.clamping_torque < 2.0 * M_KMAX {
+            w.push(format!(
+                "rig.clamping_torque = {} N·m is below the springs' reachable torque 2 M_kmax = {} N·m (Eq. 4.15): the clutches will slip before the springs are full",
+                r.clamping_torque,
+                2.0 * M_KMAX
+            ));
+        }
+        let ratio = self.m1() / self.m2();
+        if ratio > VERIFIED_RATIO {
+            w.push(format!(
+                "J1/J2 = {ratio:.1} is above {VERIFIED_RATIO}, where the rig's step is verified (free decay within 0.5 %): at 1210 the period is off by +2.18 % with 2 solver iterations, +0.07 % with 8 (rig.solver_iterations = {})",
+                r.solver_iterations
+            ));
+        }
+        w
     }
 
     /// T0 = η_d τ [s] of a versine base that gives both (Eq. 6.7), which then sets k1.

@@ -6,8 +6,9 @@ use fours_rig::{ClutchModel, MotorModel, RigConfig};
 /// Mean period between the maxima of θ1 (θ̇1 crossing zero downward, linear interpolation)
 /// [s]: with viscous and Coulomb friction each half cycle is half a damped period about a
 /// shifted centre, so the maxima are T_d apart.
-fn period(state: SwitchState, x: State) -> (f64, usize) {
+fn period(state: SwitchState, x: State, j2: f64) -> (f64, usize) {
     let mut cfg = RigConfig::table_4_2();
+    cfg.j2 = j2;
     cfg.clutch = ClutchModel::Ideal { capacity: 1e9 };
     cfg.motor = MotorModel::Ideal;
     cfg.encoders = None;
@@ -37,35 +38,69 @@ fn damped(k: f64, j: f64, d: f64) -> f64 {
     2.0 * std::f64::consts::PI / ((k / j).sqrt() * (1.0 - d * d).sqrt())
 }
 
+/// Table 4.2's damped periods: simulated 5.7 s (J1–kθ1) and 5.57 s ((J1 + J2)–kθ2), measured
+/// 5.624 s and 5.699 s. Subsystem 1 is within 2 % of both (measured −0.94 % and +0.39 %).
+/// Subsystem 2 is within 2 % of the measured period only (+0.31 %; +2.63 % on the simulated
+/// one): Table 4.2's own parameters give 5.715 s, while 5.57 s would need J2 ≈ 0.0016 kg·m²,
+/// not Table 4.1's 0.008 (with J2 neglected it is 5.535 s). So the rig is held to the
+/// damped-oscillator formula (within 0.5 %) and to the measured periods.
 #[test]
 fn free_decay_periods_table_4_2() {
-    let (t1, n1) = period(
-        SwitchState::K1,
-        State {
-            x1: 0.0,
-            v1: 2.0,
-            x2: 0.0,
-        },
-    );
-    let (t2, n2) = period(
-        SwitchState::K2,
-        State {
-            x1: 0.0,
-            v1: 2.0,
-            x2: 0.0,
-        },
-    );
+    let x = State {
+        x1: 0.0,
+        v1: 2.0,
+        x2: 0.0,
+    };
+    let (t1, n1) = period(SwitchState::K1, x, 0.008);
+    let (t2, n2) = period(SwitchState::K2, x, 0.008);
     let (f1, f2) = (damped(0.15, 0.121, 0.023), damped(0.156, 0.129, 0.02));
+    let pct = |t: f64, r: f64| 100.0 * (t / r - 1.0);
     eprintln!(
-        "free decay: subsystem 1 T_d = {t1:.4} s ({n1} crossings; formula {f1:.4} s, Table 4.2 5.7 s: {:+.2} %), \
-         subsystem 2 T_d = {t2:.4} s ({n2} crossings; formula {f2:.4} s, Table 4.2 5.57 s: {:+.2} %)",
-        100.0 * (t1 / 5.7 - 1.0),
-        100.0 * (t2 / 5.57 - 1.0)
+        "free decay: subsystem 1 T_d = {t1:.4} s ({n1} crossings; formula {f1:.4} s; Table 4.2 simulated 5.7 s: {:+.2} %, measured 5.624 s: {:+.2} %), \
+         subsystem 2 T_d = {t2:.4} s ({n2} crossings; formula {f2:.4} s; simulated 5.57 s: {:+.2} %, measured 5.699 s: {:+.2} %)",
+        pct(t1, 5.7),
+        pct(t1, 5.624),
+        pct(t2, 5.57),
+        pct(t2, 5.699)
     );
-    assert!((t1 / 5.7 - 1.0).abs() < 0.02, "subsystem 1: {t1}");
-    // The model's own period: J1 + J2 = 0.129 gives 5.714 s, 2.6 % above Table 4.2's 5.57 s.
+    assert!(pct(t1, 5.7).abs() < 2.0, "subsystem 1: {t1}");
     assert!(
-        (t1 / f1 - 1.0).abs() < 0.005 && (t2 / f2 - 1.0).abs() < 0.005,
+        pct(t1, f1).abs() < 0.5 && pct(t2, f2).abs() < 0.5,
         "{t1} {t2}"
     );
+    assert!(
+        pct(t1, 5.624).abs() < 2.0 && pct(t2, 5.699).abs() < 2.0,
+        "measured: {t1} {t2}"
+    );
+}
+
+/// A light shaft (the rig designer's J1/J2 knob, `rig.inertia_ratio`): subsystem 2's free decay
+/// follows the damped-oscillator formula within 0.5 % up to J1/J2 = 500 at the default
+/// solver iterations (measured +0.03 / +0.05 / +0.11 % at 15 / 200 / 500). Beyond that the
+/// clamp and the bearing's dry-friction rows on a shaft J1/J2 times lighter than the plate
+/// need more substeps: at 1210, +2.18 / +0.96 / +0.07 % with 2 / 4 / 8 iterations, and at
+/// 1.2e5 (J2 = 1e-6) +9.0 / +11.2 / +5.0 %; the scene check warns above 500.
+#[test]
+fn free_decay_follows_the_formula_up_to_inertia_ratio_500() {
+    let x = State {
+        x1: 0.0,
+        v1: 2.0,
+        x2: 0.0,
+    };
+    for ratio in [15.125, 200.0, 500.0] {
+        let j2 = 0.121 / ratio;
+        let (t, _) = period(SwitchState::K2, x, j2);
+        // d2 stays the rig's (D2 = 0.02 on J1 + J2 = 0.129).
+        let d2 = 2.0 * 0.02 * (0.156f64 * 0.129).sqrt();
+        let f = damped(
+            0.156,
+            0.121 + j2,
+            d2 / (2.0 * (0.156 * (0.121 + j2)).sqrt()),
+        );
+        eprintln!(
+            "J1/J2 = {ratio}: T_d = {t:.4} s, formula {f:.4} s ({:+.2} %)",
+            100.0 * (t / f - 1.0)
+        );
+        assert!((t / f - 1.0).abs() < 5e-3, "J1/J2 = {ratio}: {t} vs {f}");
+    }
 }

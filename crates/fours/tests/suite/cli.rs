@@ -662,6 +662,33 @@ fn a_weak_clamping_torque_is_warned_about_with_both_numbers() {
     );
 }
 
+/// A shaft lighter than the rig's step is verified for (J1/J2 > 500) is warned about with the
+/// measured error.
+#[test]
+fn a_very_light_shaft_is_warned_about() {
+    let o = fours(&[
+        "check",
+        RIG,
+        "--set",
+        "plant.m2=1e-4",
+        "--set",
+        "rig.ring_body=false",
+    ]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning") && err.contains("J1/J2 = 1210") && err.contains("above 500"),
+        "{err}"
+    );
+    let o = fours(&["check", RIG, "--set", "plant.m2=1e-4"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("rig.ring_body = false"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 #[test]
 fn shock_scenes_report_the_criteria_of_chapter_6() {
     // Sec. 6.3.3 with γ = −0.5 at η_d = 4: the model crate's shock tests give 0.0507.
