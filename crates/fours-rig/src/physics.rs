@@ -9,7 +9,7 @@
 //! joint is moved to it each step it moves ([`RigWorld::set_ring`]). A fixed joint with a
 //! moving anchor rather than a prismatic DoF: the axial motion does not couple to the
 //! rotations, and a DoF in rapier's multibody would cost every step (+25 % on the Fig. 4.20
-//! scene, measured, against +9–14 % for the fixed link).
+//! scene, measured, against +6–11 % for the fixed link; BENCHMARKS.md).
 //!
 //! With a prescribed base rotation θ0(t) (issue 5, Sec. 7.2) the base is a dynamic body on a
 //! revolute joint to a fixed ground, velocity-driven along θ0(t) (see [`RigWorld::drive_base`]):
