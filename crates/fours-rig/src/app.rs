@@ -523,6 +523,7 @@ fn account(
     let mut rel = [0.0; 2];
     let stuck = |i: usize, qd: f64| qd.abs() < STICK_SPEED && applied.qd0[i].abs() < STICK_SPEED;
     let held = [Dof::Shaft, Dof::Plate].map(|d| stuck(idx(d), w.dof(d).1));
+    let impulse = w.dry_friction_impulse(applied.qd0);
     for d in [Dof::Shaft, Dof::Plate] {
         let i = idx(d);
         let (q, qd) = w.dof(d);
@@ -535,9 +536,11 @@ fn account(
             // so its creep is not booked as friction work.
             continue;
         }
-        // Sliding friction works at its bound over the slide. A clamp that engages and stops
-        // its DoF in rapier's first substep (an ideal clutch, or a ring seating on a slow
-        // DoF) leaves no slide to show: its work is then the kinetic energy of the stop,
+        // Dry friction works with the torque it transmits over the slide: its bound while
+        // sliding, less where a clamp far stronger than the load creeps through the solver's
+        // compliance (the torque from the DoFs' momentum balance). A clamp that engages and
+        // stops its DoF in rapier's first substep (an ideal clutch, or a ring seating on a
+        // slow DoF) leaves no slide to show: its work is then the kinetic energy of the stop,
         // ½ J_stop q̇², as for an impulsive stop.
         let v0 = applied.qd0[i];
         let j_stop = w.stopping_inertia(d, held[1 - i]);
@@ -546,7 +549,7 @@ fn account(
         let work = if qd.abs() < STICK_SPEED && impulsive {
             0.5 * j_stop * v0 * v0
         } else {
-            bound * (q - applied.q0[i]).abs()
+            bound.min(impulse[i].abs() / h) * slide
         };
         let clutch_share = applied.clutch[i] / bound;
         b.slip += clutch_share * work;

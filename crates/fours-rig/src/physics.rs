@@ -474,6 +474,22 @@ impl RigWorld {
         coulomb(stops)
     }
 
+    /// Generalized impulse [N·m·s] the dry-friction rows (bearings and clamps) gave the shaft
+    /// and plate DoFs over the step just taken, from their momentum balance: M Δq̇ less the
+    /// held torques, the viscous damping (at the step's mean speed) and the base's drive,
+    /// over dt; `qd0` the DoFs' speeds at the step's start [rad/s].
+    pub fn dry_friction_impulse(&self, qd0: [f64; 2]) -> [f64; 2] {
+        let m = self.mass_matrix();
+        let dt = self.world.integration_parameters.dt;
+        let damping = self.with_multibody(|mb, i| mb.damping()[i]);
+        let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
+        [0, 1].map(|i| {
+            let momentum = m[i][0] * (v[0] - qd0[0]) + m[i][1] * (v[1] - qd0[1]);
+            let mean = 0.5 * (v[i] + qd0[i]);
+            momentum - dt * (self.torques[i] - damping[i] * mean - m[i][0] * self.base_acceleration)
+        })
+    }
+
     /// Inertia [kg·m²] a dry-friction row meets when it stops its DoF at once: J2 for the shaft
     /// and the reduced J1 J2/(J1 + J2) for the plate while the other DoF is free (1/(M⁻¹)_ii),
     /// J1 + J2 and J1 while the other is held (M_ii).

@@ -65,11 +65,10 @@ fn compare(state: SwitchState, iterations: usize) -> (f64, [ShockCriteria; 2]) {
         books.base_work,
         rel
     );
-    // The books with the base's work close (measured 6e-5 with one iteration; with four the
-    // ideal clutch's 1e9 N·m bound times the clamped shaft's creep swamps the slip book).
-    if iterations == 1 {
-        assert!(rel.abs() < 1e-3, "books residual {rel}: {books:?}");
-    }
+    // The books with the base's work close (measured 6e-5 with one iteration and −6.5e-6 with
+    // four; with four, before dry friction was booked at the torque it transmits, the ideal
+    // clutch's 1e9 N·m bound times the clamped shaft's creep gave −4.3e7).
+    assert!(rel.abs() < 1e-3, "books residual {rel}: {books:?}");
     assert!(
         rig.len() >= exact.len(),
         "{} rig, {} exact",

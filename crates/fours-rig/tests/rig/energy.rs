@@ -29,11 +29,11 @@ fn energy_books_close_fig_4_20_scene() {
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
-/// The whole 120 s scene. Measured at the default 2 solver iterations: −0.048 % (−2.9e-5 J of
-/// 6.03e-2 J), −0.011 / −0.010 / −0.029 / −0.048 % after 30 / 60 / 90 / 120 s, and
-/// −0.123 / −0.048 / −0.007 / −0.002 % at 28 / 56 / 112 / 224 steps a sample; before the
-/// impulsive stops were booked (see `energy_books_close_with_ideal_clutches`) +0.074 %, and
-/// +0.38 / +0.074 / +0.017 / +0.004 % (at 3 iterations 0.128 / 0.031 / 0.009 / 0.002 %).
+/// The whole 120 s scene. Measured at the default 2 solver iterations: 0.012 % (7.4e-6 J of
+/// 6.03e-2 J), 0.016 / 0.040 / 0.026 / 0.012 % after 30 / 60 / 90 / 120 s, and 0.18 / 0.012 /
+/// 0.014 / 0.004 % at 28 / 56 / 112 / 224 steps a sample. Before the impulsive stops were
+/// booked (see `energy_books_close_with_ideal_clutches`) +0.074 %, and +0.38 / +0.074 /
+/// +0.017 / +0.004 % (at 3 iterations 0.128 / 0.031 / 0.009 / 0.002 %).
 /// At 3 iterations it was 2.29 %, growing
 /// linearly in time and first order in the step (4.3 / 2.29 / 1.22 / 0.60 %), before the
 /// velocities were restarted
@@ -49,8 +49,8 @@ fn energy_books_close_over_the_whole_fig_4_20_scene() {
 
 /// The same 120 s with ideal clutches: each engages at once on a moving shaft or plate, and
 /// rapier's friction row stops it in its first substep with no slide, so the books take the
-/// stop's kinetic energy ½ J_stop q̇² as the clamp's work. Measured 0.126 % (the scene file
-/// with `rig.clutch = "ideal"`: 0.022 / 0.125 / 0.066 / 0.127 % at 28 / 56 / 112 / 224 steps a
+/// stop's kinetic energy ½ J_stop q̇² as the clamp's work. Measured 0.130 % (the scene file
+/// with `rig.clutch = "ideal"`: 0.27 / 0.13 / 0.08 / 0.30 % at 28 / 56 / 112 / 224 steps a
 /// sample); booked as bound × slide only it was 3.66 %.
 #[test]
 fn energy_books_close_with_ideal_clutches() {
