@@ -465,8 +465,7 @@ impl RigWorld {
         let a = coulomb(rest);
         // A DoF that stops within a substep is at rest, as rapier's friction row holds it
         // then: the forces do not stay put over that substep.
-        let p = &self.world.integration_parameters;
-        let h = p.dt / p.num_solver_iterations as f64;
+        let h = self.substep();
         let stops = [0, 1].map(|i| rest[i] || (v[i] * a[i] < 0.0 && v[i].abs() < h * a[i].abs()));
         if stops == rest {
             return a;
@@ -535,8 +534,7 @@ impl RigWorld {
             self.friction_accelerations(last, -plate_jump),
             self.friction_accelerations(bound, 0.0),
         );
-        let p = &self.world.integration_parameters;
-        let half = 0.5 * p.dt / p.num_solver_iterations as f64;
+        let half = 0.5 * self.substep();
         for (i, d) in [Dof::Shaft, Dof::Plate].into_iter().enumerate() {
             // The poses stay: only the generalized velocity changes, which the step reads.
             let dv = half * (a_last[i] - a[i]);
