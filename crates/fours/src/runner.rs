@@ -661,26 +661,57 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
         !interrupt_check(s.n, &bar, &mut interrupted) && out.error.is_none()
     });
     decimator.flush(|r| keep(&mut out, r));
-    let last = engine.sample();
-    let error = result.as_ref().err().map(|e| e.to_string());
-    let (rows, recordings) = close(out, bar, last.n, last.t, error, interrupted)?;
-    Ok(Summary {
-        samples_run: last.n,
+    let end = RunEnd {
+        last: engine.sample(),
         ts,
         omega0: model.plant.omega0(),
-        metrics: collector.finish(&last),
-        last,
-        rows_written: if opts.csv.is_some() { rows } else { 0 },
-        recordings,
-        wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
-        diverged: result.err(),
-        notes: collector
-            .shock
-            .map(|c| shock_note(&c, last.t))
-            .into_iter()
-            .collect(),
-    })
+        start,
+    };
+    end.summarise(out, bar, opts, &collector, result)
+}
+
+/// Where an engine's run ended, for [`RunEnd::summarise`].
+struct RunEnd {
+    last: Sample,
+    ts: f64,
+    omega0: f64,
+    interrupted: bool,
+    start: Instant,
+}
+
+impl RunEnd {
+    /// Closes the run's outputs (its error and an interruption become events) and sums it up.
+    fn summarise<S: Copy + PartialEq>(
+        self,
+        out: Outputs,
+        bar: Option<indicatif::ProgressBar>,
+        opts: &RunOptions,
+        collector: &Collector<S>,
+        result: Result<(), ModelError>,
+    ) -> Result<Summary, RunError> {
+        let last = self.last;
+        let error = result.as_ref().err().map(|e| e.to_string());
+        let (rows, recordings) = close(out, bar, last.n, last.t, error, self.interrupted)?;
+        Ok(Summary {
+            samples_run: last.n,
+            ts: self.ts,
+            omega0: self.omega0,
+            metrics: collector.finish(&last),
+            last,
+            rows_written: if opts.csv.is_some() { rows } else { 0 },
+            recordings,
+            wall_seconds: self.start.elapsed().as_secs_f64(),
+            interrupted: self.interrupted,
+            diverged: result.err(),
+            notes: collector
+                .shock
+                .as_ref()
+                .map(|c| shock_note(c, last.t))
+                .into_iter()
+                .collect(),
+        })
+    }
 }
 
 /// The recorded signals of a PSSS run, in the order of [`psss_values`]. The names the 4S
@@ -836,26 +867,14 @@ fn run_psss(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError
         !interrupt_check(s.n, &bar, &mut interrupted) && out.error.is_none()
     });
     decimator.flush(|r| keep(&mut out, r));
-    let last = engine.sample();
-    let error = result.as_ref().err().map(|e| e.to_string());
-    let (rows, recordings) = close(out, bar, last.n, last.t, error, interrupted)?;
-    Ok(Summary {
-        samples_run: last.n,
+    let end = RunEnd {
+        last: psss_as_sample(&engine.sample()),
         ts,
         omega0,
-        metrics: collector.finish(&psss_as_sample(&last)),
-        last: psss_as_sample(&last),
-        rows_written: if opts.csv.is_some() { rows } else { 0 },
-        recordings,
-        wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
-        diverged: result.err(),
-        notes: collector
-            .shock
-            .map(|c| shock_note(&c, last.t))
-            .into_iter()
-            .collect(),
-    })
+        start,
+    };
+    end.summarise(out, bar, opts, &collector, result)
 }
 
 /// The shock criteria of a versine-base run, and whether the run covered their windows.
