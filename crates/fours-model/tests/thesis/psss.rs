@@ -2,7 +2,7 @@
 //! of its equations, its energy books, and the thesis's comparison with the 4S and the PDS.
 
 use super::shock::{
-    criteria, omega0, M1, PDS0, PDS1, PSSS_CLOSED, PSSS_OPEN, S4_G0, S4_G05, TAU, X_HAT0,
+    criteria_table, omega0, M1, PDS0, PDS1, PSSS_CLOSED, PSSS_OPEN, S4_G0, S4_G05, TAU, X_HAT0,
 };
 use super::ts_of;
 use fours_model::{BaseMotion, Harmonic, Psss, PsssEngine, PsssLaw, PsssSample, PsssState};
@@ -299,19 +299,7 @@ fn sec_6_3_2_psss_against_the_4s_and_the_pds() {
         ("4S g=0", S4_G0),
         ("4S g=-0.5", S4_G05),
     ];
-    let mut x = [[0.0; 6]; 3];
-    let mut r = [[0.0; 6]; 3];
-    for (i, eta_d) in [4.0, 1.0, 0.5].into_iter().enumerate() {
-        for (j, (name, sis)) in systems.iter().enumerate() {
-            let c = criteria(*sis, eta_d, true);
-            x[i][j] = c.shock_ratio();
-            r[i][j] = c.residual_ratio();
-            println!(
-                "eta_d = {eta_d}: {name:12} x_S,max/x0 = {:.4}  x_R,max/x0 (n = 10) = {:.4}",
-                x[i][j], r[i][j]
-            );
-        }
-    }
+    let (x, r) = criteria_table(&systems);
     // Measured (η_s = 1000; rows η_d = 4, 1, 0.5; x_S,max/x̂0 | x_R,max/x̂0):
     //   PDS D=0      0.7542 1.7051 1.3333 | 0.7542 1.5708 0.0000
     //   PDS D=1      0.7715 1.0838 1.0667 | 0.0000 0.0000 0.0000

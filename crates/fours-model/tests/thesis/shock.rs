@@ -139,6 +139,26 @@ pub(super) const S4_G05: Sis = Sis::FourS {
 pub(super) const PSSS_OPEN: Sis = Sis::Psss { open: true };
 pub(super) const PSSS_CLOSED: Sis = Sis::Psss { open: false };
 
+/// x_S,max/x̂0 and x_R,max/x̂0 (n = 10) of each system (columns) at η_d = 4, 1, 0.5 (rows).
+pub(super) fn criteria_table<const N: usize>(
+    systems: &[(&str, Sis); N],
+) -> ([[f64; N]; 3], [[f64; N]; 3]) {
+    let mut x = [[0.0; N]; 3];
+    let mut r = [[0.0; N]; 3];
+    for (i, eta_d) in [4.0, 1.0, 0.5].into_iter().enumerate() {
+        for (j, (name, sis)) in systems.iter().enumerate() {
+            let c = criteria(*sis, eta_d, true);
+            x[i][j] = c.shock_ratio();
+            r[i][j] = c.residual_ratio();
+            println!(
+                "eta_d = {eta_d}: {name:12} x_S,max/x0 = {:.4}  x_R,max/x0 (n = 10) = {:.4}",
+                x[i][j], r[i][j]
+            );
+        }
+    }
+    (x, r)
+}
+
 #[test]
 fn table_6_3_isolation_only_under_supercritical_shock_without_pre_storage() {
     let systems = [
@@ -147,19 +167,7 @@ fn table_6_3_isolation_only_under_supercritical_shock_without_pre_storage() {
         ("4S g=0", S4_G0),
         ("4S g=-0.5", S4_G05),
     ];
-    let mut x = [[0.0; 4]; 3];
-    let mut r = [[0.0; 4]; 3];
-    for (i, eta_d) in [4.0, 1.0, 0.5].into_iter().enumerate() {
-        for (j, (name, sis)) in systems.iter().enumerate() {
-            let c = criteria(*sis, eta_d, true);
-            x[i][j] = c.shock_ratio();
-            r[i][j] = c.residual_ratio();
-            println!(
-                "eta_d = {eta_d}: {name:10} x_S,max/x0 = {:.4}  x_R,max/x0 (n = 10) = {:.4}",
-                x[i][j], r[i][j]
-            );
-        }
-    }
+    let (x, _) = criteria_table(&systems);
     // Sec. 6.3.2, Fig. 6.4(a): at η_d = 4 the three systems isolate. The margins are far
     // beyond the sampling error of a maximum at η_s = 1000 (~1e-5 relative).
     for j in 0..3 {
