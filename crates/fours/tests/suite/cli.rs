@@ -979,3 +979,34 @@ fn psss_keys_are_validated() {
         &["law.kind", "only for plant kind psss"],
     );
 }
+
+/// The two step scenes of Fig. 4.18/4.19, from their files: with ideal switches and the exact
+/// θ̇1 (as the thesis simulated Fig. 4.19) u1 peaks between 25 and 45 s (fours-rig's
+/// acceptance test: 29.18 s); with every element of the rig on, at the first θ1 peak
+/// (2.82 s, T_d/2), the criterion the rig does not meet (see that test's doc).
+#[test]
+fn the_step_scenes_put_the_u1_peak_where_their_models_do() {
+    let u1_peak_time = |scene: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("out.csv");
+        let o = fours(&["run", scene, "--csv", csv.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mut r = csv::Reader::from_path(&csv).unwrap();
+        let headers = r.headers().unwrap().clone();
+        let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
+        let (t, u1) = (col("t"), col("u1"));
+        r.records()
+            .map(|x| x.unwrap())
+            .map(|x| (x[t].parse::<f64>().unwrap(), x[u1].parse::<f64>().unwrap()))
+            .fold(
+                (0.0, f64::NEG_INFINITY),
+                |m, p| if p.1 > m.1 { p } else { m },
+            )
+            .0
+    };
+    let ideal = u1_peak_time("scenes/rig/fig-4.19-step-ideal-switches.toml");
+    let full = u1_peak_time("scenes/rig/fig-4.18-step.toml");
+    eprintln!("u1 peaks at {ideal:.2} s (ideal switches), {full:.2} s (full rig)");
+    assert!((25.0..=45.0).contains(&ideal), "{ideal}");
+    assert!(full < 5.0, "{full}");
+}
