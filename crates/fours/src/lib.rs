@@ -1,5 +1,7 @@
 //! The `fours` simulator: scenes, runs and their outputs. The binary is a thin CLI over this.
 
+pub mod cli;
+pub mod laws;
 pub mod metrics;
 pub mod plot;
 pub mod rig;

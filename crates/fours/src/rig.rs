@@ -218,7 +218,7 @@ fn as_sample(s: &RigSample, c: &RigConfig) -> Sample {
 }
 
 pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
-    let model = Model::from_scene(&loaded.scene)?;
+    let model = Model::from_scene(loaded)?;
     let config = config(loaded, &model);
     let mut out = Outputs::open(loaded, opts, &layout())?;
     let ts = model.sampler.ts;

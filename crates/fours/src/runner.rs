@@ -2,14 +2,14 @@
 //! streams samples into the outputs and the summary metrics.
 
 use crate::metrics::{Collector, Metrics};
-use crate::scene::{BaseKind, DisturbanceKind, FixedState, LawKind, LoadedScene, PlantKind, Scene};
+use crate::scene::{BaseKind, DisturbanceKind, LoadedScene, PlantKind, Scene};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{
-    simulate, BaseMotion, Disturbance, DutyCycle, EnergyBooks, ExactEngine, Fixed, Harmonic,
-    ModelError, Pid, Plant, Psss, PsssEngine, PsssLaw, PsssSample, PsssState, Sample, Sampler,
-    State, Step, SwitchState, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
+    simulate, BaseMotion, Disturbance, EnergyBooks, ExactEngine, Harmonic, ModelError, Plant, Psss,
+    PsssEngine, PsssLaw, PsssSample, PsssState, Sample, Sampler, State, Step, SwitchState,
+    SwitchingLaw,
 };
 use fours_record::{
     Body, Event, Frame, Layout, Level, Pose, RecordError, Recorders, RunInfo, Signal, Spring, View,
@@ -35,7 +35,8 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn from_scene(scene: &Scene) -> Result<Self, ModelError> {
+    pub fn from_scene(loaded: &LoadedScene) -> Result<Self, ModelError> {
+        let scene = &loaded.scene;
         let p = &scene.plant;
         let plant = Plant {
             m1: scene.m1(),
@@ -66,34 +67,7 @@ impl Model {
             t_on: d.t_on.unwrap_or(0.0),
         });
         let disturbance = Disturbance { step, harmonics };
-        let ts = sampler.ts;
-        let l = &scene.law;
-        let law: Box<dyn SwitchingLaw> = match l.kind {
-            LawKind::Velocity => Box::new(VelocityZeroCrossing),
-            LawKind::Surface => Box::new(SwitchingSurface {
-                lambda: l.lambda.unwrap_or(omega0),
-            }),
-            LawKind::Pid => Box::new(Pid::new(
-                l.kp.unwrap_or(0.0),
-                l.ki.unwrap_or(0.0),
-                l.kd.unwrap_or(0.0),
-                l.x_ref.unwrap_or(0.0),
-                ts,
-            )),
-            LawKind::DutyCycle => Box::new(DutyCycle::new(
-                std::f64::consts::TAU / (l.eta_sw.unwrap_or(f64::NAN) * omega0),
-                l.d_k1.unwrap_or(f64::NAN),
-                ts,
-            )?),
-            LawKind::Fixed => Box::new(Fixed(match l.state.unwrap_or(FixedState::K1) {
-                FixedState::K1 => SwitchState::K1,
-                FixedState::K2 => SwitchState::K2,
-                FixedState::Series => SwitchState::Both,
-            })),
-            LawKind::PsssOpen | LawKind::PsssClosed => {
-                unreachable!("validated: the PSSS laws run on plant kind psss, see PsssModel")
-            }
-        };
+        let law = loaded.switching_law();
         let initial = State {
             x1: scene.initial.x1,
             v1: scene.initial.v1,
@@ -162,12 +136,11 @@ impl PsssModel {
         psss.validate()?;
         let sampler = Sampler::from_eta_s(scene.sampling.eta_s, psss.omega0())?;
         let (base, shock) = base_of(scene, psss.omega0());
-        let law = match scene.law.kind {
-            LawKind::PsssClosed => PsssLaw::ClosedLoop,
+        let law = match scene.law.kind.as_str() {
+            "psss_closed" => PsssLaw::ClosedLoop,
             _ => PsssLaw::OpenLoop {
                 t_close: scene
-                    .law
-                    .t_close
+                    .psss_t_close()
                     .or(shock.map(|(_, tau, _)| tau))
                     .unwrap_or(f64::NAN),
             },
@@ -600,7 +573,7 @@ pub(crate) fn bucket(loaded: &LoadedScene, ts: f64, total: u64) -> u64 {
 }
 
 fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
-    let mut model = Model::from_scene(&loaded.scene)?;
+    let mut model = Model::from_scene(loaded)?;
     let mut out = Outputs::open(loaded, opts, &layout(loaded.scene.plant.rotational))?;
     let ts = model.sampler.ts;
     let mut engine = ExactEngine::with_base(

@@ -3,9 +3,11 @@
 //! Every key's unit and allowed range are in its doc comment and checked by
 //! [`Scene::validate`]; an error names the file, the line, the key and the range.
 
+use crate::laws::{LawContext, LawKeys, LawPlugin, Laws, PSSS_LAWS};
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A whole scene.
 #[derive(Clone, Debug, Deserialize)]
@@ -282,58 +284,25 @@ pub struct Sampling {
     pub eta_s: f64,
 }
 
-/// `[law] kind`: the switching law.
-#[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
-#[serde(rename_all = "snake_case")]
-pub enum LawKind {
-    /// Velocity zero crossing (Eq. 2.38). No keys.
-    Velocity,
-    /// Switching surface s = ẋ1 + λ x1 (Eq. 5.11, 5.15). Keys: lambda.
-    Surface,
-    /// PID law (Eq. 5.20–5.23). Keys: kp, ki, kd, x_ref.
-    Pid,
-    /// Open-loop regular switching (Eq. 2.19–2.20). Keys: eta_sw, d_k1.
-    DutyCycle,
-    /// A fixed switch state. Keys: state.
-    Fixed,
-    /// PSSS open loop (Sec. 6.3.1): k − Δk until t_close, k after. Keys: t_close.
-    PsssOpen,
-    /// PSSS closed loop, Eq. 2.4 on z = x1 − x0, sampled at η_s. No keys.
-    PsssClosed,
-}
-
-/// `[law]`: the kind and its keys; keys of other kinds are rejected.
+/// `[law]`: the law's name and its own keys (`fours laws` lists both); keys of other laws
+/// are rejected. The PSSS's laws psss_open (key t_close) and psss_closed are its plant's.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct LawSection {
-    pub kind: LawKind,
-    /// Surface slope λ [1/s], finite (default ω0).
-    pub lambda: Option<f64>,
-    /// PID Kp [1/s], finite (default 0).
-    pub kp: Option<f64>,
-    /// PID Ki [1/s²], finite (default 0).
-    pub ki: Option<f64>,
-    /// PID Kd [-], finite (default 0).
-    pub kd: Option<f64>,
-    /// PID reference x1ref [m | rad], finite (default 0).
-    pub x_ref: Option<f64>,
-    /// η_sw = Ω_sw/ω0 (Eq. 2.22) [-], 0 < η_sw ≤ η_s, T_sw a whole number of T_s. Required.
-    pub eta_sw: Option<f64>,
-    /// D_k1 (Eq. 2.20) [-], 0 ≤ D_k1 ≤ 1, D_k1 T_sw a whole number of T_s. Required.
-    pub d_k1: Option<f64>,
-    /// The fixed state: "k1" (S = [1,0]), "k2" (S = [0,1]) or "series" (S = [1,1]). Required.
-    pub state: Option<FixedState>,
-    /// When the open-loop PSSS closes its switch [s], ≥ 0 (default: τ of the versine base,
-    /// the end of the shock; required without one).
-    pub t_close: Option<f64>,
+    /// A registered law ([`Laws`]) or, for plant kind psss, psss_open / psss_closed.
+    pub kind: String,
+    /// Every other key of the table, checked by the law's plugin.
+    #[serde(flatten)]
+    pub keys: toml::Table,
 }
 
-#[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
-#[serde(rename_all = "snake_case")]
-pub enum FixedState {
-    K1,
-    K2,
-    Series,
+impl LawSection {
+    pub fn keys(&self) -> LawKeys {
+        LawKeys(self.keys.clone())
+    }
+    /// One of the PSSS's own laws.
+    pub fn is_psss(&self) -> bool {
+        PSSS_LAWS.contains(&self.kind.as_str())
+    }
 }
 
 /// `[disturbance] kind`.
@@ -459,11 +428,26 @@ pub struct LoadedScene {
     /// The TOML as run, with every `--set` applied.
     pub text: String,
     pub scene: Scene,
+    /// The plugin of `[law] kind` (none for the PSSS's own laws).
+    pub law: Option<Arc<dyn LawPlugin>>,
     /// Things that are allowed but probably not meant, to print before running.
     pub warnings: Vec<String>,
 }
 
 impl LoadedScene {
+    /// The scene's switching law, built fresh (a law keeps state: the PID's integral).
+    ///
+    /// # Panics
+    /// For a PSSS scene, whose laws are its plant's.
+    pub fn switching_law(&self) -> Box<dyn fours_model::SwitchingLaw> {
+        let s = &self.scene;
+        self.law
+            .as_ref()
+            .expect("a 4S or rig scene has a law plugin")
+            .build(&s.law.keys(), &s.law_context())
+            .expect("validated when the scene was loaded")
+    }
+
     /// The scene's name: its file stem.
     pub fn name(&self) -> String {
         self.path
@@ -473,20 +457,26 @@ impl LoadedScene {
     }
 }
 
-/// Reads, overrides (`key=value`, dotted keys, TOML values) and validates a scene.
-pub fn load(path: &Path, overrides: &[String]) -> Result<LoadedScene, SceneError> {
+/// Reads, overrides (`key=value`, dotted keys, TOML values) and validates a scene, with
+/// `laws` the laws its `[law] kind` may name.
+pub fn load(path: &Path, overrides: &[String], laws: &Laws) -> Result<LoadedScene, SceneError> {
     let raw = std::fs::read_to_string(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         line: None,
         key: None,
         message: format!("cannot read the scene: {e}"),
     })?;
-    parse(path, &raw, overrides)
+    parse(path, &raw, overrides, laws)
 }
 
 /// Overrides and validates the text `raw` of the scene file `path` (as [`load`], without
 /// reading the file: a sweep reads it once).
-pub fn parse(path: &Path, raw: &str, overrides: &[String]) -> Result<LoadedScene, SceneError> {
+pub fn parse(
+    path: &Path,
+    raw: &str,
+    overrides: &[String],
+    laws: &Laws,
+) -> Result<LoadedScene, SceneError> {
     let err = |line, key: Option<String>, message: String| SceneError {
         file: path.to_path_buf(),
         line,
@@ -498,7 +488,7 @@ pub fn parse(path: &Path, raw: &str, overrides: &[String]) -> Result<LoadedScene
         let line = e.span().map(|s| line_of_offset(&text, s.start));
         err(line, None, e.message().trim().to_string())
     })?;
-    scene.validate().map_err(|v| {
+    scene.validate(laws).map_err(|v| {
         let line = line_of_key(&text, &v.key);
         let from_set = overrides
             .iter()
@@ -514,6 +504,7 @@ pub fn parse(path: &Path, raw: &str, overrides: &[String]) -> Result<LoadedScene
     Ok(LoadedScene {
         path: path.to_path_buf(),
         text,
+        law: laws.get(&scene.law.kind).cloned(),
         scene,
         warnings,
     })
@@ -659,7 +650,7 @@ const MAX_SAMPLES: f64 = 1e11;
 impl Scene {
     /// Checks every value against its range and every key against its section's kind;
     /// the first violation is returned.
-    pub fn validate(&self) -> Result<(), Violation> {
+    pub fn validate(&self, laws: &Laws) -> Result<(), Violation> {
         let mut c = Checker(vec![]);
         let p = &self.plant;
         let plate = self.rig.as_ref().and_then(|r| r.plate.as_ref());
@@ -739,11 +730,14 @@ impl Scene {
             None => {}
         }
         c.non_negative("record.rate", self.record.rate);
-        self.validate_law(&mut c);
+        if !self.law.is_psss() && laws.get(&self.law.kind).is_none() {
+            c.fail("law.kind", laws.unknown(&self.law.kind));
+        }
         self.validate_disturbance(&mut c);
         self.validate_rig(&mut c);
         self.validate_base(&mut c);
         self.validate_psss(&mut c);
+        self.validate_law(laws, &mut c);
         if c.0.is_empty() {
             let omega0 = (self.k1() / self.m1()).sqrt();
             let samples = self.t_end() * eta_s * omega0 / std::f64::consts::TAU;
@@ -760,92 +754,39 @@ impl Scene {
         c.0.into_iter().next().map_or(Ok(()), Err)
     }
 
-    fn validate_law(&self, c: &mut Checker) {
-        let l = &self.law;
-        let keys: [(&str, bool); 9] = [
-            ("lambda", l.lambda.is_some()),
-            ("kp", l.kp.is_some()),
-            ("ki", l.ki.is_some()),
-            ("kd", l.kd.is_some()),
-            ("x_ref", l.x_ref.is_some()),
-            ("eta_sw", l.eta_sw.is_some()),
-            ("d_k1", l.d_k1.is_some()),
-            ("state", l.state.is_some()),
-            ("t_close", l.t_close.is_some()),
-        ];
-        let own: &[&str] = match l.kind {
-            LawKind::Velocity => &[],
-            LawKind::Surface => &["lambda"],
-            LawKind::Pid => &["kp", "ki", "kd", "x_ref"],
-            LawKind::DutyCycle => &["eta_sw", "d_k1"],
-            LawKind::Fixed => &["state"],
-            LawKind::PsssOpen => &["t_close"],
-            LawKind::PsssClosed => &[],
-        };
-        c.only_keys("law", &format!("{:?}", l.kind), &keys, own);
-        for (key, v) in [
-            ("lambda", l.lambda),
-            ("kp", l.kp),
-            ("ki", l.ki),
-            ("kd", l.kd),
-            ("x_ref", l.x_ref),
-        ] {
-            if let Some(v) = v {
-                c.finite(&format!("law.{key}"), v);
-            }
+    /// What a law is built from: ω0 of subsystem 1 and the sampling.
+    pub fn law_context(&self) -> LawContext {
+        let omega0 = (self.k1() / self.m1()).sqrt();
+        let eta_s = self.sampling.eta_s;
+        LawContext {
+            omega0,
+            eta_s,
+            ts: fours_model::Sampler::from_eta_s(eta_s, omega0).map_or(f64::NAN, |s| s.ts),
         }
-        match l.kind {
-            LawKind::DutyCycle => {
-                let eta_s = self.sampling.eta_s;
-                let (Some(eta_sw), Some(d_k1)) = (
-                    c.required("law.eta_sw", l.eta_sw),
-                    c.required("law.d_k1", l.d_k1),
-                ) else {
-                    return;
-                };
-                c.check(
-                    "law.eta_sw",
-                    eta_sw,
-                    eta_sw > 0.0 && eta_sw <= eta_s,
-                    "0 < eta_sw <= sampling.eta_s",
-                );
-                c.check(
-                    "law.d_k1",
-                    d_k1,
-                    (0.0..=1.0).contains(&d_k1),
-                    "0 <= d_k1 <= 1",
-                );
-                if !c.0.is_empty() {
-                    return;
-                }
-                let per = eta_s / eta_sw;
-                if (per - per.round()).abs() > 1e-6 * per {
-                    c.fail("law.eta_sw", format!("{eta_sw} puts switching instants off the sampling grid: sampling.eta_s / eta_sw = {per} must be a whole number"));
-                } else {
-                    let k1 = d_k1 * per.round();
-                    if (k1 - k1.round()).abs() > 1e-6 * per {
-                        c.fail("law.d_k1", format!("{d_k1} puts switching instants off the sampling grid: d_k1 * eta_s / eta_sw = {k1} must be a whole number"));
-                    }
-                }
-            }
-            LawKind::Fixed => {
-                c.required("law.state", l.state);
-            }
-            LawKind::PsssOpen => match l.t_close {
-                Some(t) => c.non_negative("law.t_close", t),
-                None if self.base.as_ref().map(|b| b.kind) != Some(BaseKind::Versine) => {
-                    c.fail("law.t_close", "is required without a versine [base]".into())
-                }
-                None => {}
-            },
-            _ => {}
+    }
+
+    /// `law.t_close` of the open-loop PSSS [s] (NaN if not a number).
+    pub fn psss_t_close(&self) -> Option<f64> {
+        self.law
+            .keys
+            .get("t_close")
+            .map(|_| self.law.keys().number("t_close").unwrap_or(f64::NAN))
+    }
+
+    /// The law's keys through its plugin (the PSSS's laws in [`Scene::validate_psss`]).
+    fn validate_law(&self, laws: &Laws, c: &mut Checker) {
+        if self.law.is_psss() || !c.0.is_empty() {
+            return;
+        }
+        if let Err(e) = laws.build(&self.law.kind, &self.law.keys(), &self.law_context()) {
+            c.fail(&e.key, e.message);
         }
     }
 
     /// The PSSS's keys, and that the PSSS and its laws go together.
     fn validate_psss(&self, c: &mut Checker) {
         let p = &self.plant;
-        let psss_law = matches!(self.law.kind, LawKind::PsssOpen | LawKind::PsssClosed);
+        let psss_law = self.law.is_psss();
         if p.kind != PlantKind::Psss {
             for (key, present) in [
                 ("kappa", p.kappa.is_some()),
@@ -861,7 +802,7 @@ impl Scene {
             if psss_law {
                 c.fail(
                     "law.kind",
-                    format!("{:?} is only for plant kind psss", self.law.kind),
+                    format!("{} is only for plant kind psss", self.law.kind),
                 );
             }
             return;
@@ -895,10 +836,38 @@ impl Scene {
             c.fail(
                 "law.kind",
                 format!(
-                    "{:?} is not a law of plant kind psss (its laws: psss_open, psss_closed)",
-                    self.law.kind
+                    "{} is not a law of plant kind psss (its laws: {})",
+                    self.law.kind,
+                    PSSS_LAWS.join(", ")
                 ),
             );
+        }
+        let own: &[&str] = if self.law.kind == "psss_open" {
+            &["t_close"]
+        } else {
+            &[]
+        };
+        if let Some(k) = self.law.keys.keys().find(|k| !own.contains(&k.as_str())) {
+            c.fail(
+                &format!("law.{k}"),
+                format!(
+                    "is not a key of law {} (its keys: {})",
+                    self.law.kind,
+                    match own {
+                        [] => "none".to_string(),
+                        _ => own.join(", "),
+                    }
+                ),
+            );
+        }
+        match self.psss_t_close() {
+            Some(t) => c.non_negative("law.t_close", t),
+            None if self.law.kind == "psss_open"
+                && self.base.as_ref().map(|b| b.kind) != Some(BaseKind::Versine) =>
+            {
+                c.fail("law.t_close", "is required without a versine [base]".into())
+            }
+            None => {}
         }
         if self.disturbance.kind != DisturbanceKind::None {
             c.fail(
@@ -1253,7 +1222,7 @@ fn check_harmonic(c: &mut Checker, prefix: &str, h: &HarmonicSpec) {
 
 /// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep files
 /// are described as `[sweep] …`.
-pub fn list(dir: &Path) -> Vec<(PathBuf, Result<String, SceneError>)> {
+pub fn list(dir: &Path, laws: &Laws) -> Vec<(PathBuf, Result<String, SceneError>)> {
     let mut files = vec![];
     collect(dir, &mut files);
     files.sort();
@@ -1264,7 +1233,7 @@ pub fn list(dir: &Path) -> Vec<(PathBuf, Result<String, SceneError>)> {
             let d = if crate::sweep::SweepFile::is_sweep(&text) {
                 crate::sweep::SweepFile::load(&f).map(|s| format!("[sweep] {}", s.description))
             } else {
-                load(&f, &[]).map(|s| s.scene.description)
+                load(&f, &[], laws).map(|s| s.scene.description)
             };
             (f, d)
         })

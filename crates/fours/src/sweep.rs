@@ -8,6 +8,7 @@
 //! [⌊i·len/N⌋, ⌊(i+1)·len/N⌋) of it. Runs go in chunks: a chunk runs in parallel, its rows
 //! are written in order, so memory holds one chunk, not the grid.
 
+use crate::laws::Laws;
 use crate::metrics::{self, METRICS};
 use crate::runner::{self, RunOptions, INTERRUPTED};
 use crate::scene::{self, BaseKind, LoadedScene, PlantKind, SceneError};
@@ -267,6 +268,7 @@ pub struct Sweep {
     set: Vec<String>,
     pub vary: Vec<Vary>,
     pub metrics: Vec<&'static str>,
+    laws: Laws,
 }
 
 /// TOML for a value: whole numbers without a point (integer keys accept them, float keys
@@ -313,6 +315,7 @@ impl Sweep {
         set: Vec<String>,
         vary: Vec<Vary>,
         metrics: &[String],
+        laws: &Laws,
     ) -> Result<Self, SweepError> {
         let mut files = vec![];
         for path in scenes {
@@ -342,6 +345,7 @@ impl Sweep {
             set,
             vary,
             metrics: vec![],
+            laws: laws.clone(),
         };
         // A key the scene does not have, or a range its validation rejects, shows at a corner.
         for s in 0..sweep.scenes.len() {
@@ -455,7 +459,7 @@ impl Sweep {
                 .zip(values)
                 .map(|(v, x)| format!("{}={}", v.key, toml_number(*x))),
         );
-        scene::parse(&f.path, &f.text, &overrides)
+        scene::parse(&f.path, &f.text, &overrides, &self.laws)
     }
 
     /// The table's columns: `run`, `scene` (with several scenes), the keys, the metrics,

@@ -285,6 +285,39 @@ fn unknown_law_lists_the_laws() {
 }
 
 #[test]
+fn laws_lists_every_law_with_its_keys() {
+    let o = fours(&["laws"]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    for want in [
+        "velocity ",
+        "surface ",
+        "lambda ",
+        "pid ",
+        "x_ref ",
+        "duty_cycle ",
+        "eta_sw     required",
+        "d_k1       required",
+        "fixed ",
+        "state      required",
+        "psss_open ",
+        "t_close ",
+        "psss_closed ",
+    ] {
+        assert!(out.contains(want), "{want:?} not in\n{out}");
+    }
+}
+
+#[test]
+fn a_key_of_another_law_names_the_laws_keys() {
+    rejects(
+        &GOOD.replace("kind = \"velocity\"", "kind = \"surface\"\nkp = 1"),
+        &[],
+        &["law.kp", "is not a key of law surface (its keys: lambda)"],
+    );
+}
+
+#[test]
 fn missing_scene_file_is_an_input_error() {
     let o = fours(&["run", "scenes/no-such-scene.toml"]);
     assert_eq!(o.status.code(), Some(2));
@@ -966,7 +999,10 @@ fn psss_keys_are_validated() {
     rejects(
         &text,
         &["law.t_close=2"],
-        &["law.t_close", "not a key of law kind PsssClosed"],
+        &[
+            "law.t_close",
+            "not a key of law psss_closed (its keys: none)",
+        ],
     );
     rejects(
         GOOD,
