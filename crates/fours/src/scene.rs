@@ -739,8 +739,7 @@ impl Scene {
         self.validate_psss(&mut c);
         self.validate_law(laws, &mut c);
         if c.0.is_empty() {
-            let omega0 = (self.k1() / self.m1()).sqrt();
-            let samples = self.t_end() * eta_s * omega0 / std::f64::consts::TAU;
+            let samples = self.t_end() * eta_s * self.omega0() / std::f64::consts::TAU;
             if samples > MAX_SAMPLES {
                 c.fail(
                     "run.t_end",
@@ -756,7 +755,7 @@ impl Scene {
 
     /// What a law is built from: ω0 of subsystem 1 and the sampling.
     pub fn law_context(&self) -> LawContext {
-        let omega0 = (self.k1() / self.m1()).sqrt();
+        let omega0 = self.omega0();
         let eta_s = self.sampling.eta_s;
         LawContext {
             omega0,
@@ -1169,11 +1168,16 @@ impl Scene {
         }
     }
 
+    /// ω0 = √(k1/m1) of subsystem 1 [rad/s] (Eq. 2.21; the rig: √(kθ1/J1)).
+    pub fn omega0(&self) -> f64 {
+        (self.k1() / self.m1()).sqrt()
+    }
+
     /// End of the window of Eq. 6.10, n T0 + τ [s], of a versine base (T0 = 2π/ω0 with ω0
     /// from k1 and m1).
     pub fn shock_window_end(&self) -> Option<f64> {
         let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
-        let t0 = std::f64::consts::TAU / (self.k1() / self.m1()).sqrt();
+        let t0 = std::f64::consts::TAU / self.omega0();
         let tau = b.tau.or(b.eta_d.map(|e| t0 / e))?;
         let n = b
             .residual_period
@@ -1184,7 +1188,7 @@ impl Scene {
     /// Simulated duration [s]: `run.t_end`, or one sampling period past the end of the
     /// window of Eq. 6.10 (so its last instant is sampled).
     pub fn t_end(&self) -> f64 {
-        let ts = std::f64::consts::TAU / (self.sampling.eta_s * (self.k1() / self.m1()).sqrt());
+        let ts = std::f64::consts::TAU / (self.sampling.eta_s * self.omega0());
         self.run
             .t_end
             .or_else(|| self.shock_window_end().map(|e| e + ts))

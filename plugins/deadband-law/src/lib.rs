@@ -1,8 +1,8 @@
 //! A switching-law plugin: the velocity law (Eq. 2.38) with a deadband.
 //!
 //! The velocity law toggles whenever the sampled velocity changes sign, also on the rig's
-//! encoder noise: at rest one count of the plate encoder per sample is ±6.8e-3 rad/s, and the
-//! thesis reports a chattering start (Sec. 4.4.2). This law holds its last state while the
+//! encoder quantisation: the rig's velocity estimate moves in steps of one plate-encoder count
+//! per sample, 6.79e-3 rad/s, and the thesis reports a chattering start (Sec. 4.4.2). This law holds its last state while the
 //! sampled velocity is inside the band −w ≤ ẋ1z < w:
 //!
 //! S = [1, 0] if ẋ1z ≥ w, [0, 1] if ẋ1z < −w, else the previous S,

@@ -125,8 +125,8 @@ fn a_name_means_one_law() {
     let _ = Laws::builtin().with(Twin);
 }
 
-/// A band of one plate-encoder count per sample (2π/16384 rad per T_s = 6.8e-3 rad/s) on the
-/// Fig. 4.18 step: the clutches switch less than under the velocity law (measured over 120 s:
+/// A band just above one plate-encoder count per sample (2π/16384 rad per T_s = 6.79e-3
+/// rad/s; w = 6.8e-3 holds the state on readings of 0 and ±1 count) on the Fig. 4.18 step: the clutches switch less than under the velocity law (measured over 120 s:
 /// 358 against 828 switches), and θ1 still never falls more than 2 % below its first peak
 /// (the Fig. 4.18 criterion of issue 3).
 #[test]
