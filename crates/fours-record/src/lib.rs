@@ -1,5 +1,6 @@
 //! Recordings of runs that the tools people already use open: a Rerun `.rrd` (with a
-//! blueprint laid out like the thesis's figures) and a Foxglove-compatible MCAP.
+//! blueprint laid out like the thesis's figures) and a Foxglove-compatible MCAP, each a
+//! [`RecorderPlugin`] as a user's own recording is.
 //!
 //! The recorders know nothing of the 4S: a run declares its [`Layout`] (signals in groups,
 //! bodies to draw) and streams [`Frame`]s and [`Event`]s. Both files are written as the run
@@ -14,6 +15,7 @@ pub use mcap_out::McapRecorder;
 pub use rerun_out::RerunRecorder;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// One recorded scalar signal.
 #[derive(Clone, Debug, PartialEq)]
@@ -189,60 +191,104 @@ impl RecordError {
 /// Frames between flushes to disk: a killed run loses at most this many.
 pub const FLUSH_EVERY: usize = 4096;
 
-/// Both recorders behind one interface.
-pub struct Recorders {
-    pub rerun: Option<RerunRecorder>,
-    pub mcap: Option<McapRecorder>,
+/// A recording a run streams into, one file per run.
+pub trait Recorder: Send {
+    fn frame(&mut self, f: &Frame) -> Result<(), RecordError>;
+    fn event(&mut self, e: &Event) -> Result<(), RecordError>;
+    /// Writes what is still buffered, closes the file and returns its path.
+    fn finish(self: Box<Self>) -> Result<PathBuf, RecordError>;
 }
 
+/// What a recorder is opened for: the folder, the run, its layout and the live viewer.
+#[derive(Copy, Clone, Debug)]
+pub struct Target<'a> {
+    pub dir: &'a Path,
+    pub info: &'a RunInfo,
+    pub layout: &'a Layout,
+    /// A Rerun viewer's gRPC proxy URL to stream to as well (`--viewer`).
+    pub viewer: Option<&'a str>,
+}
+
+impl Target<'_> {
+    /// `<dir>/<scene name>.<extension>`.
+    pub fn file(&self, extension: &str) -> PathBuf {
+        self.dir
+            .join(format!("{}.{extension}", self.info.scene_name))
+    }
+}
+
+/// A kind of recording: a plugin that opens one [`Recorder`] per run. The built-in ones are
+/// [`Rrd`] and [`Mcap`]; a user's is added beside them (plugins/signals-csv is one).
+pub trait RecorderPlugin: Send + Sync {
+    fn name(&self) -> &'static str;
+    /// Opens the recorder, failing before anything runs if its file cannot be created.
+    fn create(&self, target: &Target) -> Result<Box<dyn Recorder>, RecordError>;
+}
+
+/// `<scene>.rrd` for the Rerun viewer, streamed live with `--viewer`.
+pub struct Rrd;
+
+impl RecorderPlugin for Rrd {
+    fn name(&self) -> &'static str {
+        "rrd"
+    }
+    fn create(&self, t: &Target) -> Result<Box<dyn Recorder>, RecordError> {
+        Ok(Box::new(RerunRecorder::create(
+            &t.file("rrd"),
+            t.info,
+            t.layout,
+            t.viewer,
+        )?))
+    }
+}
+
+/// `<scene>.mcap` for Foxglove.
+pub struct Mcap;
+
+impl RecorderPlugin for Mcap {
+    fn name(&self) -> &'static str {
+        "mcap"
+    }
+    fn create(&self, t: &Target) -> Result<Box<dyn Recorder>, RecordError> {
+        Ok(Box::new(McapRecorder::create(
+            &t.file("mcap"),
+            t.info,
+            t.layout,
+        )?))
+    }
+}
+
+/// The built-in recordings: `.rrd` and `.mcap`.
+pub fn builtin() -> Vec<Arc<dyn RecorderPlugin>> {
+    vec![Arc::new(Rrd), Arc::new(Mcap)]
+}
+
+/// Every recorder of a run behind one interface.
+pub struct Recorders(Vec<Box<dyn Recorder>>);
+
 impl Recorders {
-    /// Opens `<dir>/<scene>.rrd` and `<dir>/<scene>.mcap`, failing before anything runs if
-    /// either cannot be created; `viewer` also streams the Rerun recording live to it.
+    /// Opens one recorder per plugin in `target.dir`, failing before anything runs if any
+    /// cannot be created.
     pub fn create(
-        dir: &Path,
-        info: &RunInfo,
-        layout: &Layout,
-        viewer: Option<&str>,
+        plugins: &[Arc<dyn RecorderPlugin>],
+        target: &Target,
     ) -> Result<Self, RecordError> {
-        std::fs::create_dir_all(dir).map_err(|e| RecordError::open(dir, e))?;
-        let rrd = dir.join(format!("{}.rrd", info.scene_name));
-        let mcap = dir.join(format!("{}.mcap", info.scene_name));
-        Ok(Recorders {
-            rerun: Some(RerunRecorder::create(&rrd, info, layout, viewer)?),
-            mcap: Some(McapRecorder::create(&mcap, info, layout)?),
-        })
+        std::fs::create_dir_all(target.dir).map_err(|e| RecordError::open(target.dir, e))?;
+        let all = plugins.iter().map(|p| p.create(target));
+        Ok(Recorders(all.collect::<Result<_, _>>()?))
     }
 
     pub fn frame(&mut self, f: &Frame) -> Result<(), RecordError> {
-        if let Some(r) = &mut self.rerun {
-            r.frame(f)?;
-        }
-        if let Some(m) = &mut self.mcap {
-            m.frame(f)?;
-        }
-        Ok(())
+        self.0.iter_mut().try_for_each(|r| r.frame(f))
     }
 
     pub fn event(&mut self, e: &Event) -> Result<(), RecordError> {
-        if let Some(r) = &mut self.rerun {
-            r.event(e)?;
-        }
-        if let Some(m) = &mut self.mcap {
-            m.event(e)?;
-        }
-        Ok(())
+        self.0.iter_mut().try_for_each(|r| r.event(e))
     }
 
-    /// Writes everything still buffered and closes both files.
+    /// Writes everything still buffered and closes every file.
     pub fn finish(self) -> Result<Vec<PathBuf>, RecordError> {
-        let mut paths = vec![];
-        if let Some(r) = self.rerun {
-            paths.push(r.finish()?);
-        }
-        if let Some(m) = self.mcap {
-            paths.push(m.finish()?);
-        }
-        Ok(paths)
+        self.0.into_iter().map(|r| r.finish()).collect()
     }
 }
 

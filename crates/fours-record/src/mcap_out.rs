@@ -3,7 +3,7 @@
 //! `foxglove.SceneUpdate` (`/scene`) for the bodies, `foxglove.Log` (`/events`) for events,
 //! the scene as an attachment and the run's origin as metadata. Log time is simulation time.
 
-use crate::{Event, Frame, Layout, Level, RecordError, RunInfo, FLUSH_EVERY};
+use crate::{Event, Frame, Layout, Level, RecordError, Recorder, RunInfo, FLUSH_EVERY};
 use foxglove::schemas::{
     line_primitive, log, Color, CubePrimitive, FrameTransform, LinePrimitive, Log, Point3, Pose,
     Quaternion, SceneEntity, SceneUpdate, Timestamp, TriangleListPrimitive, Vector3,
@@ -161,7 +161,16 @@ impl McapRecorder {
         })
     }
 
-    pub fn frame(&mut self, f: &Frame) -> Result<(), RecordError> {
+    fn close(self) -> Result<PathBuf, RecordError> {
+        self.writer
+            .close()
+            .map_err(|e| RecordError::write(&self.path, e))?;
+        Ok(self.path)
+    }
+}
+
+impl Recorder for McapRecorder {
+    fn frame(&mut self, f: &Frame) -> Result<(), RecordError> {
         let meta = PartialMetadata {
             log_time: Some(nanos(f.t)),
         };
@@ -245,7 +254,7 @@ impl McapRecorder {
         Ok(())
     }
 
-    pub fn event(&mut self, e: &Event) -> Result<(), RecordError> {
+    fn event(&mut self, e: &Event) -> Result<(), RecordError> {
         let level = match e.level {
             Level::Info => log::Level::Info,
             Level::Warning => log::Level::Warning,
@@ -265,11 +274,8 @@ impl McapRecorder {
         Ok(())
     }
 
-    pub fn finish(self) -> Result<PathBuf, RecordError> {
-        self.writer
-            .close()
-            .map_err(|e| RecordError::write(&self.path, e))?;
-        Ok(self.path)
+    fn finish(self: Box<Self>) -> Result<PathBuf, RecordError> {
+        self.close()
     }
 }
 

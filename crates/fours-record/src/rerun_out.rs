@@ -2,7 +2,9 @@
 //! signal under `/signals/<group>/<name>`, events under `/events`, bodies under `/rig`, the
 //! scene under `/scene`, and a blueprint of time-series views.
 
-use crate::{scene_markdown, Event, Frame, Layout, Level, Pose, RecordError, RunInfo, FLUSH_EVERY};
+use crate::{
+    scene_markdown, Event, Frame, Layout, Level, Pose, RecordError, Recorder, RunInfo, FLUSH_EVERY,
+};
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Spatial3DView,
     TextDocumentView, TextLogView, TimeSeriesView, Vertical,
@@ -116,37 +118,6 @@ impl RerunRecorder {
         })
     }
 
-    pub fn frame(&mut self, f: &Frame) -> Result<(), RecordError> {
-        self.n.push(f.n as i64);
-        self.t.push(f.t);
-        for (col, v) in self.values.iter_mut().zip(f.values) {
-            col.push(*v);
-        }
-        for (col, p) in self.bodies.iter_mut().zip(f.bodies) {
-            col.push(*p);
-        }
-        if self.n.len() >= FLUSH_EVERY {
-            self.flush()?;
-        }
-        Ok(())
-    }
-
-    pub fn event(&mut self, e: &Event) -> Result<(), RecordError> {
-        self.rec.set_time_sequence(SAMPLE, e.n as i64);
-        self.rec.set_duration_secs(SIM_TIME, e.t);
-        let level = match e.level {
-            Level::Info => rerun::TextLogLevel::INFO,
-            Level::Warning => rerun::TextLogLevel::WARN,
-            Level::Error => rerun::TextLogLevel::ERROR,
-        };
-        self.rec
-            .log(
-                "events",
-                &rerun::TextLog::new(e.text.clone()).with_level(level),
-            )
-            .map_err(|err| RecordError::write(&self.path, err))
-    }
-
     /// Sends the buffered frames as columns and flushes them to disk.
     fn flush(&mut self) -> Result<(), RecordError> {
         if self.n.is_empty() {
@@ -232,7 +203,8 @@ impl RerunRecorder {
         (0..self.n.len()).map(|r| self.bodies.iter().map(|col| col[r]).collect())
     }
 
-    pub fn finish(mut self) -> Result<PathBuf, RecordError> {
+    /// Flushes the buffered rows and the phase-plane trajectory, and closes the stream.
+    fn close(mut self) -> Result<PathBuf, RecordError> {
         self.flush()?;
         if !self.trajectory.is_empty() {
             // Static, so the phase-plane view shows the whole trajectory at any time.
@@ -246,6 +218,43 @@ impl RerunRecorder {
             .map_err(|e| RecordError::write(&self.path, e))?;
         drop(self.rec);
         Ok(self.path)
+    }
+}
+
+impl Recorder for RerunRecorder {
+    fn frame(&mut self, f: &Frame) -> Result<(), RecordError> {
+        self.n.push(f.n as i64);
+        self.t.push(f.t);
+        for (col, v) in self.values.iter_mut().zip(f.values) {
+            col.push(*v);
+        }
+        for (col, p) in self.bodies.iter_mut().zip(f.bodies) {
+            col.push(*p);
+        }
+        if self.n.len() >= FLUSH_EVERY {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn event(&mut self, e: &Event) -> Result<(), RecordError> {
+        self.rec.set_time_sequence(SAMPLE, e.n as i64);
+        self.rec.set_duration_secs(SIM_TIME, e.t);
+        let level = match e.level {
+            Level::Info => rerun::TextLogLevel::INFO,
+            Level::Warning => rerun::TextLogLevel::WARN,
+            Level::Error => rerun::TextLogLevel::ERROR,
+        };
+        self.rec
+            .log(
+                "events",
+                &rerun::TextLog::new(e.text.clone()).with_level(level),
+            )
+            .map_err(|err| RecordError::write(&self.path, err))
+    }
+
+    fn finish(self: Box<Self>) -> Result<PathBuf, RecordError> {
+        self.close()
     }
 }
 

@@ -1,8 +1,9 @@
 //! The `fours` command line: run, check, list, sweep and plot scenes. A plugin crate's binary
-//! is this CLI with its laws added: `fours::cli::main(Laws::builtin().with(MyLaw))`.
+//! is this CLI with its plugins added: `fours::cli::main(Plugins::builtin().with_law(MyLaw))`.
 
 use crate as fours;
 use crate::laws::Laws;
+use crate::Plugins;
 use clap::{Parser, Subcommand};
 use fours::runner::{self, RunOptions};
 use fours::scene;
@@ -132,9 +133,10 @@ const EXIT_INPUT: u8 = 2;
 /// The run itself failed (diverged).
 const EXIT_RUN: u8 = 1;
 
-/// Parses the command line and runs it, with `laws` the laws scenes may name.
-pub fn main(laws: Laws) -> ExitCode {
-    let laws = &laws;
+/// Parses the command line and runs it with `plugins`: the laws scenes may name, the
+/// recordings runs write.
+pub fn main(plugins: Plugins) -> ExitCode {
+    let laws = &plugins.laws;
     let cli = Cli::parse();
     let command = cli.command.unwrap_or_else(|| Command::Run {
         scene: fours::scenes_dir().join(fours::DEFAULT_SCENE),
@@ -161,7 +163,7 @@ pub fn main(laws: Laws) -> ExitCode {
             plot,
             (!no_record).then_some(out),
             viewer,
-            laws,
+            &plugins,
         ),
         Command::Plot {
             csv,
@@ -299,9 +301,9 @@ fn run(
     with_plot: bool,
     record_dir: Option<PathBuf>,
     viewer: Option<String>,
-    laws: &Laws,
+    plugins: &Plugins,
 ) -> ExitCode {
-    let loaded = match scene::load(path, set, laws) {
+    let loaded = match scene::load(path, set, &plugins.laws) {
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
@@ -324,6 +326,7 @@ fn run(
     let opts = RunOptions {
         csv: csv.clone(),
         record_dir,
+        recorders: plugins.recorders.clone(),
         progress: true,
         viewer,
     };

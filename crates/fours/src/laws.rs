@@ -1,8 +1,8 @@
 //! Switching-law plugins: what a scene's `[law] kind` can name.
 //!
 //! The built-in laws are registered the way a user's are: a plugin crate implements
-//! [`LawPlugin`] for its law, adds it with [`Laws::with`] and runs the CLI through
-//! [`crate::cli::main`] (plugins/deadband-law is one). Every engine that samples a law (the
+//! [`LawPlugin`] for its law, adds it with [`crate::Plugins::with_law`] and runs the CLI
+//! through [`crate::cli::main`] (plugins/deadband-law is one). Every engine that samples a law (the
 //! exact engine, the multibody rig) takes the [`SwitchingLaw`] the plugin builds, so a new law
 //! runs everywhere without touching the rest. The PSSS's two laws are not plugins: they belong
 //! to its plant (Sec. 6.3.1, [`PSSS_LAWS`]).

@@ -11,6 +11,45 @@ pub mod sweep;
 pub mod sweep_plot;
 
 use std::path::PathBuf;
+use std::sync::Arc;
+
+/// What a binary offers: the laws its scenes may name and the recordings its runs write.
+/// A plugin crate's binary is `cli::main(Plugins::builtin().with_law(...).with_recorder(...))`.
+#[derive(Clone)]
+pub struct Plugins {
+    pub laws: laws::Laws,
+    pub recorders: Vec<Arc<dyn fours_record::RecorderPlugin>>,
+}
+
+impl Plugins {
+    /// The thesis's laws and the `.rrd` and `.mcap` recordings.
+    pub fn builtin() -> Self {
+        Plugins {
+            laws: laws::Laws::builtin(),
+            recorders: fours_record::builtin(),
+        }
+    }
+
+    /// Adds a law (see [`laws::Laws::with`]).
+    pub fn with_law(mut self, law: impl laws::LawPlugin + 'static) -> Self {
+        self.laws = self.laws.with(law);
+        self
+    }
+
+    /// Adds a recording, written beside the others into the recordings folder.
+    ///
+    /// # Panics
+    /// If its name is already taken.
+    pub fn with_recorder(mut self, recorder: impl fours_record::RecorderPlugin + 'static) -> Self {
+        let name = recorder.name();
+        assert!(
+            self.recorders.iter().all(|r| r.name() != name),
+            "a recorder named `{name}` is already registered"
+        );
+        self.recorders.push(Arc::new(recorder));
+        self
+    }
+}
 
 /// The scenes folder: `scenes/` under the current directory, else the one in this checkout.
 pub fn scenes_dir() -> PathBuf {

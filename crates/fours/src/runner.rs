@@ -12,11 +12,13 @@ use fours_model::{
     SwitchingLaw,
 };
 use fours_record::{
-    Body, Event, Frame, Layout, Level, Pose, RecordError, Recorders, RunInfo, Signal, Spring, View,
+    Body, Event, Frame, Layout, Level, Pose, RecordError, RecorderPlugin, Recorders, RunInfo,
+    Signal, Spring, Target, View,
 };
 use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The model objects a scene describes.
@@ -166,16 +168,31 @@ impl PsssModel {
 }
 
 /// What the run's user asked for besides the summary.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone)]
 pub struct RunOptions {
     /// Write the CSV here.
     pub csv: Option<PathBuf>,
-    /// Write `<scene>.rrd` and `<scene>.mcap` into this folder.
+    /// Write a recording of each of `recorders` (`<scene>.rrd`, `<scene>.mcap`) into this
+    /// folder.
     pub record_dir: Option<PathBuf>,
+    /// The recordings to write into `record_dir` (default: the built-in `.rrd` and `.mcap`).
+    pub recorders: Vec<Arc<dyn RecorderPlugin>>,
     /// Show a progress bar (only drawn on a terminal).
     pub progress: bool,
     /// Stream the Rerun recording live to this viewer (gRPC proxy URL) as well.
     pub viewer: Option<String>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            csv: None,
+            record_dir: None,
+            recorders: fours_record::builtin(),
+            progress: false,
+            viewer: None,
+        }
+    }
 }
 
 /// Why a run stopped early.
@@ -381,12 +398,13 @@ impl Outputs {
                     program: format!("fours {}", env!("CARGO_PKG_VERSION")),
                     git_revision: crate::GIT_REVISION.to_string(),
                 };
-                Some(Recorders::create(
+                let target = Target {
                     dir,
-                    &info,
+                    info: &info,
                     layout,
-                    opts.viewer.as_deref(),
-                )?)
+                    viewer: opts.viewer.as_deref(),
+                };
+                Some(Recorders::create(&opts.recorders, &target)?)
             }
         };
         let mut out = Outputs {
