@@ -73,12 +73,15 @@ pub struct RigBooks {
     pub coulomb: f64,
     /// Clutch slip losses ∫ M_c |q̇| dt.
     pub slip: f64,
+    /// Work of user elements' torques on the plate and the shaft ∫ (M_p θ̇1 + M_s θ̇2) dt,
+    /// negative for an element that dissipates ([`BodyTorques`]).
+    pub elements: f64,
 }
 
 impl RigBooks {
     /// initial + motor work − (kinetic + springs + losses) [J]: zero for closed books.
     pub fn residual(&self) -> f64 {
-        self.initial + self.motor_work + self.base_work
+        self.initial + self.motor_work + self.base_work + self.elements
             - (self.kinetic + self.springs + self.viscous + self.coulomb + self.slip)
     }
 }
@@ -151,6 +154,18 @@ pub struct Actuation {
 
 #[derive(Resource, Default)]
 pub struct Books(pub RigBooks);
+
+/// Torques that user elements (bevy plugins added to the app, e.g. plugins/air-drag) apply
+/// to the plate and the shaft over the next step [N·m], about the rig axis. Each element adds
+/// its share in [`Stage::Actuate`], reading [`Physics`]; the physics stage applies the sum,
+/// books its work in [`RigBooks::elements`] and clears it. A torque that jumps on the shaft
+/// is not restarted as the motor's is ([`RigWorld::restart_at_jump`]): elements should be
+/// smooth there.
+#[derive(Resource, Default, Copy, Clone, Debug, PartialEq)]
+pub struct BodyTorques {
+    pub plate: f64,
+    pub shaft: f64,
+}
 
 #[derive(Resource, Default)]
 pub struct Outbox {
@@ -394,6 +409,9 @@ pub struct Applied {
     pub base_0: f64,
     /// Motor torque M_d held over the step [N·m].
     pub motor: f64,
+    /// The user elements' torques held over the step, and θ2 before it.
+    pub elements: BodyTorques,
+    pub theta2_0: f64,
 }
 
 fn idx(d: Dof) -> usize {
@@ -411,10 +429,12 @@ fn apply_loads(
     mut springs: Query<&mut SpiralSpring>,
     bearings: Query<&Bearing>,
     mut applied: ResMut<Applied>,
+    mut elements: ResMut<BodyTorques>,
     mut out: ResMut<Outbox>,
 ) {
     let w = &mut phys.0;
     let h = scene.0.dt();
+    let el = std::mem::take(&mut *elements);
     let t = clock.k as f64 * h;
     if let Some(b) = &scene.0.base {
         w.drive_base(b.velocity(t + h));
@@ -423,7 +443,7 @@ fn apply_loads(
     // Spring torques, held over the step and so taken at the lead deflection: M_k on the DoF
     // acts −M_k on the child flange, +M_k on the parent.
     let lead = w.held_torque_lead();
-    let (mut plate, mut shaft) = (act.motor_torque, 0.0);
+    let (mut plate, mut shaft) = (act.motor_torque + el.plate, el.shaft);
     for mut sp in &mut springs {
         let (q, qd) = w.dof(sp.dof);
         let m = spring::torque(&sp.cfg, q + lead * qd);
@@ -464,7 +484,8 @@ fn apply_loads(
     applied.rose = [0, 1].map(|i| applied.bound[i] > last_bound[i]);
     // The clamps' and the motor's jumps since the last step act from the step's start.
     if clock.k > 0 {
-        w.restart_at_jump(last_bound, applied.bound, act.motor_torque - applied.motor);
+        let plate_jump = act.motor_torque + el.plate - (applied.motor + applied.elements.plate);
+        w.restart_at_jump(last_bound, applied.bound, plate_jump);
     }
     for d in [Dof::Shaft, Dof::Plate] {
         (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
@@ -477,8 +498,10 @@ fn apply_loads(
     };
     w.set_both_may_stick(may_stick(0) && may_stick(1));
     applied.motor = act.motor_torque;
-    let (th1, w1, _, w2) = w.angles();
+    applied.elements = el;
+    let (th1, w1, th2, w2) = w.angles();
     applied.theta1_0 = th1;
+    applied.theta2_0 = th2;
     applied.omega1_0 = w1;
     applied.momentum_0 = scene.0.j1 * w1 + scene.0.j2 * w2;
 }
@@ -505,11 +528,14 @@ fn account(
     let w = &phys.0;
     let t = (clock.k + 1) as f64 * h;
     let b = &mut books.0;
-    let (th1, w1, _, w2) = w.angles();
+    let (th1, w1, th2, w2) = w.angles();
     b.motor_work += act.motor_torque * (th1 - applied.theta1_0);
+    let el = applied.elements;
+    b.elements += el.plate * (th1 - applied.theta1_0) + el.shaft * (th2 - applied.theta2_0);
     // The base's torque on the shaft and plate: the change of their angular momentum less
-    // the motor's share.
-    let base_torque = (s.j1 * w1 + s.j2 * w2 - applied.momentum_0) / h - act.motor_torque;
+    // the motor's and the elements' shares.
+    let base_torque =
+        (s.j1 * w1 + s.j2 * w2 - applied.momentum_0) / h - act.motor_torque - el.plate - el.shaft;
     b.base_work += base_torque * (w.base().0 - applied.base_0);
     let mut mk = [0.0; 2];
     let mut pot = 0.0;
@@ -600,12 +626,14 @@ fn account(
 pub struct PhysicsPlugin;
 impl Plugin for PhysicsPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Applied>().add_systems(
-            RigStep,
-            (apply_loads, step_physics, account)
-                .chain()
-                .in_set(Stage::Physics),
-        );
+        app.init_resource::<Applied>()
+            .init_resource::<BodyTorques>()
+            .add_systems(
+                RigStep,
+                (apply_loads, step_physics, account)
+                    .chain()
+                    .in_set(Stage::Physics),
+            );
     }
 }
 
@@ -899,11 +927,21 @@ pub fn run_rig(
 pub fn run_rig_while(
     config: RigConfig,
     law: Box<dyn SwitchingLaw>,
+    on_sample: impl FnMut(&RigSample) -> bool,
+    on_event: impl FnMut(&RigEvent),
+) -> Result<RigBooks, RigError> {
+    run_app_while(build_app(config, law)?, on_sample, on_event)
+}
+
+/// [`run_rig_while`] on an app from [`build_app`], to which element plugins may have been
+/// added (they add to [`BodyTorques`] in [`Stage::Actuate`]).
+pub fn run_app_while(
+    mut app: App,
     mut on_sample: impl FnMut(&RigSample) -> bool,
     mut on_event: impl FnMut(&RigEvent),
 ) -> Result<RigBooks, RigError> {
+    let config = &app.world().resource::<Scene>().0;
     let steps = (config.duration / config.dt() * (1.0 + 1e-12)).floor() as u64;
-    let mut app = build_app(config, law)?;
     // The sample at t = 0 (before the first decision is applied).
     {
         let world = app.world_mut();

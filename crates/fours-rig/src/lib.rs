@@ -11,7 +11,10 @@ pub mod convergence;
 pub mod elements;
 pub mod physics;
 
-pub use app::{build_app, run_rig, run_rig_while, RigBooks, RigError, RigEvent, RigSample, Stage};
+pub use app::{
+    build_app, run_app_while, run_rig, run_rig_while, BodyTorques, RigBooks, RigError, RigEvent,
+    RigSample, Stage,
+};
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,
     RingGeometry, SpiralSpringConfig,

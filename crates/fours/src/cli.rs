@@ -2,7 +2,6 @@
 //! is this CLI with its plugins added: `fours::cli::main(Plugins::builtin().with_law(MyLaw))`.
 
 use crate as fours;
-use crate::laws::Laws;
 use crate::Plugins;
 use clap::{Parser, Subcommand};
 use fours::runner::{self, RunOptions};
@@ -126,6 +125,9 @@ enum Command {
     },
     /// List the switching laws a scene's `[law] kind` can name, with their keys.
     Laws,
+    /// List the rig elements a scene's `[elements.NAME]` can switch on, with their keys, and
+    /// the recordings a run writes.
+    Elements,
 }
 
 /// Bad input: the scene, an override or an output path.
@@ -136,7 +138,6 @@ const EXIT_RUN: u8 = 1;
 /// Parses the command line and runs it with `plugins`: the laws scenes may name, the
 /// recordings runs write.
 pub fn main(plugins: Plugins) -> ExitCode {
-    let laws = &plugins.laws;
     let cli = Cli::parse();
     let command = cli.command.unwrap_or_else(|| Command::Run {
         scene: fours::scenes_dir().join(fours::DEFAULT_SCENE),
@@ -195,7 +196,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
             parquet,
             no_plot,
         } => sweep(
-            &scenes, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot, laws,
+            &scenes, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot, &plugins,
         ),
         Command::Merge {
             shards,
@@ -215,7 +216,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
             }
             Err(e) => fail(EXIT_INPUT, &e),
         },
-        Command::Check { scene, set } => match scene::load(&scene, &set, laws) {
+        Command::Check { scene, set } => match scene::load(&scene, &set, &plugins) {
             Ok(s) => {
                 for w in &s.warnings {
                     eprintln!("warning: {}: {w}", scene.display());
@@ -228,7 +229,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
         Command::List { dir } => {
             let dir = dir.unwrap_or_else(fours::scenes_dir);
             let mut bad = false;
-            for (path, d) in scene::list(&dir, laws) {
+            for (path, d) in scene::list(&dir, &plugins) {
                 let rel = path
                     .strip_prefix(&dir)
                     .unwrap_or(&path)
@@ -249,12 +250,9 @@ pub fn main(plugins: Plugins) -> ExitCode {
             }
         }
         Command::Laws => {
-            for law in laws.iter() {
+            for law in plugins.laws.iter() {
                 println!("{:<12} {}", law.name(), law.summary());
-                for k in law.keys() {
-                    let need = if k.required { "required" } else { "optional" };
-                    println!("  {:<10} {need:<9} {}", k.name, k.doc);
-                }
+                print_keys(law.keys());
             }
             // The PSSS's laws belong to its plant (Sec. 6.3.1).
             println!(
@@ -268,6 +266,27 @@ pub fn main(plugins: Plugins) -> ExitCode {
             );
             ExitCode::SUCCESS
         }
+        Command::Elements => {
+            if plugins.elements.is_empty() {
+                println!(
+                    "no rig elements beyond the rig's own (a plugin crate's binary adds them)"
+                );
+            }
+            for e in &plugins.elements {
+                println!("{:<12} {}", e.name(), e.summary());
+                print_keys(e.keys());
+            }
+            let names: Vec<&str> = plugins.recorders.iter().map(|r| r.name()).collect();
+            println!("recordings   {}", names.join(", "));
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn print_keys(keys: &[fours::keys::Key]) {
+    for k in keys {
+        let need = if k.required { "required" } else { "optional" };
+        println!("  {:<10} {need:<9} {}", k.name, k.doc);
     }
 }
 
@@ -303,7 +322,7 @@ fn run(
     viewer: Option<String>,
     plugins: &Plugins,
 ) -> ExitCode {
-    let loaded = match scene::load(path, set, &plugins.laws) {
+    let loaded = match scene::load(path, set, plugins) {
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
@@ -373,7 +392,7 @@ fn sweep(
     name: Option<String>,
     parquet: bool,
     no_plot: bool,
-    laws: &Laws,
+    plugins: &Plugins,
 ) -> ExitCode {
     use fours::sweep::{Shard, Sweep, SweepFile, Vary, PARQUET_FROM};
     if metric.iter().any(|m| m == "help") {
@@ -420,7 +439,7 @@ fn sweep(
             .map(|v| Vary::parse(v))
             .collect::<Result<Vec<_>, _>>()?;
         let shard = shard.as_deref().map(Shard::parse).transpose()?;
-        Ok::<_, fours::sweep::SweepError>((Sweep::new(scenes, set, vary, metric, laws)?, shard))
+        Ok::<_, fours::sweep::SweepError>((Sweep::new(scenes, set, vary, metric, plugins)?, shard))
     })();
     let (sweep, shard) = match prepared {
         Ok(p) => p,

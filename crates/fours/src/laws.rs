@@ -7,6 +7,7 @@
 //! runs everywhere without touching the rest. The PSSS's two laws are not plugins: they belong
 //! to its plant (Sec. 6.3.1, [`PSSS_LAWS`]).
 
+use crate::keys::{check, Key, KeyError, KeyKind, Keys};
 use fours_model::{
     DutyCycle, Fixed, ModelError, Pid, SwitchState, SwitchingLaw, SwitchingSurface,
     VelocityZeroCrossing,
@@ -28,61 +29,6 @@ pub struct LawContext {
     pub ts: f64,
 }
 
-/// What a key of a law's `[law]` table holds.
-#[derive(Copy, Clone, Debug)]
-pub enum KeyKind {
-    /// A number for which `ok` holds; `allowed` says which, in the words of an error.
-    Number {
-        ok: fn(f64) -> bool,
-        allowed: &'static str,
-    },
-    /// One of these words.
-    Word(&'static [&'static str]),
-}
-
-/// One key a law takes, besides `kind`.
-#[derive(Copy, Clone, Debug)]
-pub struct Key {
-    pub name: &'static str,
-    /// Meaning, unit and default, shown by `fours laws`.
-    pub doc: &'static str,
-    pub required: bool,
-    pub kind: KeyKind,
-}
-
-impl Key {
-    /// An optional finite number.
-    pub const fn number(name: &'static str, doc: &'static str) -> Self {
-        Key {
-            name,
-            doc,
-            required: false,
-            kind: KeyKind::Number {
-                ok: |_| true,
-                allowed: "a finite number",
-            },
-        }
-    }
-}
-
-/// The keys of a `[law]` table other than `kind`, as the scene gives them.
-#[derive(Clone, Debug, Default)]
-pub struct LawKeys(pub toml::Table);
-
-impl LawKeys {
-    /// A number (TOML float or integer).
-    pub fn number(&self, key: &str) -> Option<f64> {
-        match self.0.get(key)? {
-            toml::Value::Float(v) => Some(*v),
-            toml::Value::Integer(v) => Some(*v as f64),
-            _ => None,
-        }
-    }
-    pub fn word(&self, key: &str) -> Option<&str> {
-        self.0.get(key)?.as_str()
-    }
-}
-
 /// A switching law a scene can name.
 pub trait LawPlugin: Send + Sync {
     /// The name scenes give as `[law] kind`.
@@ -95,33 +41,7 @@ pub trait LawPlugin: Send + Sync {
     }
     /// Builds the law from keys already checked against [`LawPlugin::keys`]; an error names
     /// the key (a [`ModelError::Range`] converts with its field as the key).
-    fn build(&self, keys: &LawKeys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError>;
-}
-
-/// A key of a `[law]` table (without the `law.` prefix) and what is wrong with it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct KeyError {
-    pub key: &'static str,
-    pub message: String,
-}
-
-impl From<ModelError> for KeyError {
-    fn from(e: ModelError) -> Self {
-        match e {
-            ModelError::Range {
-                field,
-                value,
-                allowed,
-            } => KeyError {
-                key: field,
-                message: format!("{value} is out of range: allowed {allowed}"),
-            },
-            e => KeyError {
-                key: "kind",
-                message: e.to_string(),
-            },
-        }
-    }
+    fn build(&self, keys: &Keys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError>;
 }
 
 impl fmt::Debug for dyn LawPlugin {
@@ -204,7 +124,7 @@ impl Laws {
     pub fn build(
         &self,
         kind: &str,
-        keys: &LawKeys,
+        keys: &Keys,
         ctx: &LawContext,
     ) -> Result<Box<dyn SwitchingLaw>, LawError> {
         let fail = |key: &str, message: String| LawError {
@@ -214,48 +134,8 @@ impl Laws {
         let Some(law) = self.get(kind) else {
             return Err(fail("kind", self.unknown(kind)));
         };
-        let own = law.keys();
-        for name in keys.0.keys() {
-            if !own.iter().any(|k| k.name == name) {
-                let allowed = match own {
-                    [] => "none".to_string(),
-                    _ => own.iter().map(|k| k.name).collect::<Vec<_>>().join(", "),
-                };
-                return Err(fail(
-                    name,
-                    format!("is not a key of law {kind} (its keys: {allowed})"),
-                ));
-            }
-        }
-        for k in own {
-            let Some(value) = keys.0.get(k.name) else {
-                if k.required {
-                    return Err(fail(k.name, format!("is required for law {kind}")));
-                }
-                continue;
-            };
-            match k.kind {
-                KeyKind::Number { ok, allowed } => match keys.number(k.name) {
-                    Some(v) if v.is_finite() && ok(v) => {}
-                    Some(v) => {
-                        return Err(fail(
-                            k.name,
-                            format!("{v} is out of range: allowed {allowed}"),
-                        ))
-                    }
-                    None => return Err(fail(k.name, format!("{value} is not a number"))),
-                },
-                KeyKind::Word(words) => {
-                    if !keys.word(k.name).is_some_and(|w| words.contains(&w)) {
-                        return Err(fail(
-                            k.name,
-                            format!("{value} is not one of {}", words.join(", ")),
-                        ));
-                    }
-                }
-            }
-        }
-        law.build(keys, ctx).map_err(|e| fail(e.key, e.message))
+        check(&format!("law {kind}"), law.keys(), keys).map_err(|e| fail(&e.key, e.message))?;
+        law.build(keys, ctx).map_err(|e| fail(&e.key, e.message))
     }
 }
 
@@ -269,7 +149,7 @@ impl LawPlugin for Velocity {
     fn summary(&self) -> &'static str {
         "velocity zero crossing: S = [1,0] if the sampled velocity >= 0, else [0,1] (Eq. 2.38)"
     }
-    fn build(&self, _: &LawKeys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+    fn build(&self, _: &Keys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
         Ok(Box::new(VelocityZeroCrossing))
     }
 }
@@ -291,7 +171,7 @@ impl LawPlugin for Surface {
         )];
         KEYS
     }
-    fn build(&self, k: &LawKeys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+    fn build(&self, k: &Keys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
         Ok(Box::new(SwitchingSurface {
             lambda: k.number("lambda").unwrap_or(ctx.omega0),
         }))
@@ -317,7 +197,7 @@ impl LawPlugin for PidLaw {
         ];
         KEYS
     }
-    fn build(&self, k: &LawKeys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+    fn build(&self, k: &Keys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
         let gain = |key| k.number(key).unwrap_or(0.0);
         Ok(Box::new(Pid::new(
             gain("kp"),
@@ -362,7 +242,7 @@ impl LawPlugin for DutyCycleLaw {
             },
         ]
     }
-    fn build(&self, k: &LawKeys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+    fn build(&self, k: &Keys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
         let (eta_sw, d_k1) = (
             k.number("eta_sw").unwrap_or(f64::NAN),
             k.number("d_k1").unwrap_or(f64::NAN),
@@ -371,11 +251,11 @@ impl LawPlugin for DutyCycleLaw {
         let law = DutyCycle::new(std::f64::consts::TAU / (eta_sw * ctx.omega0), d_k1, ctx.ts)
             .map_err(|e| match e {
                 ModelError::Range { field: "eta_sw", .. } => KeyError {
-                    key: "eta_sw",
+                    key: "eta_sw".into(),
                     message: format!("{eta_sw} puts switching instants off the sampling grid: sampling.eta_s / eta_sw = {per} must be a whole number >= 1"),
                 },
                 ModelError::Range { field: "d_k1", .. } => KeyError {
-                    key: "d_k1",
+                    key: "d_k1".into(),
                     message: format!("{d_k1} puts switching instants off the sampling grid: d_k1 * sampling.eta_s / eta_sw = {} must be a whole number", d_k1 * per),
                 },
                 e => e.into(),
@@ -402,7 +282,7 @@ impl LawPlugin for FixedLaw {
             kind: KeyKind::Word(&["k1", "k2", "series"]),
         }]
     }
-    fn build(&self, k: &LawKeys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+    fn build(&self, k: &Keys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
         Ok(Box::new(Fixed(match k.word("state") {
             Some("k2") => SwitchState::K2,
             Some("series") => SwitchState::Both,

@@ -1,6 +1,8 @@
 //! The `fours` simulator: scenes, runs and their outputs. The binary is a thin CLI over this.
 
 pub mod cli;
+pub mod elements;
+pub mod keys;
 pub mod laws;
 pub mod metrics;
 pub mod plot;
@@ -13,11 +15,14 @@ pub mod sweep_plot;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// What a binary offers: the laws its scenes may name and the recordings its runs write.
-/// A plugin crate's binary is `cli::main(Plugins::builtin().with_law(...).with_recorder(...))`.
+/// What a binary offers: the laws its scenes may name, the rig elements they may switch on
+/// and the recordings its runs write. A plugin crate's binary is
+/// `cli::main(Plugins::builtin().with_law(...).with_element(...).with_recorder(...))`.
 #[derive(Clone)]
 pub struct Plugins {
     pub laws: laws::Laws,
+    /// Elements beyond the rig's own, none built in.
+    pub elements: Vec<Arc<dyn elements::ElementPlugin>>,
     pub recorders: Vec<Arc<dyn fours_record::RecorderPlugin>>,
 }
 
@@ -26,8 +31,27 @@ impl Plugins {
     pub fn builtin() -> Self {
         Plugins {
             laws: laws::Laws::builtin(),
+            elements: vec![],
             recorders: fours_record::builtin(),
         }
+    }
+
+    /// Adds a rig element, switched on by a scene's `[elements.NAME]` table.
+    ///
+    /// # Panics
+    /// If its name is already taken.
+    pub fn with_element(mut self, element: impl elements::ElementPlugin + 'static) -> Self {
+        let name = element.name();
+        assert!(
+            self.element(name).is_none(),
+            "an element named `{name}` is already registered"
+        );
+        self.elements.push(Arc::new(element));
+        self
+    }
+
+    pub fn element(&self, name: &str) -> Option<&Arc<dyn elements::ElementPlugin>> {
+        self.elements.iter().find(|e| e.name() == name)
     }
 
     /// Adds a law (see [`laws::Laws::with`]).

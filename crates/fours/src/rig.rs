@@ -244,10 +244,11 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     let events: std::cell::RefCell<Vec<(f64, Level, String, Option<SwitchState>)>> =
         Default::default();
     let start = Instant::now();
-    let result = fours_rig::run_rig_while(
-        config.clone(),
-        model.law,
-        |s| {
+    let result = fours_rig::build_app(config.clone(), model.law).and_then(|mut app| {
+        for (element, keys) in &loaded.elements {
+            element.build(keys, &mut app);
+        }
+        fours_rig::run_app_while(app, |s| {
             for (t, level, text, switch) in events.borrow_mut().drain(..) {
                 let n = (t / ts).round() as u64;
                 match switch {
@@ -340,8 +341,8 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
                     None,
                 ));
             }
-        },
-    );
+        })
+    });
     decimator.flush(|r| keep(&mut out, r));
     let last = last.map(|s| as_sample(&s, &config)).unwrap_or_default();
     let error = result.as_ref().err().map(|e| e.to_string());
@@ -354,10 +355,15 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     )];
     if let Ok(books) = &result {
         notes.push(format!(
-            "books      energy residual {:.3e} J of motor work {:.6e} J and base work {:.6e} J",
+            "books      energy residual {:.3e} J of motor work {:.6e} J and base work {:.6e} J{}",
             books.residual(),
             books.motor_work,
-            books.base_work
+            books.base_work,
+            if loaded.elements.is_empty() {
+                String::new()
+            } else {
+                format!(", the elements' work {:.6e} J", books.elements)
+            }
         ));
     }
     let mut metrics = collector.finish(&last);

@@ -3,7 +3,10 @@
 //! Every key's unit and allowed range are in its doc comment and checked by
 //! [`Scene::validate`]; an error names the file, the line, the key and the range.
 
-use crate::laws::{LawContext, LawKeys, LawPlugin, Laws, PSSS_LAWS};
+use crate::elements::ElementPlugin;
+use crate::keys::Keys;
+use crate::laws::{LawContext, LawPlugin, PSSS_LAWS};
+use crate::Plugins;
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -30,6 +33,9 @@ pub struct Scene {
     /// Base excitation x0(t) (Sec. 6.2–6.3), for every plant kind; on the rig a prescribed
     /// base rotation θ0(t) [rad] (issue 5, Sec. 7.2).
     pub base: Option<BaseSection>,
+    /// Rig elements of plugins, `[elements.NAME]` with each element's keys (plant kind rig).
+    #[serde(default)]
+    pub elements: toml::Table,
 }
 
 /// `[base] kind`.
@@ -288,7 +294,8 @@ pub struct Sampling {
 /// are rejected. The PSSS's laws psss_open (key t_close) and psss_closed are its plant's.
 #[derive(Clone, Debug, Deserialize)]
 pub struct LawSection {
-    /// A registered law ([`Laws`]) or, for plant kind psss, psss_open / psss_closed.
+    /// A registered law ([`crate::laws::Laws`]) or, for plant kind psss, psss_open /
+    /// psss_closed.
     pub kind: String,
     /// Every other key of the table, checked by the law's plugin.
     #[serde(flatten)]
@@ -296,8 +303,8 @@ pub struct LawSection {
 }
 
 impl LawSection {
-    pub fn keys(&self) -> LawKeys {
-        LawKeys(self.keys.clone())
+    pub fn keys(&self) -> Keys {
+        Keys(self.keys.clone())
     }
     /// One of the PSSS's own laws.
     pub fn is_psss(&self) -> bool {
@@ -430,6 +437,8 @@ pub struct LoadedScene {
     pub scene: Scene,
     /// The plugin of `[law] kind` (none for the PSSS's own laws).
     pub law: Option<Arc<dyn LawPlugin>>,
+    /// The rig elements of `[elements]`, with their keys.
+    pub elements: Vec<(Arc<dyn ElementPlugin>, Keys)>,
     /// Things that are allowed but probably not meant, to print before running.
     pub warnings: Vec<String>,
 }
@@ -459,14 +468,18 @@ impl LoadedScene {
 
 /// Reads, overrides (`key=value`, dotted keys, TOML values) and validates a scene, with
 /// `laws` the laws its `[law] kind` may name.
-pub fn load(path: &Path, overrides: &[String], laws: &Laws) -> Result<LoadedScene, SceneError> {
+pub fn load(
+    path: &Path,
+    overrides: &[String],
+    plugins: &Plugins,
+) -> Result<LoadedScene, SceneError> {
     let raw = std::fs::read_to_string(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         line: None,
         key: None,
         message: format!("cannot read the scene: {e}"),
     })?;
-    parse(path, &raw, overrides, laws)
+    parse(path, &raw, overrides, plugins)
 }
 
 /// Overrides and validates the text `raw` of the scene file `path` (as [`load`], without
@@ -475,7 +488,7 @@ pub fn parse(
     path: &Path,
     raw: &str,
     overrides: &[String],
-    laws: &Laws,
+    plugins: &Plugins,
 ) -> Result<LoadedScene, SceneError> {
     let err = |line, key: Option<String>, message: String| SceneError {
         file: path.to_path_buf(),
@@ -488,7 +501,7 @@ pub fn parse(
         let line = e.span().map(|s| line_of_offset(&text, s.start));
         err(line, None, e.message().trim().to_string())
     })?;
-    scene.validate(laws).map_err(|v| {
+    scene.validate(plugins).map_err(|v| {
         let line = line_of_key(&text, &v.key);
         let from_set = overrides
             .iter()
@@ -504,7 +517,15 @@ pub fn parse(
     Ok(LoadedScene {
         path: path.to_path_buf(),
         text,
-        law: laws.get(&scene.law.kind).cloned(),
+        law: plugins.laws.get(&scene.law.kind).cloned(),
+        elements: scene
+            .elements
+            .iter()
+            .filter_map(|(name, keys)| {
+                let keys = Keys(keys.as_table()?.clone());
+                Some((plugins.element(name)?.clone(), keys))
+            })
+            .collect(),
         scene,
         warnings,
     })
@@ -650,7 +671,8 @@ const MAX_SAMPLES: f64 = 1e11;
 impl Scene {
     /// Checks every value against its range and every key against its section's kind;
     /// the first violation is returned.
-    pub fn validate(&self, laws: &Laws) -> Result<(), Violation> {
+    pub fn validate(&self, plugins: &Plugins) -> Result<(), Violation> {
+        let laws = &plugins.laws;
         let mut c = Checker(vec![]);
         let p = &self.plant;
         let plate = self.rig.as_ref().and_then(|r| r.plate.as_ref());
@@ -738,6 +760,7 @@ impl Scene {
         self.validate_base(&mut c);
         self.validate_psss(&mut c);
         self.validate_law(laws, &mut c);
+        self.validate_elements(plugins, &mut c);
         if c.0.is_empty() {
             let samples = self.t_end() * eta_s * self.omega0() / std::f64::consts::TAU;
             if samples > MAX_SAMPLES {
@@ -772,8 +795,36 @@ impl Scene {
             .map(|_| self.law.keys().number("t_close").unwrap_or(f64::NAN))
     }
 
+    /// Each `[elements.NAME]`: a registered element, for the rig, with its keys.
+    fn validate_elements(&self, plugins: &Plugins, c: &mut Checker) {
+        for (name, table) in &self.elements {
+            let key = format!("elements.{name}");
+            if self.plant.kind != PlantKind::Rig {
+                return c.fail(&key, "elements are for plant kind rig".into());
+            }
+            let Some(e) = plugins.element(name) else {
+                let names: Vec<&str> = plugins.elements.iter().map(|e| e.name()).collect();
+                let known = match names.as_slice() {
+                    [] => "none (a plugin crate's binary adds them)".to_string(),
+                    n => n.join(", "),
+                };
+                return c.fail(
+                    &key,
+                    format!("unknown element `{name}`: the elements are {known}"),
+                );
+            };
+            let Some(table) = table.as_table() else {
+                return c.fail(&key, "is a table of the element's keys".into());
+            };
+            let keys = Keys(table.clone());
+            if let Err(err) = crate::keys::check(&format!("element {name}"), e.keys(), &keys) {
+                return c.fail(&format!("{key}.{}", err.key), err.message);
+            }
+        }
+    }
+
     /// The law's keys through its plugin (the PSSS's laws in [`Scene::validate_psss`]).
-    fn validate_law(&self, laws: &Laws, c: &mut Checker) {
+    fn validate_law(&self, laws: &crate::laws::Laws, c: &mut Checker) {
         if self.law.is_psss() || !c.0.is_empty() {
             return;
         }
@@ -1226,7 +1277,7 @@ fn check_harmonic(c: &mut Checker, prefix: &str, h: &HarmonicSpec) {
 
 /// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep files
 /// are described as `[sweep] …`.
-pub fn list(dir: &Path, laws: &Laws) -> Vec<(PathBuf, Result<String, SceneError>)> {
+pub fn list(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, SceneError>)> {
     let mut files = vec![];
     collect(dir, &mut files);
     files.sort();
@@ -1237,7 +1288,7 @@ pub fn list(dir: &Path, laws: &Laws) -> Vec<(PathBuf, Result<String, SceneError>
             let d = if crate::sweep::SweepFile::is_sweep(&text) {
                 crate::sweep::SweepFile::load(&f).map(|s| format!("[sweep] {}", s.description))
             } else {
-                load(&f, &[], laws).map(|s| s.scene.description)
+                load(&f, &[], plugins).map(|s| s.scene.description)
             };
             (f, d)
         })

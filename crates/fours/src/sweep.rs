@@ -8,10 +8,10 @@
 //! [⌊i·len/N⌋, ⌊(i+1)·len/N⌋) of it. Runs go in chunks: a chunk runs in parallel, its rows
 //! are written in order, so memory holds one chunk, not the grid.
 
-use crate::laws::Laws;
 use crate::metrics::{self, METRICS};
 use crate::runner::{self, RunOptions, INTERRUPTED};
 use crate::scene::{self, BaseKind, LoadedScene, PlantKind, SceneError};
+use crate::Plugins;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
@@ -268,7 +268,7 @@ pub struct Sweep {
     set: Vec<String>,
     pub vary: Vec<Vary>,
     pub metrics: Vec<&'static str>,
-    laws: Laws,
+    plugins: Plugins,
 }
 
 /// TOML for a value: whole numbers without a point (integer keys accept them, float keys
@@ -315,7 +315,7 @@ impl Sweep {
         set: Vec<String>,
         vary: Vec<Vary>,
         metrics: &[String],
-        laws: &Laws,
+        plugins: &Plugins,
     ) -> Result<Self, SweepError> {
         let mut files = vec![];
         for path in scenes {
@@ -345,7 +345,7 @@ impl Sweep {
             set,
             vary,
             metrics: vec![],
-            laws: laws.clone(),
+            plugins: plugins.clone(),
         };
         // A key the scene does not have, or a range its validation rejects, shows at a corner.
         for s in 0..sweep.scenes.len() {
@@ -459,7 +459,7 @@ impl Sweep {
                 .zip(values)
                 .map(|(v, x)| format!("{}={}", v.key, toml_number(*x))),
         );
-        scene::parse(&f.path, &f.text, &overrides, &self.laws)
+        scene::parse(&f.path, &f.text, &overrides, &self.plugins)
     }
 
     /// The table's columns: `run`, `scene` (with several scenes), the keys, the metrics,

@@ -11,7 +11,8 @@
 //! API only: [`fours_model::SwitchingLaw`] for the law, [`fours::laws::LawPlugin`] for its
 //! scene keys, and `fours::cli::main` for the command line (examples/fours-deadband.rs).
 
-use fours::laws::{Key, KeyError, KeyKind, LawContext, LawKeys, LawPlugin};
+use fours::keys::{Key, KeyError, KeyKind, Keys};
+use fours::laws::{LawContext, LawPlugin};
 use fours_model::law::{Decision, Observation};
 use fours_model::{SwitchState, SwitchingLaw};
 
@@ -73,7 +74,7 @@ impl LawPlugin for DeadbandPlugin {
         }];
         KEYS
     }
-    fn build(&self, keys: &LawKeys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+    fn build(&self, keys: &Keys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
         Ok(Box::new(Deadband::new(keys.number("width").unwrap_or(0.0))))
     }
 }

@@ -1,7 +1,7 @@
 use super::*;
-use fours::laws::Laws;
 use fours::runner::{RunOptions, Summary};
 use fours::scene::{self, LoadedScene, SceneError};
+use fours::Plugins;
 use std::path::{Path, PathBuf};
 
 fn repo(rel: &str) -> PathBuf {
@@ -10,18 +10,18 @@ fn repo(rel: &str) -> PathBuf {
         .join(rel)
 }
 
-fn laws() -> Laws {
-    Laws::builtin().with(DeadbandPlugin)
+fn plugins() -> Plugins {
+    Plugins::builtin().with_law(DeadbandPlugin)
 }
 
-fn load(rel: &str, set: &[&str], laws: &Laws) -> Result<LoadedScene, SceneError> {
+fn load(rel: &str, set: &[&str], plugins: &Plugins) -> Result<LoadedScene, SceneError> {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    scene::load(&repo(rel), &set, laws)
+    scene::load(&repo(rel), &set, plugins)
 }
 
 /// Runs a scene into a CSV in `dir`; returns the summary and the CSV's text.
 fn run(rel: &str, set: &[&str], dir: &Path, name: &str) -> (Summary, String) {
-    let loaded = load(rel, set, &laws()).expect("scene loads");
+    let loaded = load(rel, set, &plugins()).expect("scene loads");
     let csv = dir.join(format!("{name}.csv"));
     let opts = RunOptions {
         csv: Some(csv.clone()),
@@ -78,12 +78,12 @@ fn zero_width_is_the_velocity_law_on_both_engines() {
 #[test]
 fn a_scene_names_the_law_only_where_it_is_registered() {
     let rel = "plugins/deadband-law/scenes/fig-4.18-step-deadband.toml";
-    let e = load(rel, &[], &Laws::builtin()).unwrap_err().to_string();
+    let e = load(rel, &[], &Plugins::builtin()).unwrap_err().to_string();
     assert!(
         e.contains("law.kind") && e.contains("unknown law `deadband`") && e.contains("velocity"),
         "{e}"
     );
-    assert!(load(rel, &[], &laws()).is_ok());
+    assert!(load(rel, &[], &plugins()).is_ok());
     for (set, want) in [
         (
             "law.width=-1",
@@ -94,13 +94,13 @@ fn a_scene_names_the_law_only_where_it_is_registered() {
             "law.lambda: is not a key of law deadband (its keys: width)",
         ),
     ] {
-        let e = load(rel, &[set], &laws()).unwrap_err().to_string();
+        let e = load(rel, &[set], &plugins()).unwrap_err().to_string();
         assert!(e.contains(want), "{set}: {e}");
     }
     let e = load(
         "scenes/rig/fig-4.18-step.toml",
         &["law.kind=\"deadband\""],
-        &laws(),
+        &plugins(),
     )
     .unwrap_err()
     .to_string();
@@ -118,11 +118,11 @@ fn a_name_means_one_law() {
         fn summary(&self) -> &'static str {
             ""
         }
-        fn build(&self, _: &LawKeys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+        fn build(&self, _: &Keys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
             unreachable!()
         }
     }
-    let _ = Laws::builtin().with(Twin);
+    let _ = Plugins::builtin().with_law(Twin);
 }
 
 /// A band just above one plate-encoder count per sample (2π/16384 rad per T_s = 6.79e-3

@@ -37,8 +37,7 @@ fn every_signal_of_a_run_in_one_csv_on_both_engines() {
             Some("torque/M_d [N·m]"),
         ),
     ] {
-        let loaded =
-            fours::scene::load(&repo(rel), &["run.t_end=20".into()], &plugins.laws).unwrap();
+        let loaded = fours::scene::load(&repo(rel), &["run.t_end=20".into()], &plugins).unwrap();
         let csv = dir.path().join(format!("{}.csv", loaded.name()));
         let opts = RunOptions {
             csv: Some(csv.clone()),
