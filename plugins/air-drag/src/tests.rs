@@ -164,3 +164,59 @@ fn a_scene_names_an_element_only_where_it_is_registered() {
     let e = load("scenes/thesis/table-5.1-velocity-law.toml", &on, &plugins()).unwrap_err();
     assert!(e.contains("elements are for plant kind rig"), "{e}");
 }
+
+/// Issue 3's Coulomb criterion, not met with Table 4.2's viscous damping (+6.15 / +5.57 % by
+/// the thesis's regression lines, `sweep_regression_recovers_the_coulomb_torques_of_table_4_2`
+/// in fours-rig), under a hypothesis this element can state: that the rig's damping is air
+/// drag, not viscous. The drag here loses per cycle what the viscous damping d of Table 4.2
+/// loses at the free decay's 0.5 rad (π d ω A² = (8/3) c ω² A³, so c = 3π d/(8 ω A)); with it
+/// the regression of the Sec. 4.4.1 sweep gives M_fc within 3 % (measured +2.72 / +2.71 %, the
+/// same as a Python fit of the run's MCAP). This does not meet the criterion as issue 3 states
+/// it; it shows what the rig would have to be for the thesis's regression to hold.
+#[test]
+fn with_air_drag_for_its_viscous_damping_the_regression_recovers_the_coulomb_torques() {
+    use fours_model::analysis::identification::QuasiStatic;
+    use fours_model::{Disturbance, Fixed, SwitchState};
+    use fours_rig::RigConfig;
+    for (state, i, k, fc) in [
+        (SwitchState::K1, 0, 0.15, 0.0087),
+        (SwitchState::K2, 1, 0.156, 0.0092),
+    ] {
+        let mut cfg = RigConfig::table_4_2();
+        let (kt, i_hat, omega) = (0.0585, 1.5, 0.11);
+        cfg.disturbance = Disturbance::harmonic(kt * i_hat, omega);
+        cfg.duration = 3.0 * std::f64::consts::TAU / omega;
+        let inertia = if i == 0 { cfg.j1 } else { cfg.j1 + cfg.j2 };
+        let omega0 = (cfg.springs[i].k / inertia).sqrt();
+        let c = 3.0 * std::f64::consts::PI * cfg.bearings[i].viscous / (8.0 * omega0 * 0.5);
+        cfg.bearings[i].viscous = 0.0;
+        let mut app = fours_rig::build_app(cfg, Box::new(Fixed(state))).unwrap();
+        app.add_plugins(AirDrag {
+            plate: c,
+            shaft: 0.0,
+        });
+        let mut pts = vec![];
+        fours_rig::run_app_while(
+            app,
+            |s| {
+                // At rest (stuck) below 1e-3 rad/s, as the fours-rig identification test.
+                let v = if s.omega1.abs() < 1e-3 { 0.0 } else { s.omega1 };
+                pts.push((s.theta1, v, s.motor_torque));
+                true
+            },
+            |_| {},
+        )
+        .unwrap();
+        let fit = QuasiStatic::fit(&pts).unwrap();
+        let pct = |got: f64, want: f64| 100.0 * (got / want - 1.0);
+        eprintln!(
+            "{state:?}, c = {c:.5}: kθ {:.5} ({:+.2} %), M_fc {:.5} ({:+.2} %)",
+            fit.stiffness(),
+            pct(fit.stiffness(), k),
+            fit.coulomb(),
+            pct(fit.coulomb(), fc)
+        );
+        assert!((fit.stiffness() / k - 1.0).abs() < 0.03);
+        assert!((fit.coulomb() / fc - 1.0).abs() < 0.03);
+    }
+}
