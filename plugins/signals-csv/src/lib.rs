@@ -65,7 +65,7 @@ impl Recorder for SignalsRecorder {
         }
         writeln!(self.out, "{line}").map_err(|e| self.fail(e))?;
         self.rows += 1;
-        if self.rows % FLUSH_EVERY == 0 {
+        if self.rows.is_multiple_of(FLUSH_EVERY) {
             self.out.flush().map_err(|e| self.fail(e))?;
         }
         Ok(())
