@@ -1,7 +1,8 @@
 //! Scene files: one TOML file per experiment, parsed, overridden with `--set` and validated.
 //!
 //! Every key's unit and allowed range are in its doc comment and checked by
-//! [`Scene::validate`]; an error names the file, the line, the key and the range.
+//! [`Scene::validate`]; an error names the file, the line, the key and the range. The keys
+//! of `[law]` and `[elements.NAME]` belong to their plugins (`fours laws`, `fours elements`).
 
 use crate::elements::ElementPlugin;
 use crate::keys::Keys;

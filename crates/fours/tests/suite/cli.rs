@@ -309,6 +309,23 @@ fn laws_lists_every_law_with_its_keys() {
 }
 
 #[test]
+fn elements_lists_none_and_the_recordings_in_the_plain_binary() {
+    let o = fours(&["elements"]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("no rig elements beyond the rig's own"),
+        "{out}"
+    );
+    assert!(out.contains("recordings   rrd, mcap"), "{out}");
+    rejects(
+        GOOD,
+        &["elements.fan.c=1"],
+        &["elements.fan", "elements are for plant kind rig"],
+    );
+}
+
+#[test]
 fn a_key_of_another_law_names_the_laws_keys() {
     rejects(
         &GOOD.replace("kind = \"velocity\"", "kind = \"surface\"\nkp = 1"),
