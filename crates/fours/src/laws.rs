@@ -50,13 +50,6 @@ impl fmt::Debug for dyn LawPlugin {
     }
 }
 
-/// A problem with the `[law]` table: the dotted key and what is wrong.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LawError {
-    pub key: String,
-    pub message: String,
-}
-
 /// The laws scenes can name, in the order `fours laws` lists them.
 #[derive(Clone)]
 pub struct Laws(Vec<Arc<dyn LawPlugin>>);
@@ -120,14 +113,15 @@ impl Laws {
         )
     }
 
-    /// Checks a `[law]` table (`kind` and `keys`) and builds its law.
+    /// Checks a `[law]` table (`kind` and `keys`) and builds its law; an error names the
+    /// dotted key (`law.eta_sw`).
     pub fn build(
         &self,
         kind: &str,
         keys: &Keys,
         ctx: &LawContext,
-    ) -> Result<Box<dyn SwitchingLaw>, LawError> {
-        let fail = |key: &str, message: String| LawError {
+    ) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+        let fail = |key: &str, message: String| KeyError {
             key: format!("law.{key}"),
             message,
         };
