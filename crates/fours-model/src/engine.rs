@@ -763,23 +763,25 @@ impl<W: Augmented> Core<W> {
             }
         }
     }
+}
 
-    /// [`simulate`] on this core: one loop per storage, with everything inlined.
+/// The core as an engine: [`Engine::run`]'s loop compiled once per storage, with observe,
+/// sample and step inlined.
+impl<W: Augmented> Engine for Core<W>
+where
+    Core<W>: Send,
+{
     #[inline]
-    fn run(
-        &mut self,
-        law: &mut dyn SwitchingLaw,
-        samples: u64,
-        mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
-    ) -> Result<(), ModelError> {
-        for k in 0..=samples {
-            let decision = law.decide(&self.observe());
-            if !on_sample(&self.sample(), &decision) || k == samples {
-                break;
-            }
-            self.step(decision.state)?;
-        }
-        Ok(())
+    fn observe(&self) -> Observation {
+        Core::observe(self)
+    }
+    #[inline]
+    fn sample(&self) -> Sample {
+        Core::sample(self)
+    }
+    #[inline]
+    fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
+        Core::step(self, command)
     }
 }
 
@@ -842,16 +844,65 @@ fn refine(g: &impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     b
 }
 
+/// A plant advanced sampling period by sampling period under a held switch state: the
+/// [`ExactEngine`], or a user's engine (a plant plugin of the `fours` CLI, e.g.
+/// plugins/hardening-springs). Every law runs on any engine through [`simulate`].
+pub trait Engine: Send {
+    /// What a law samples at t_n.
+    fn observe(&self) -> Observation;
+    /// Every signal at t_n.
+    fn sample(&self) -> Sample;
+    /// Applies the law's command and advances one sampling period to t_{n+1}.
+    fn step(&mut self, command: SwitchState) -> Result<(), ModelError>;
+    /// [`simulate`]'s loop; an engine may run it in a faster form.
+    fn run(
+        &mut self,
+        law: &mut dyn SwitchingLaw,
+        samples: u64,
+        on_sample: &mut dyn FnMut(&Sample, &Decision) -> bool,
+    ) -> Result<(), ModelError> {
+        for k in 0..=samples {
+            let decision = law.decide(&self.observe());
+            if !on_sample(&self.sample(), &decision) || k == samples {
+                break;
+            }
+            self.step(decision.state)?;
+        }
+        Ok(())
+    }
+}
+
+impl Engine for ExactEngine {
+    fn observe(&self) -> Observation {
+        ExactEngine::observe(self)
+    }
+    fn sample(&self) -> Sample {
+        ExactEngine::sample(self)
+    }
+    fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
+        ExactEngine::step(self, command)
+    }
+    /// The core's loop, dispatched on its storage once.
+    fn run(
+        &mut self,
+        law: &mut dyn SwitchingLaw,
+        samples: u64,
+        on_sample: &mut dyn FnMut(&Sample, &Decision) -> bool,
+    ) -> Result<(), ModelError> {
+        with_core!(&mut self.0, c => c.run(law, samples, on_sample))
+    }
+}
+
 /// Runs `samples` sampling periods: at each t_n the law decides from the sampled state,
 /// `on_sample` sees the state at t_n with that decision, and the engine advances. The final
 /// state at t_N is reported too. `on_sample` returns false to stop early.
 pub fn simulate(
-    engine: &mut ExactEngine,
+    engine: &mut dyn Engine,
     law: &mut dyn SwitchingLaw,
     samples: u64,
-    on_sample: impl FnMut(&Sample, &Decision) -> bool,
+    mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {
-    with_core!(&mut engine.0, c => c.run(law, samples, on_sample))
+    engine.run(law, samples, &mut on_sample)
 }
 
 #[cfg(test)]

@@ -14,7 +14,7 @@ pub mod psss;
 pub mod sampler;
 
 pub use disturbance::{BaseMotion, Disturbance, Harmonic, Step};
-pub use engine::{simulate, EnergyBooks, ExactEngine, Sample};
+pub use engine::{simulate, EnergyBooks, Engine, ExactEngine, Sample};
 pub use law::{
     Decision, DutyCycle, Fixed, Observation, Pid, SwitchingLaw, SwitchingSurface,
     VelocityZeroCrossing,

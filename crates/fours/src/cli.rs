@@ -125,9 +125,10 @@ enum Command {
     },
     /// List the switching laws a scene's `[law] kind` can name, with their keys.
     Laws,
-    /// List the rig elements a scene's `[elements.NAME]` can switch on, with their keys, and
-    /// the recordings a run writes.
-    Elements,
+    /// List the plugins besides the laws: the engines a lumped scene's `[engine] kind` can
+    /// name and the rig elements `[elements.NAME]` can switch on, with their keys, and the
+    /// recordings a run writes.
+    Plugins,
 }
 
 /// Bad input: the scene, an override or an output path.
@@ -266,10 +267,20 @@ pub fn main(plugins: Plugins) -> ExitCode {
             );
             ExitCode::SUCCESS
         }
-        Command::Elements => {
+        Command::Plugins => {
+            let others = if plugins.engines.is_empty() {
+                "; a plugin crate's binary adds others"
+            } else {
+                ""
+            };
+            println!("engines      exact (built in){others}");
+            for e in &plugins.engines {
+                println!("{:<12} {}", e.name(), e.summary());
+                print_keys(e.keys());
+            }
             if plugins.elements.is_empty() {
                 println!(
-                    "no rig elements beyond the rig's own (a plugin crate's binary adds them)"
+                    "elements     none beyond the rig's own; a plugin crate's binary adds them"
                 );
             }
             for e in &plugins.elements {

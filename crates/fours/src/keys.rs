@@ -1,4 +1,4 @@
-//! The keys of a plugin's own scene table (`[law]`, `[elements.NAME]`): what each holds, and
+//! The keys of a plugin's own scene table (`[law]`, `[engine]`, `[elements.NAME]`): what each holds, and
 //! the check that names the key and the range.
 
 use fours_model::ModelError;
@@ -19,7 +19,7 @@ pub enum KeyKind {
 #[derive(Copy, Clone, Debug)]
 pub struct Key {
     pub name: &'static str,
-    /// Meaning, unit and default, shown by `fours laws` and `fours elements`.
+    /// Meaning, unit and default, shown by `fours laws` and `fours plugins`.
     pub doc: &'static str,
     pub required: bool,
     pub kind: KeyKind,

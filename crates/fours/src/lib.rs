@@ -2,6 +2,7 @@
 
 pub mod cli;
 pub mod elements;
+pub mod engines;
 pub mod keys;
 pub mod laws;
 pub mod metrics;
@@ -15,12 +16,14 @@ pub mod sweep_plot;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// What a binary offers: the laws its scenes may name, the rig elements they may switch on
-/// and the recordings its runs write. A plugin crate's binary is
-/// `cli::main(Plugins::builtin().with_law(...).with_element(...).with_recorder(...))`.
+/// What a binary offers: the laws its scenes may name, the engines and rig elements they may
+/// switch on, and the recordings its runs write. A plugin crate's binary is
+/// `cli::main(Plugins::builtin().with_law(...).with_engine(...).with_element(...).with_recorder(...))`.
 #[derive(Clone)]
 pub struct Plugins {
     pub laws: laws::Laws,
+    /// Engines besides the exact one, none built in.
+    pub engines: Vec<Arc<dyn engines::EnginePlugin>>,
     /// Elements beyond the rig's own, none built in.
     pub elements: Vec<Arc<dyn elements::ElementPlugin>>,
     pub recorders: Vec<Arc<dyn fours_record::RecorderPlugin>>,
@@ -31,9 +34,28 @@ impl Plugins {
     pub fn builtin() -> Self {
         Plugins {
             laws: laws::Laws::builtin(),
+            engines: vec![],
             elements: vec![],
             recorders: fours_record::builtin(),
         }
+    }
+
+    /// Adds an engine, named by a lumped scene's `[engine] kind`.
+    ///
+    /// # Panics
+    /// If its name is already taken.
+    pub fn with_engine(mut self, engine: impl engines::EnginePlugin + 'static) -> Self {
+        let name = engine.name();
+        assert!(
+            self.engine(name).is_none(),
+            "an engine named `{name}` is already registered"
+        );
+        self.engines.push(Arc::new(engine));
+        self
+    }
+
+    pub fn engine(&self, name: &str) -> Option<&Arc<dyn engines::EnginePlugin>> {
+        self.engines.iter().find(|e| e.name() == name)
     }
 
     /// Adds a rig element, switched on by a scene's `[elements.NAME]` table.

@@ -1,15 +1,16 @@
 //! Runs a scene on the exact engine: builds the plant, law and disturbance from the scene,
 //! streams samples into the outputs and the summary metrics.
 
+use crate::engines::EngineContext;
 use crate::metrics::{Collector, Metrics};
 use crate::scene::{BaseKind, DisturbanceKind, LoadedScene, PlantKind, Scene};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::decimate::MinMaxDecimator;
 use fours_model::{
-    simulate, BaseMotion, Disturbance, EnergyBooks, ExactEngine, Harmonic, ModelError, Plant, Psss,
-    PsssEngine, PsssLaw, PsssSample, PsssState, Sample, Sampler, State, Step, SwitchState,
-    SwitchingLaw,
+    simulate, BaseMotion, Disturbance, EnergyBooks, Engine, ExactEngine, Harmonic, ModelError,
+    Plant, Psss, PsssEngine, PsssLaw, PsssSample, PsssState, Sample, Sampler, State, Step,
+    SwitchState, SwitchingLaw,
 };
 use fours_record::{
     Body, Event, Frame, Layout, Level, Pose, RecordError, RecorderPlugin, Recorders, RunInfo,
@@ -204,6 +205,9 @@ pub enum RunError {
     Output { path: PathBuf, message: String },
     #[error("the rig: {0}")]
     Rig(String),
+    /// A plugin rejected its keys.
+    #[error("{key}: {message}")]
+    Plugin { key: String, message: String },
 }
 
 impl From<RecordError> for RunError {
@@ -594,14 +598,33 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let mut model = Model::from_scene(loaded)?;
     let mut out = Outputs::open(loaded, opts, &layout(loaded.scene.plant.rotational))?;
     let ts = model.sampler.ts;
-    let mut engine = ExactEngine::with_base(
-        model.plant.clone(),
-        model.disturbance.clone(),
-        model.base.clone(),
-        ts,
-        model.initial,
-        true,
-    )?;
+    let mut engine: Box<dyn Engine> = match &loaded.engine {
+        None => Box::new(ExactEngine::with_base(
+            model.plant.clone(),
+            model.disturbance.clone(),
+            model.base.clone(),
+            ts,
+            model.initial,
+            true,
+        )?),
+        Some((plugin, keys)) => {
+            let ctx = EngineContext {
+                plant: &model.plant,
+                disturbance: &model.disturbance,
+                base: model.base.as_ref(),
+                ts,
+                initial: model.initial,
+            };
+            plugin.build(keys, &ctx).map_err(|e| RunError::Plugin {
+                key: if e.key.starts_with("plant.") {
+                    e.key
+                } else {
+                    format!("engine.{}", e.key)
+                },
+                message: e.message,
+            })?
+        }
+    };
     let total = model.samples;
     let bar = progress(opts, total);
     let mut decimator = MinMaxDecimator::new(bucket(loaded, ts, total));
@@ -630,7 +653,7 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let mut interrupted = false;
     let mut previous: Option<SwitchState> = None;
     let start = Instant::now();
-    let result = simulate(&mut engine, model.law.as_mut(), total, |s, d| {
+    let result = simulate(engine.as_mut(), model.law.as_mut(), total, |s, d| {
         collector.push(s.t, s.state.x1, d.state);
         if writes {
             if previous != Some(d.state) {

@@ -2,9 +2,11 @@
 //!
 //! Every key's unit and allowed range are in its doc comment and checked by
 //! [`Scene::validate`]; an error names the file, the line, the key and the range. The keys
-//! of `[law]` and `[elements.NAME]` belong to their plugins (`fours laws`, `fours elements`).
+//! of `[law]`, `[engine]` and `[elements.NAME]` belong to their plugins (`fours laws`,
+//! `fours plugins`).
 
 use crate::elements::ElementPlugin;
+use crate::engines::EnginePlugin;
 use crate::keys::Keys;
 use crate::laws::{LawContext, LawPlugin, PSSS_LAWS};
 use crate::Plugins;
@@ -37,6 +39,16 @@ pub struct Scene {
     /// Rig elements of plugins, `[elements.NAME]` with each element's keys (plant kind rig).
     #[serde(default)]
     pub elements: toml::Table,
+    /// The engine of a lumped plant, if not the exact one (plant kind ideal).
+    pub engine: Option<EngineSection>,
+}
+
+/// `[engine]`: a plugin's engine by name, with its own keys.
+#[derive(Clone, Debug, Deserialize)]
+pub struct EngineSection {
+    pub kind: String,
+    #[serde(flatten)]
+    pub keys: toml::Table,
 }
 
 /// `[base] kind`.
@@ -440,6 +452,8 @@ pub struct LoadedScene {
     pub law: Option<Arc<dyn LawPlugin>>,
     /// The rig elements of `[elements]`, with their keys.
     pub elements: Vec<(Arc<dyn ElementPlugin>, Keys)>,
+    /// The engine of `[engine]`, with its keys (none: the exact engine).
+    pub engine: Option<(Arc<dyn EnginePlugin>, Keys)>,
     /// Things that are allowed but probably not meant, to print before running.
     pub warnings: Vec<String>,
 }
@@ -527,6 +541,10 @@ pub fn parse(
                 Some((plugins.element(name)?.clone(), keys))
             })
             .collect(),
+        engine: scene
+            .engine
+            .as_ref()
+            .and_then(|e| Some((plugins.engine(&e.kind)?.clone(), Keys(e.keys.clone())))),
         scene,
         warnings,
     })
@@ -762,6 +780,7 @@ impl Scene {
         self.validate_psss(&mut c);
         self.validate_law(laws, &mut c);
         self.validate_elements(plugins, &mut c);
+        self.validate_engine(plugins, &mut c);
         if c.0.is_empty() {
             let samples = self.t_end() * eta_s * self.omega0() / std::f64::consts::TAU;
             if samples > MAX_SAMPLES {
@@ -794,6 +813,31 @@ impl Scene {
             .keys
             .get("t_close")
             .map(|_| self.law.keys().number("t_close").unwrap_or(f64::NAN))
+    }
+
+    /// `[engine]`: a registered engine, for a lumped plant, with its keys.
+    fn validate_engine(&self, plugins: &Plugins, c: &mut Checker) {
+        let Some(e) = &self.engine else {
+            return;
+        };
+        if self.plant.kind != PlantKind::Ideal {
+            return c.fail("engine.kind", "an engine is for plant kind ideal".into());
+        }
+        let Some(p) = plugins.engine(&e.kind) else {
+            let names: Vec<&str> = plugins.engines.iter().map(|e| e.name()).collect();
+            let known = match names.as_slice() {
+                [] => "none besides the exact one (a plugin crate's binary adds them)".to_string(),
+                n => n.join(", "),
+            };
+            return c.fail(
+                "engine.kind",
+                format!("unknown engine `{}`: the engines are {known}", e.kind),
+            );
+        };
+        let keys = Keys(e.keys.clone());
+        if let Err(err) = crate::keys::check(&format!("engine {}", e.kind), p.keys(), &keys) {
+            c.fail(&format!("engine.{}", err.key), err.message);
+        }
     }
 
     /// Each `[elements.NAME]`: a registered element, for the rig, with its keys.

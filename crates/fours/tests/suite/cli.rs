@@ -309,12 +309,13 @@ fn laws_lists_every_law_with_its_keys() {
 }
 
 #[test]
-fn elements_lists_none_and_the_recordings_in_the_plain_binary() {
-    let o = fours(&["elements"]);
+fn plugins_lists_the_built_in_ones_of_the_plain_binary() {
+    let o = fours(&["plugins"]);
     assert!(o.status.success());
     let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("engines      exact (built in)"), "{out}");
     assert!(
-        out.contains("no rig elements beyond the rig's own"),
+        out.contains("elements     none beyond the rig's own"),
         "{out}"
     );
     assert!(out.contains("recordings   rrd, mcap"), "{out}");
@@ -322,6 +323,14 @@ fn elements_lists_none_and_the_recordings_in_the_plain_binary() {
         GOOD,
         &["elements.fan.c=1"],
         &["elements.fan", "elements are for plant kind rig"],
+    );
+    rejects(
+        GOOD,
+        &["engine.kind=\"rk4\""],
+        &[
+            "engine.kind",
+            "unknown engine `rk4`: the engines are none besides the exact one",
+        ],
     );
 }
 
