@@ -854,13 +854,16 @@ pub trait Engine: Send {
     fn sample(&self) -> Sample;
     /// Applies the law's command and advances one sampling period to t_{n+1}.
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError>;
-    /// [`simulate`]'s loop; an engine may run it in a faster form.
+    /// [`simulate`]'s loop, compiled per engine and observer; an engine may run it faster.
     fn run(
         &mut self,
         law: &mut dyn SwitchingLaw,
         samples: u64,
-        on_sample: &mut dyn FnMut(&Sample, &Decision) -> bool,
-    ) -> Result<(), ModelError> {
+        mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+    ) -> Result<(), ModelError>
+    where
+        Self: Sized,
+    {
         for k in 0..=samples {
             let decision = law.decide(&self.observe());
             if !on_sample(&self.sample(), &decision) || k == samples {
@@ -869,6 +872,19 @@ pub trait Engine: Send {
             self.step(decision.state)?;
         }
         Ok(())
+    }
+}
+
+/// A plugin's engine behind a box runs like any other.
+impl Engine for Box<dyn Engine> {
+    fn observe(&self) -> Observation {
+        (**self).observe()
+    }
+    fn sample(&self) -> Sample {
+        (**self).sample()
+    }
+    fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
+        (**self).step(command)
     }
 }
 
@@ -887,7 +903,7 @@ impl Engine for ExactEngine {
         &mut self,
         law: &mut dyn SwitchingLaw,
         samples: u64,
-        on_sample: &mut dyn FnMut(&Sample, &Decision) -> bool,
+        on_sample: impl FnMut(&Sample, &Decision) -> bool,
     ) -> Result<(), ModelError> {
         with_core!(&mut self.0, c => c.run(law, samples, on_sample))
     }
@@ -897,12 +913,12 @@ impl Engine for ExactEngine {
 /// `on_sample` sees the state at t_n with that decision, and the engine advances. The final
 /// state at t_N is reported too. `on_sample` returns false to stop early.
 pub fn simulate(
-    engine: &mut dyn Engine,
+    engine: &mut impl Engine,
     law: &mut dyn SwitchingLaw,
     samples: u64,
-    mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+    on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {
-    engine.run(law, samples, &mut on_sample)
+    engine.run(law, samples, on_sample)
 }
 
 #[cfg(test)]

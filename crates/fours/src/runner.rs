@@ -594,19 +594,22 @@ pub(crate) fn bucket(loaded: &LoadedScene, ts: f64, total: u64) -> u64 {
     }
 }
 
+/// Runs a lumped scene on the exact engine, or on the plugin engine its `[engine]` names.
 fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
-    let mut model = Model::from_scene(loaded)?;
-    let mut out = Outputs::open(loaded, opts, &layout(loaded.scene.plant.rotational))?;
+    let model = Model::from_scene(loaded)?;
     let ts = model.sampler.ts;
-    let mut engine: Box<dyn Engine> = match &loaded.engine {
-        None => Box::new(ExactEngine::with_base(
-            model.plant.clone(),
-            model.disturbance.clone(),
-            model.base.clone(),
-            ts,
-            model.initial,
-            true,
-        )?),
+    match &loaded.engine {
+        None => {
+            let engine = ExactEngine::with_base(
+                model.plant.clone(),
+                model.disturbance.clone(),
+                model.base.clone(),
+                ts,
+                model.initial,
+                true,
+            )?;
+            run_lumped(engine, model, loaded, opts)
+        }
         Some((plugin, keys)) => {
             let ctx = EngineContext {
                 plant: &model.plant,
@@ -615,16 +618,29 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
                 ts,
                 initial: model.initial,
             };
-            plugin.build(keys, &ctx).map_err(|e| RunError::Plugin {
+            let engine = plugin.build(keys, &ctx).map_err(|e| RunError::Plugin {
                 key: if e.key.starts_with("plant.") {
                     e.key
                 } else {
                     format!("engine.{}", e.key)
                 },
                 message: e.message,
-            })?
+            })?;
+            run_lumped(engine, model, loaded, opts)
         }
-    };
+    }
+}
+
+/// The run of a lumped scene on `engine`: compiled once per engine type, so the exact
+/// engine's loop stays inlined.
+fn run_lumped(
+    mut engine: impl Engine,
+    mut model: Model,
+    loaded: &LoadedScene,
+    opts: &RunOptions,
+) -> Result<Summary, RunError> {
+    let mut out = Outputs::open(loaded, opts, &layout(loaded.scene.plant.rotational))?;
+    let ts = model.sampler.ts;
     let total = model.samples;
     let bar = progress(opts, total);
     let mut decimator = MinMaxDecimator::new(bucket(loaded, ts, total));
@@ -653,7 +669,7 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
     let mut interrupted = false;
     let mut previous: Option<SwitchState> = None;
     let start = Instant::now();
-    let result = simulate(engine.as_mut(), model.law.as_mut(), total, |s, d| {
+    let result = simulate(&mut engine, model.law.as_mut(), total, |s, d| {
         collector.push(s.t, s.state.x1, d.state);
         if writes {
             if previous != Some(d.state) {
