@@ -57,9 +57,9 @@ pub struct Sample {
     pub spring_force: f64,
     /// Kinetic energy of the moving masses [J].
     pub kinetic: f64,
-    /// ½ k1 u1² [J].
+    /// Potential energy of spring 1, ½ k1 u1² for a linear spring [J].
     pub spring1: f64,
-    /// ½ k2 u2² [J].
+    /// Potential energy of spring 2, ½ k2 u2² for a linear spring [J].
     pub spring2: f64,
     pub books: EnergyBooks,
 }

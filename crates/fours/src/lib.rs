@@ -46,11 +46,13 @@ impl Plugins {
     /// If its name is already taken.
     pub fn with_engine(mut self, engine: impl engines::EnginePlugin + 'static) -> Self {
         let name = engine.name();
-        assert!(
-            self.engine(name).is_none(),
-            "an engine named `{name}` is already registered"
+        register(
+            &mut self.engines,
+            Arc::new(engine),
+            name,
+            |e| e.name(),
+            "an engine",
         );
-        self.engines.push(Arc::new(engine));
         self
     }
 
@@ -64,11 +66,13 @@ impl Plugins {
     /// If its name is already taken.
     pub fn with_element(mut self, element: impl elements::ElementPlugin + 'static) -> Self {
         let name = element.name();
-        assert!(
-            self.element(name).is_none(),
-            "an element named `{name}` is already registered"
+        register(
+            &mut self.elements,
+            Arc::new(element),
+            name,
+            |e| e.name(),
+            "an element",
         );
-        self.elements.push(Arc::new(element));
         self
     }
 
@@ -88,11 +92,13 @@ impl Plugins {
     /// If its name is already taken.
     pub fn with_recorder(mut self, recorder: impl fours_record::RecorderPlugin + 'static) -> Self {
         let name = recorder.name();
-        assert!(
-            self.recorders.iter().all(|r| r.name() != name),
-            "a recorder named `{name}` is already registered"
+        register(
+            &mut self.recorders,
+            Arc::new(recorder),
+            name,
+            |r| r.name(),
+            "a recorder",
         );
-        self.recorders.push(Arc::new(recorder));
         self
     }
 }
@@ -112,3 +118,19 @@ pub const GIT_REVISION: &str = env!("FOURS_GIT_REVISION");
 
 /// The scene `cargo run --release` runs when given no arguments.
 pub const DEFAULT_SCENE: &str = "rig/fig-4.20-harmonic.toml";
+
+/// Adds a plugin to its list unless one of that name is there: a name in a scene (or a
+/// recording's file) must mean one plugin.
+fn register<T: ?Sized>(
+    list: &mut Vec<Arc<T>>,
+    plugin: Arc<T>,
+    name: &str,
+    name_of: impl Fn(&T) -> &str,
+    what: &str,
+) {
+    assert!(
+        list.iter().all(|p| name_of(p) != name),
+        "{what} named `{name}` is already registered"
+    );
+    list.push(plugin);
+}

@@ -17,7 +17,7 @@ use fours_record::{
     Signal, Spring, Target, View,
 };
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -519,6 +519,33 @@ impl Outputs {
             None => Ok(vec![]),
         }
     }
+}
+
+/// Runs a scene with only its CSV written, to `csv`, and reads it back: the summary and each
+/// row's columns t, x1, v1, x2, u1, u2, s1, s2 as numbers (for plugins' tests and scripts).
+pub fn run_csv(loaded: &LoadedScene, csv: &Path) -> Result<(Summary, Vec<[f64; 8]>), RunError> {
+    let opts = RunOptions {
+        csv: Some(csv.to_path_buf()),
+        ..Default::default()
+    };
+    let summary = run(loaded, &opts)?;
+    let bad = |message: String| RunError::Output {
+        path: csv.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(csv).map_err(|e| bad(e.to_string()))?;
+    let rows = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let mut row = [0.0; 8];
+            for (x, c) in row.iter_mut().zip(l.split(',')) {
+                *x = c.parse().map_err(|e| bad(format!("{l}: {e}")))?;
+            }
+            Ok(row)
+        })
+        .collect::<Result<_, RunError>>()?;
+    Ok((summary, rows))
 }
 
 /// Runs the scene on the engine its plant asks for; the outputs are complete and flushed

@@ -1,5 +1,5 @@
 use super::*;
-use fours::runner::{RunOptions, Summary};
+use fours::runner::Summary;
 use fours::Plugins;
 use std::path::{Path, PathBuf};
 
@@ -22,22 +22,8 @@ fn load(rel: &str, set: &[&str], plugins: &Plugins) -> Result<fours::scene::Load
 fn run(rel: &str, set: &[&str]) -> (Summary, Vec<(f64, f64)>) {
     let dir = tempfile::tempdir().unwrap();
     let loaded = load(rel, set, &plugins()).unwrap();
-    let csv = dir.path().join("run.csv");
-    let opts = RunOptions {
-        csv: Some(csv.clone()),
-        ..Default::default()
-    };
-    let summary = fours::runner::run(&loaded, &opts).unwrap();
-    let rows = std::fs::read_to_string(csv)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let mut c = l.split(',').map(|x| x.parse::<f64>().unwrap());
-            (c.next().unwrap(), c.next().unwrap())
-        })
-        .collect();
-    (summary, rows)
+    let (summary, rows) = fours::runner::run_csv(&loaded, &dir.path().join("run.csv")).unwrap();
+    (summary, rows.iter().map(|r| (r[0], r[1])).collect())
 }
 
 /// The positive peaks of x1 over rows (t, x1).

@@ -1,5 +1,5 @@
 use super::*;
-use fours::runner::{RunOptions, Summary};
+use fours::runner::Summary;
 use fours::scene::{self, LoadedScene, SceneError};
 use fours::Plugins;
 use std::path::{Path, PathBuf};
@@ -19,16 +19,10 @@ fn load(rel: &str, set: &[&str], plugins: &Plugins) -> Result<LoadedScene, Scene
     scene::load(&repo(rel), &set, plugins)
 }
 
-/// Runs a scene into a CSV in `dir`; returns the summary and the CSV's text.
-fn run(rel: &str, set: &[&str], dir: &Path, name: &str) -> (Summary, String) {
+/// Runs a scene into a CSV in `dir`: the summary and the CSV's rows.
+fn run(rel: &str, set: &[&str], dir: &Path, name: &str) -> (Summary, Vec<[f64; 8]>) {
     let loaded = load(rel, set, &plugins()).expect("scene loads");
-    let csv = dir.join(format!("{name}.csv"));
-    let opts = RunOptions {
-        csv: Some(csv.clone()),
-        ..Default::default()
-    };
-    let s = fours::runner::run(&loaded, &opts).expect("runs");
-    (s, std::fs::read_to_string(csv).expect("csv"))
+    fours::runner::run_csv(&loaded, &dir.join(format!("{name}.csv"))).expect("runs")
 }
 
 fn obs(v1: f64) -> Observation {
@@ -66,10 +60,7 @@ fn zero_width_is_the_velocity_law_on_both_engines() {
             dir.path(),
             "deadband",
         );
-        assert!(
-            velocity.lines().count() > 100,
-            "{rel}: a run's worth of rows"
-        );
+        assert!(velocity.len() > 100, "{rel}: a run's worth of rows");
         assert!(velocity == deadband, "{rel}: the CSVs differ");
         assert_eq!(a.metrics.get("switches"), b.metrics.get("switches"));
     }
@@ -134,7 +125,7 @@ fn one_encoder_count_of_deadband_switches_less_on_the_fig_4_18_step() {
     let dir = tempfile::tempdir().unwrap();
     let rel = "plugins/deadband-law/scenes/fig-4.18-step-deadband.toml";
     let (velocity, _) = run(rel, &["law.width=0"], dir.path(), "w0");
-    let (deadband, csv) = run(rel, &[], dir.path(), "deadband");
+    let (deadband, rows) = run(rel, &[], dir.path(), "deadband");
     let switches = |s: &Summary| s.metrics.get("switches").unwrap();
     eprintln!(
         "switches over 120 s: velocity law {}, deadband {}",
@@ -142,14 +133,7 @@ fn one_encoder_count_of_deadband_switches_less_on_the_fig_4_18_step() {
         switches(&deadband)
     );
     assert!(switches(&deadband) < switches(&velocity));
-    let rows: Vec<(f64, f64)> = csv
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let mut c = l.split(',').map(|x| x.parse::<f64>().unwrap());
-            (c.next().unwrap(), c.next().unwrap())
-        })
-        .collect();
+    let rows: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
     let first = rows
         .windows(3)
         .find(|w| w[1].1 >= w[0].1 && w[1].1 > w[2].1)

@@ -13,27 +13,13 @@ fn plugins() -> Plugins {
     Plugins::builtin().with_engine(HardeningPlugin)
 }
 
-/// Runs a scene (a file, or a text written to `dir`) with the plugin: the summary and the CSV
-/// rows (t, x1).
+/// Runs a scene file with the plugin: the summary and the CSV rows (t, x1).
 fn run(path: &Path, set: &[&str], dir: &Path) -> (Summary, Vec<(f64, f64)>) {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
     let loaded = fours::scene::load(path, &set, &plugins()).unwrap();
     let csv = dir.join(format!("{}.csv", loaded.name()));
-    let opts = RunOptions {
-        csv: Some(csv.clone()),
-        ..Default::default()
-    };
-    let summary = fours::runner::run(&loaded, &opts).unwrap();
-    let rows = std::fs::read_to_string(csv)
-        .unwrap()
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let mut c = l.split(',').map(|x| x.parse::<f64>().unwrap());
-            (c.next().unwrap(), c.next().unwrap())
-        })
-        .collect();
-    (summary, rows)
+    let (summary, rows) = fours::runner::run_csv(&loaded, &csv).unwrap();
+    (summary, rows.iter().map(|r| (r[0], r[1])).collect())
 }
 
 /// β = 0 is the linear 4S: on Table 2.3's closed loop (velocity law, F = sin 10t, η_s = 1000,
