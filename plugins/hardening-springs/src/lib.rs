@@ -242,7 +242,7 @@ impl EnginePlugin for HardeningPlugin {
                 doc: "RK4 steps per sampling period, a whole number 1..=10000 (default 16)",
                 required: false,
                 kind: KeyKind::Number {
-                    ok: |n| n >= 1.0 && n <= 1e4 && n.fract() == 0.0,
+                    ok: |n| (1.0..=1e4).contains(&n) && n.fract() == 0.0,
                     allowed: "a whole number from 1 to 10000",
                 },
             },
