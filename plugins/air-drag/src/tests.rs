@@ -147,6 +147,17 @@ fn a_scene_names_an_element_only_where_it_is_registered() {
         let e = load(rel, &[set], &plugins()).unwrap_err();
         assert!(e.contains(want), "{set}: {e}");
     }
+    // The shipped scene carries the drag of the hypothesis test below, for spring 1.
+    let scene = load(
+        "plugins/air-drag/scenes/sec-4.4.1-identification-spring1-air-drag.toml",
+        &[],
+        &plugins(),
+    )
+    .unwrap();
+    let c = scene.elements[0].1.number("plate").unwrap();
+    let d1 = 2.0 * 0.023 * (0.15f64 * 0.121).sqrt();
+    let c_eq = 3.0 * std::f64::consts::PI * d1 / (8.0 * (0.15f64 / 0.121).sqrt() * 0.5);
+    assert!((c / c_eq - 1.0).abs() < 5e-4, "{c} vs {c_eq}");
     let e = load("scenes/thesis/table-5.1-velocity-law.toml", &on, &plugins()).unwrap_err();
     assert!(e.contains("elements are for plant kind rig"), "{e}");
 }
