@@ -80,10 +80,10 @@ impl Laws {
     pub fn with(mut self, law: impl LawPlugin + 'static) -> Self {
         let name = law.name();
         assert!(
-            self.get(name).is_none() && !PSSS_LAWS.contains(&name),
+            !PSSS_LAWS.contains(&name),
             "a law named `{name}` is already registered"
         );
-        self.0.push(Arc::new(law));
+        crate::register(&mut self.0, Arc::new(law), name, |l| l.name(), "a law");
         self
     }
 

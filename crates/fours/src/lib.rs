@@ -121,7 +121,7 @@ pub const DEFAULT_SCENE: &str = "rig/fig-4.20-harmonic.toml";
 
 /// Adds a plugin to its list unless one of that name is there: a name in a scene (or a
 /// recording's file) must mean one plugin.
-fn register<T: ?Sized>(
+pub(crate) fn register<T: ?Sized>(
     list: &mut Vec<Arc<T>>,
     plugin: Arc<T>,
     name: &str,
