@@ -54,7 +54,7 @@ pub const METRICS: &[(&str, &str)] = &[
     ("motor_work", "work of the motor torque M_d [J] (rig)"),
     (
         "energy_residual",
-        "energy books' residual / motor work (rig)",
+        "energy books' residual / energy put in: initial mechanical energy + |motor work| + |base work| (rig)",
     ),
 ];
 
@@ -142,15 +142,14 @@ impl<S: Copy + PartialEq> Collector<S> {
     }
 }
 
-/// The rig's own figures, added to the collector's; `books` = (motor work, base work,
-/// residual) [J].
+/// The rig's own figures, added to the collector's; `books` the run's energy books.
 pub fn add_rig(
     m: &mut Metrics,
     locks: u64,
     delay_sum: f64,
     slips: u64,
     overloads: u64,
-    books: Option<(f64, f64, f64)>,
+    books: Option<&fours_rig::RigBooks>,
 ) {
     m.set("locks", locks as f64);
     m.set(
@@ -163,10 +162,11 @@ pub fn add_rig(
     );
     m.set("slips", slips as f64);
     m.set("overloads", overloads as f64);
-    if let Some((motor, base, residual)) = books {
-        m.set("motor_work", motor);
-        let input = (motor.abs() + base.abs()).max(f64::MIN_POSITIVE);
-        m.set("energy_residual", residual / input);
+    if let Some(b) = books {
+        m.set("motor_work", b.motor_work);
+        // A free decay's energy comes from its initial state, a forced run's from the work.
+        let input = (b.initial + b.motor_work.abs() + b.base_work.abs()).max(f64::MIN_POSITIVE);
+        m.set("energy_residual", b.residual() / input);
     }
 }
 

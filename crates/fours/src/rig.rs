@@ -373,10 +373,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         delay_sum,
         slips,
         overloads,
-        result
-            .as_ref()
-            .ok()
-            .map(|b| (b.motor_work, b.base_work, b.residual())),
+        result.as_ref().ok(),
     );
     notes.extend(collector.shock.map(|c| shock_note(&c, last.t)));
     Ok(Summary {

@@ -65,7 +65,7 @@ fn free_decay_under_air_drag_follows_its_ode() {
     let c = 1.8e-3;
     let t_end = 20.0 * 5.643;
     let (_, rows) = run(
-        "scenes/rig/table-4.2-free-decay.toml",
+        "scenes/rig/table-4.2-free-decay-spring1.toml",
         &[
             "plant.damping_ratio1=0",
             "plant.damping_ratio2=0",

@@ -7,8 +7,12 @@ use fours_rig::{ClutchModel, MotorModel, RigConfig};
 /// [s]: with viscous and Coulomb friction each half cycle is half a damped period about a
 /// shifted centre, so the maxima are T_d apart.
 fn period(state: SwitchState, x: State, j2: f64) -> (f64, usize) {
+    period_with(state, x, |c| c.j2 = j2)
+}
+
+fn period_with(state: SwitchState, x: State, set: impl FnOnce(&mut RigConfig)) -> (f64, usize) {
     let mut cfg = RigConfig::table_4_2();
-    cfg.j2 = j2;
+    set(&mut cfg);
     cfg.clutch = ClutchModel::Ideal { capacity: 1e9 };
     cfg.motor = MotorModel::Ideal;
     cfg.encoders = None;
@@ -39,11 +43,10 @@ fn damped(k: f64, j: f64, d: f64) -> f64 {
 }
 
 /// Table 4.2's damped periods: simulated 5.7 s (J1–kθ1) and 5.57 s ((J1 + J2)–kθ2), measured
-/// 5.624 s and 5.699 s. Subsystem 1 is within 2 % of both (measured −0.94 % and +0.39 %).
-/// Subsystem 2 is within 2 % of the measured period only (+0.31 %; +2.63 % on the simulated
-/// one): Table 4.2's own parameters give 5.715 s, while 5.57 s would need J2 ≈ 0.0016 kg·m²,
-/// not Table 4.1's 0.008 (with J2 neglected it is 5.535 s). So the rig is held to the
-/// damped-oscillator formula (within 0.5 %) and to the measured periods.
+/// 5.624 s and 5.699 s. With Table 4.1's J2 = 0.008 kg·m² the rig is within 2 % of both
+/// measured periods (−0.94 % and +0.31 %) and of the formula within 0.5 %; subsystem 1 is
+/// within 2 % of its simulated period too. Subsystem 2 is +2.63 % from the simulated 5.57 s:
+/// the thesis's simulation neglects J2 (next test).
 #[test]
 fn free_decay_periods_table_4_2() {
     let x = State {
@@ -72,6 +75,41 @@ fn free_decay_periods_table_4_2() {
         pct(t1, 5.624).abs() < 2.0 && pct(t2, 5.699).abs() < 2.0,
         "measured: {t1} {t2}"
     );
+}
+
+/// Table 4.2's simulated periods as the thesis modelled the rig: Sec. 4.3.1 adds a block to the
+/// plate so that J1/J2 = 15.37 and "the moment of inertia of the armature-shaft can be
+/// neglected in modeling". With J2 neglected (J1/500, the lightest shaft the rig resolves;
+/// 8 solver iterations for that mass ratio) subsystem 2's damped period is within 2 % of the
+/// simulated 5.57 s (measured 5.5427 s, −0.49 %; formula 5.5403 s, +0.04 %), subsystem 1 of 5.7 s (−0.95 %).
+/// With J2 = 0.008 it is 5.715 s, +2.6 %: the thesis's 5.57 s is J2-free, its 2.32 % error to
+/// the measured 5.699 s is J2's.
+#[test]
+fn with_j2_neglected_as_the_thesis_modelled_it_the_rig_has_the_simulated_periods() {
+    let x = State {
+        x1: 0.0,
+        v1: 2.0,
+        x2: 0.0,
+    };
+    let light = |c: &mut RigConfig| {
+        c.j2 = c.j1 / 500.0;
+        c.solver_iterations = 8;
+    };
+    let (t1, _) = period_with(SwitchState::K1, x, light);
+    let (t2, n2) = period_with(SwitchState::K2, x, light);
+    // d2 stays the rig's (D2 = 0.02 on J1 + J2 = 0.129), as in the next test.
+    let j = 0.121 * (1.0 + 1.0 / 500.0);
+    let f2 = damped(0.156, j, 0.02 * (0.129 / j).sqrt());
+    let pct = |t: f64, r: f64| 100.0 * (t / r - 1.0);
+    eprintln!(
+        "J2 neglected: subsystem 1 T_d = {t1:.4} s (simulated 5.7 s: {:+.2} %), subsystem 2 T_d = {t2:.4} s ({n2} crossings; formula {f2:.4} s: {:+.2} %; simulated 5.57 s: {:+.2} %)",
+        pct(t1, 5.7),
+        pct(t2, f2),
+        pct(t2, 5.57)
+    );
+    assert!(pct(t1, 5.7).abs() < 2.0, "subsystem 1: {t1}");
+    assert!(pct(t2, 5.57).abs() < 2.0, "subsystem 2: {t2}");
+    assert!(pct(t2, f2).abs() < 0.5, "formula: {t2} vs {f2}");
 }
 
 /// A light shaft (the rig designer's J1/J2 knob, `rig.inertia_ratio`): subsystem 2's free decay

@@ -105,7 +105,11 @@ fn every_shipped_scene_is_valid() {
         "table-5.1-velocity-law",
         "table-5.1-surface-law",
         "pid-table-5.1",
-        "table-4.2-free-decay",
+        "table-4.2-free-decay-subsystem-1",
+        "table-4.2-free-decay-subsystem-2",
+        "table-4.2-free-decay-spring1",
+        "table-4.2-free-decay-spring2",
+        "table-4.2-free-decay-spring2-j2-neglected",
         "sec-4.4.1-identification",
         "fig-4.20-reduced-rig",
         "sec-4.4.1-identification-spring1",
@@ -1042,6 +1046,24 @@ fn psss_keys_are_validated() {
     );
 }
 
+/// The columns `names` of a scene file's run, from its `--csv` output.
+fn scene_columns(scene: &str, names: &[&str]) -> Vec<Vec<f64>> {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("out.csv");
+    let o = fours(&["run", scene, "--csv", csv.to_str().unwrap()]);
+    assert!(o.status.success(), "{scene}: {}", stderr(&o));
+    let mut r = csv::Reader::from_path(&csv).unwrap();
+    let headers = r.headers().unwrap().clone();
+    let cols: Vec<usize> = names
+        .iter()
+        .map(|n| headers.iter().position(|h| h == *n).unwrap())
+        .collect();
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    cols.iter()
+        .map(|&c| rows.iter().map(|x| x[c].parse::<f64>().unwrap()).collect())
+        .collect()
+}
+
 /// The two step scenes of Fig. 4.18/4.19, from their files: with ideal switches and the exact
 /// θ̇1 (as the thesis simulated Fig. 4.19) u1 peaks between 25 and 45 s (fours-rig's
 /// acceptance test: 29.18 s); with every element of the rig on, at the first θ1 peak
@@ -1049,20 +1071,12 @@ fn psss_keys_are_validated() {
 #[test]
 fn the_step_scenes_put_the_u1_peak_where_their_models_do() {
     let u1_peak_time = |scene: &str| {
-        let dir = tempfile::tempdir().unwrap();
-        let csv = dir.path().join("out.csv");
-        let o = fours(&["run", scene, "--csv", csv.to_str().unwrap()]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let mut r = csv::Reader::from_path(&csv).unwrap();
-        let headers = r.headers().unwrap().clone();
-        let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
-        let (t, u1) = (col("t"), col("u1"));
-        r.records()
-            .map(|x| x.unwrap())
-            .map(|x| (x[t].parse::<f64>().unwrap(), x[u1].parse::<f64>().unwrap()))
+        let c = scene_columns(scene, &["t", "u1"]);
+        c[0].iter()
+            .zip(&c[1])
             .fold(
                 (0.0, f64::NEG_INFINITY),
-                |m, p| if p.1 > m.1 { p } else { m },
+                |m, (&t, &u)| if u > m.1 { (t, u) } else { m },
             )
             .0
     };
@@ -1071,4 +1085,55 @@ fn the_step_scenes_put_the_u1_peak_where_their_models_do() {
     eprintln!("u1 peaks at {ideal:.2} s (ideal switches), {full:.2} s (full rig)");
     assert!((25.0..=45.0).contains(&ideal), "{ideal}");
     assert!(full < 5.0, "{full}");
+}
+
+/// Table 4.2's free decays from their scene files, released from 0.5 rad: the damped period
+/// between the first two minima of θ1 (θ̇1 crossing zero upward; a crossing that ends at
+/// rest is a stick, not a minimum). Measured: spring 1 on the rig 5.653 s (simulated 5.7 s
+/// −0.83 %, measured 5.624 s +0.51 %); spring 2 on the rig, J2 = 0.008, 5.728 s (measured
+/// 5.699 s +0.52 %; simulated 5.57 s +2.8 %); spring 2 with J2 neglected as the thesis
+/// modelled it, 5.560 s on the rig and 5.549 s on the exact engine (simulated 5.57 s −0.18 %
+/// and −0.38 %); the exact engine's subsystem 1, 5.651 s (−0.85 %). 2 %: issue 3's bound.
+#[test]
+fn the_free_decay_scenes_have_table_4_2s_periods() {
+    let period = |scene: &str| {
+        let c = scene_columns(scene, &["t", "v1"]);
+        let (t, v) = (&c[0], &c[1]);
+        let minima: Vec<f64> = (1..t.len())
+            .filter(|&i| v[i - 1] < 0.0 && v[i] > 0.0)
+            .map(|i| t[i - 1] + (t[i] - t[i - 1]) * v[i - 1] / (v[i - 1] - v[i]))
+            .collect();
+        assert!(minima.len() >= 2, "{scene}: minima at {minima:?}");
+        minima[1] - minima[0]
+    };
+    let pct = |t: f64, r: f64| 100.0 * (t / r - 1.0);
+    for (scene, against) in [
+        (
+            "scenes/rig/table-4.2-free-decay-spring1.toml",
+            &[5.7, 5.624][..],
+        ),
+        ("scenes/rig/table-4.2-free-decay-spring2.toml", &[5.699]),
+        (
+            "scenes/rig/table-4.2-free-decay-spring2-j2-neglected.toml",
+            &[5.57],
+        ),
+        (
+            "scenes/thesis/table-4.2-free-decay-subsystem-1.toml",
+            &[5.7],
+        ),
+        (
+            "scenes/thesis/table-4.2-free-decay-subsystem-2.toml",
+            &[5.57],
+        ),
+    ] {
+        let t = period(scene);
+        let off: Vec<String> = [5.7, 5.57, 5.624, 5.699]
+            .iter()
+            .map(|&r| format!("{r} s {:+.2} %", pct(t, r)))
+            .collect();
+        eprintln!("{scene}: T_d = {t:.4} s ({})", off.join(", "));
+        for &r in against {
+            assert!(pct(t, r).abs() < 2.0, "{scene}: {t} s against {r} s");
+        }
+    }
 }
