@@ -1,6 +1,7 @@
 //! The named figures a run ends with: printed by `fours run`, one column each in a
 //! `fours sweep` table. Every engine fills in the ones that mean something for it.
 
+use fours_model::analysis::identification::Sweep;
 use fours_model::analysis::metrics::{Rms, SwitchCounter, WindowExtremes};
 use fours_model::analysis::shock::ShockCriteria;
 use fours_model::{Sample, SwitchState};
@@ -56,6 +57,27 @@ pub const METRICS: &[(&str, &str)] = &[
         "energy_residual",
         "energy books' residual / energy put in: initial mechanical energy + |motor work| + |base work| (rig)",
     ),
+    (
+        "k_lines",
+        "stiffness by the regression lines of Eq. 4.31, their mean slope [N/m | N·m/rad] ([analysis] identification)",
+    ),
+    (
+        "coulomb_lines",
+        "Coulomb force or torque by the lines of Eq. 4.31, half the gap of their intercepts [N | N·m]",
+    ),
+    (
+        "k_dynamic",
+        "stiffness by the dynamic fit F = k x1 + m ẍ1 + d ẋ1 + F_c sgn ẋ1 + b [N/m | N·m/rad]",
+    ),
+    ("inertia_dynamic", "mass or inertia by the dynamic fit [kg | kg·m²]"),
+    (
+        "viscous_dynamic",
+        "viscous coefficient d by the dynamic fit [N·s/m | N·m·s/rad]",
+    ),
+    (
+        "coulomb_dynamic",
+        "Coulomb force or torque by the dynamic fit [N | N·m]",
+    ),
 ];
 
 /// The doc line of a metric, if it exists.
@@ -88,6 +110,8 @@ pub struct Collector<S = SwitchState> {
     late: WindowExtremes,
     rms: Rms,
     pub shock: Option<ShockCriteria>,
+    /// Sec. 4.4.1's identification of the run (`[analysis] identification`).
+    pub identification: Option<Sweep>,
 }
 
 impl<S: Copy + PartialEq> Collector<S> {
@@ -99,6 +123,21 @@ impl<S: Copy + PartialEq> Collector<S> {
             late: WindowExtremes::new(0.9 * t_end, f64::INFINITY),
             rms: Rms::default(),
             shock,
+            identification: None,
+        }
+    }
+
+    /// Identifies the run from its samples (θ1, θ̇1, driving torque), `sweep` set up with T_s
+    /// and the engine's speed at rest.
+    pub fn identifying(mut self, sweep: Option<Sweep>) -> Self {
+        self.identification = sweep;
+        self
+    }
+
+    #[inline]
+    pub fn identify(&mut self, x1: f64, v1: f64, force: f64) {
+        if let Some(s) = &mut self.identification {
+            s.push(x1, v1, force);
         }
     }
 
@@ -133,6 +172,16 @@ impl<S: Copy + PartialEq> Collector<S> {
         ] {
             m.set(name, v);
         }
+        if let Some(lines) = self.identification.as_ref().and_then(Sweep::lines) {
+            m.set("k_lines", lines.stiffness());
+            m.set("coulomb_lines", lines.coulomb());
+        }
+        if let Some(f) = self.identification.as_ref().and_then(Sweep::dynamic) {
+            m.set("k_dynamic", f.stiffness);
+            m.set("inertia_dynamic", f.inertia);
+            m.set("viscous_dynamic", f.viscous);
+            m.set("coulomb_dynamic", f.coulomb);
+        }
         if let Some(c) = &self.shock {
             m.set("x_s_max", c.shock_ratio());
             m.set("x_r_max", c.residual_ratio());
@@ -140,6 +189,57 @@ impl<S: Copy + PartialEq> Collector<S> {
         }
         m
     }
+}
+
+impl<S> Collector<S> {
+    /// The summary lines of the run's analyses: shock criteria, identification.
+    pub fn notes(&self, t_end: f64) -> Vec<String> {
+        let shock = self.shock.as_ref().map(|c| shock_note(c, t_end));
+        let identification = self.identification.as_ref().map(identification_note);
+        shock.into_iter().chain(identification).collect()
+    }
+}
+
+/// The shock criteria of a versine-base run, and whether the run covered their windows.
+fn shock_note(c: &ShockCriteria, t_end: f64) -> String {
+    let short = if t_end < c.end() {
+        format!(
+            " (the run ends at {t_end:.3} s, before the residual window ends at {:.3} s)",
+            c.end()
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "shock      x_S,max/x̂0 = {:.4} over 0…{:.3} s (Eq. 6.9), x_R,max/x̂0 = {:.4e} (Eq. 6.10){short}",
+        c.shock_ratio(),
+        c.shock_end(),
+        c.residual_ratio()
+    )
+}
+
+/// Both identifications in SI units (N·m and rad on a rotational plant, N and m otherwise).
+fn identification_note(s: &Sweep) -> String {
+    let lines = match s.lines() {
+        Some(q) => format!(
+            "lines of Eq. 4.31 F = {:.5} x1 {:+.5} (ẋ1 > 0) and {:.5} x1 {:+.5} (ẋ1 < 0): k = {:.5}, F_c = {:.5}",
+            q.rising.slope,
+            q.rising.intercept,
+            q.falling.slope,
+            q.falling.intercept,
+            q.stiffness(),
+            q.coulomb()
+        ),
+        None => "no regression lines: the run does not move both ways".into(),
+    };
+    let dynamic = match s.dynamic() {
+        Some(f) => format!(
+            "dynamic fit k = {:.5}, m = {:.5}, d = {:.4e}, F_c = {:.5}",
+            f.stiffness, f.inertia, f.viscous, f.coulomb
+        ),
+        None => "no dynamic fit: too few slipping samples".into(),
+    };
+    format!("identify   {lines}; {dynamic}")
 }
 
 /// The rig's own figures, added to the collector's; `books` the run's energy books.

@@ -4,7 +4,8 @@
 
 use crate::metrics::{add_rig, Collector};
 use crate::runner::{
-    bucket, close, progress, shock_note, Model, Outputs, RunError, RunOptions, Summary, INTERRUPTED,
+    bucket, close, identification, progress, Model, Outputs, RunError, RunOptions, Summary,
+    INTERRUPTED,
 };
 use crate::scene::{LoadedScene, RigClutch, RigMotor};
 use fours_model::analysis::shock::ShockCriteria;
@@ -232,7 +233,10 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     let shock = model.shock.map(|(x_hat0, tau, n)| {
         ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / model.plant.omega0(), n)
     });
-    let mut collector = Collector::new(model.sampler.instant(total), shock);
+    // A stuck plate creeps at ≈ 1e-6 rad/s through the solver's compliance; the sweeps of
+    // Sec. 4.4.1 move at up to ≈ 0.06 rad/s.
+    let mut collector = Collector::new(model.sampler.instant(total), shock)
+        .identifying(identification(loaded, ts, 1e-3));
     let (mut locks, mut delay_sum, mut slips, mut overloads) = (0u64, 0.0, 0u64, 0u64);
     let mut interrupted = false;
     let m_max = match &config.motor {
@@ -282,6 +286,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
             }
             saturated = at_limit;
             collector.push(s.t, s.theta1, state(s));
+            collector.identify(s.theta1, s.omega1, s.motor_torque);
             decimator.push(s.theta1, s, |r| keep(&mut out, r));
             if let Some(b) = &bar {
                 b.set_position(s.n);
@@ -375,7 +380,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         overloads,
         result.as_ref().ok(),
     );
-    notes.extend(collector.shock.map(|c| shock_note(&c, last.t)));
+    notes.extend(collector.notes(last.t));
     Ok(Summary {
         samples_run: last.n,
         ts,

@@ -4,6 +4,7 @@
 use crate::engines::EngineContext;
 use crate::metrics::{Collector, Metrics};
 use crate::scene::{BaseKind, DisturbanceKind, LoadedScene, PlantKind, Scene};
+use fours_model::analysis::identification::Sweep;
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::decimate::MinMaxDecimator;
@@ -692,12 +693,14 @@ fn run_lumped(
     let shock = model.shock.map(|(x_hat0, tau, n)| {
         ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / model.plant.omega0(), n)
     });
-    let mut collector = Collector::new(model.sampler.instant(total), shock);
+    let mut collector = Collector::new(model.sampler.instant(total), shock)
+        .identifying(identification(loaded, ts, 0.0));
     let mut interrupted = false;
     let mut previous: Option<SwitchState> = None;
     let start = Instant::now();
     let result = simulate(&mut engine, model.law.as_mut(), total, |s, d| {
         collector.push(s.t, s.state.x1, d.state);
+        collector.identify(s.state.x1, s.state.v1, s.force);
         if writes {
             if previous != Some(d.state) {
                 if previous.is_some() {
@@ -726,6 +729,16 @@ fn run_lumped(
         start,
     };
     end.summarise(out, bar, opts, &collector, result)
+}
+
+/// The scene's `[analysis] identification`, sampled every `ts` [s]; below `at_rest` [m/s | rad/s]
+/// the engine is at rest.
+pub(crate) fn identification(loaded: &LoadedScene, ts: f64, at_rest: f64) -> Option<Sweep> {
+    loaded
+        .scene
+        .analysis
+        .identification
+        .then(|| Sweep::new(ts, at_rest))
 }
 
 /// Where an engine's run ended, for [`RunEnd::summarise`].
@@ -761,12 +774,7 @@ impl RunEnd {
             wall_seconds: self.start.elapsed().as_secs_f64(),
             interrupted: self.interrupted,
             diverged: result.err(),
-            notes: collector
-                .shock
-                .as_ref()
-                .map(|c| shock_note(c, last.t))
-                .into_iter()
-                .collect(),
+            notes: collector.notes(last.t),
         })
     }
 }
@@ -932,24 +940,6 @@ fn run_psss(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError
         start,
     };
     end.summarise(out, bar, opts, &collector, result)
-}
-
-/// The shock criteria of a versine-base run, and whether the run covered their windows.
-pub(crate) fn shock_note(c: &ShockCriteria, t_end: f64) -> String {
-    let short = if t_end < c.end() {
-        format!(
-            " (the run ends at {t_end:.3} s, before the residual window ends at {:.3} s)",
-            c.end()
-        )
-    } else {
-        String::new()
-    };
-    format!(
-        "shock      x_S,max/x̂0 = {:.4} over 0…{:.3} s (Eq. 6.9), x_R,max/x̂0 = {:.4e} (Eq. 6.10){short}",
-        c.shock_ratio(),
-        c.shock_end(),
-        c.residual_ratio()
-    )
 }
 
 /// Writes the human summary of a run.

@@ -41,6 +41,19 @@ pub struct Scene {
     pub elements: toml::Table,
     /// The engine of a lumped plant, if not the exact one (plant kind ideal).
     pub engine: Option<EngineSection>,
+    #[serde(default)]
+    pub analysis: AnalysisSection,
+}
+
+/// `[analysis]`: figures a run computes beside its metrics.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSection {
+    /// Identify the plate's subsystem from the run as Sec. 4.4.1 does (θ1, θ̇1 and the
+    /// driving torque at every sample): the regression lines of Eq. 4.31 and the dynamic fit,
+    /// printed and as the metrics k_lines … coulomb_dynamic (plant kinds ideal and rig).
+    #[serde(default)]
+    pub identification: bool,
 }
 
 /// `[engine]`: a plugin's engine by name, with its own keys.
@@ -882,6 +895,12 @@ impl Scene {
     fn validate_psss(&self, c: &mut Checker) {
         let p = &self.plant;
         let psss_law = self.law.is_psss();
+        if p.kind == PlantKind::Psss && self.analysis.identification {
+            c.fail(
+                "analysis.identification",
+                "is only for plant kinds ideal and rig (it identifies the 4S's plate)".into(),
+            );
+        }
         if p.kind != PlantKind::Psss {
             for (key, present) in [
                 ("kappa", p.kappa.is_some()),

@@ -294,6 +294,7 @@ fn cell(v: f64) -> String {
 pub fn reported_by(s: &scene::Scene) -> Vec<&'static str> {
     let shock = s.base.as_ref().is_some_and(|b| b.kind == BaseKind::Versine);
     let rig = s.plant.kind == PlantKind::Rig;
+    let identification = s.analysis.identification;
     METRICS
         .iter()
         .map(|(n, _)| *n)
@@ -302,6 +303,8 @@ pub fn reported_by(s: &scene::Scene) -> Vec<&'static str> {
             "locks" | "lock_delay" | "slips" | "overloads" | "motor_work" | "energy_residual" => {
                 rig
             }
+            "k_lines" | "coulomb_lines" | "k_dynamic" | "inertia_dynamic" | "viscous_dynamic"
+            | "coulomb_dynamic" => identification,
             _ => true,
         })
         .collect()

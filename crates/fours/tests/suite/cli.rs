@@ -1010,6 +1010,14 @@ fn psss_keys_are_validated() {
     ))
     .unwrap();
     rejects(&text, &["plant.kappa=1"], &["plant.kappa", "0 < kappa < 1"]);
+    rejects(
+        &text,
+        &["analysis.identification=true"],
+        &[
+            "analysis.identification",
+            "only for plant kinds ideal and rig",
+        ],
+    );
     rejects(&text, &["plant.delta_d=-1"], &["plant.delta_d", ">= 0"]);
     rejects(
         &text,
@@ -1136,4 +1144,92 @@ fn the_free_decay_scenes_have_table_4_2s_periods() {
             assert!(pct(t, r).abs() < 2.0, "{scene}: {t} s against {r} s");
         }
     }
+}
+
+/// The `metrics` line of `fours run scene --set …`, by name.
+fn run_metrics(scene: &str, set: &[String]) -> Vec<(String, f64)> {
+    let mut args = vec!["run", scene];
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let o = fours(&args);
+    assert!(o.status.success(), "{scene}: {}", stderr(&o));
+    let out = stdout(&o);
+    let line = out.lines().find(|l| l.starts_with("metrics")).unwrap();
+    line["metrics".len()..]
+        .split(',')
+        .map(|kv| {
+            let (k, v) = kv.split_once('=').unwrap();
+            (k.trim().to_string(), v.trim().parse().unwrap())
+        })
+        .collect()
+}
+
+fn metric(m: &[(String, f64)], name: &str) -> f64 {
+    m.iter().find(|(k, _)| k == name).unwrap().1
+}
+
+/// The rig's identification scenes identify themselves (`[analysis] identification`): the
+/// lines of Eq. 4.31 give kθ1 = 0.14658, kθ2 = 0.15236 N·m/rad (−2.28 / −2.33 %, inside issue
+/// 3's 3 %) and M_fc +6.15 / +5.57 % (the bias of the ignored rig test); the dynamic fit gives
+/// Table 4.2 to 0.01 % (0.1 % asserted: θ̈1 from differences of the sampled velocity).
+#[test]
+fn identification_scenes_report_the_lines_and_the_dynamic_fit() {
+    for (scene, k, fc) in [
+        (
+            "scenes/rig/sec-4.4.1-identification-spring1.toml",
+            0.15,
+            0.0087,
+        ),
+        (
+            "scenes/rig/sec-4.4.1-identification-spring2.toml",
+            0.156,
+            0.0092,
+        ),
+    ] {
+        let m = run_metrics(scene, &[]);
+        let pct = |name: &str, want: f64| 100.0 * (metric(&m, name) / want - 1.0);
+        eprintln!(
+            "{scene}: lines kθ {:+.2} %, M_fc {:+.2} %; dynamic kθ {:+.3} %, M_fc {:+.3} %",
+            pct("k_lines", k),
+            pct("coulomb_lines", fc),
+            pct("k_dynamic", k),
+            pct("coulomb_dynamic", fc)
+        );
+        assert!(pct("k_lines", k).abs() < 3.0, "{m:?}");
+        assert!(pct("k_dynamic", k).abs() < 0.1, "{m:?}");
+        assert!(pct("coulomb_dynamic", fc).abs() < 0.1, "{m:?}");
+    }
+}
+
+/// The bias of the thesis's regression is the sweep's speed: slower sweeps of the same three
+/// cycles bring the lines' M_fc1 down to Table 4.2's as Ω → 0 (measured on the exact engine:
+/// +5.91 / +2.41 / +1.06 / +0.38 % at Ω = 0.11 / 0.055 / 0.0275 / 0.011 rad/s; kθ1 −2.24 /
+/// −0.55 / −0.15 / −0.03 %). At 0.011 rad/s the viscous torque's mean, d1 (2/π) θ̂ Ω ≈ 2.3e-5
+/// N·m, is 0.26 % of M_fc1: within 1 % is the quasi-static limit.
+#[test]
+fn slower_identification_sweeps_converge_to_the_quasi_static_lines() {
+    let mut last = f64::INFINITY;
+    for omega in [0.11, 0.055, 0.0275, 0.011] {
+        let t_end = 3.0 * std::f64::consts::TAU / omega;
+        let m = run_metrics(
+            "scenes/thesis/sec-4.4.1-identification.toml",
+            &[
+                format!("disturbance.omega={omega}"),
+                format!("run.t_end={t_end}"),
+            ],
+        );
+        let (k, fc) = (
+            metric(&m, "k_lines") / 0.15 - 1.0,
+            metric(&m, "coulomb_lines") / 0.0087 - 1.0,
+        );
+        eprintln!(
+            "Ω = {omega}: kθ1 {:+.2} %, M_fc1 {:+.2} %",
+            100.0 * k,
+            100.0 * fc
+        );
+        assert!(fc > 0.0 && fc < last, "Ω = {omega}: {fc} after {last}");
+        last = fc;
+    }
+    assert!(last < 0.01, "{last}");
 }
