@@ -32,7 +32,8 @@ pub trait EnginePlugin: Send + Sync {
         &[]
     }
     /// Builds the engine from keys already checked against [`EnginePlugin::keys`]; an error
-    /// names the key (a key of `[plant]` as `plant.NAME`).
+    /// names the key (a key of `[plant]` as `plant.NAME`). Loading a scene calls it once to
+    /// check the scene (so `fours check` reports it), each run once more.
     fn build(&self, keys: &Keys, ctx: &EngineContext) -> Result<Box<dyn Engine>, KeyError>;
 }
 

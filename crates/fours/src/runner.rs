@@ -1,7 +1,8 @@
 //! Runs a scene on the exact engine: builds the plant, law and disturbance from the scene,
 //! streams samples into the outputs and the summary metrics.
 
-use crate::engines::EngineContext;
+use crate::engines::{EngineContext, EnginePlugin};
+use crate::keys::Keys;
 use crate::metrics::{Collector, Metrics};
 use crate::scene::{BaseKind, DisturbanceKind, LoadedScene, PlantKind, Scene};
 use fours_model::analysis::identification::Sweep;
@@ -639,24 +640,35 @@ fn run_exact(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunErro
             run_lumped(engine, model, loaded, opts)
         }
         Some((plugin, keys)) => {
-            let ctx = EngineContext {
-                plant: &model.plant,
-                disturbance: &model.disturbance,
-                base: model.base.as_ref(),
-                ts,
-                initial: model.initial,
-            };
-            let engine = plugin.build(keys, &ctx).map_err(|e| RunError::Plugin {
-                key: if e.key.starts_with("plant.") {
-                    e.key
-                } else {
-                    format!("engine.{}", e.key)
-                },
-                message: e.message,
-            })?;
+            let engine = plugin_engine(plugin.as_ref(), keys, &model)
+                .map_err(|(key, message)| RunError::Plugin { key, message })?;
             run_lumped(engine, model, loaded, opts)
         }
     }
+}
+
+/// The plugin engine of a lumped scene's `[engine]`; an error as (key, message), the key
+/// `plant.NAME` or `engine.NAME`. Loading a scene builds it once to check it.
+pub(crate) fn plugin_engine(
+    plugin: &dyn EnginePlugin,
+    keys: &Keys,
+    model: &Model,
+) -> Result<Box<dyn Engine>, (String, String)> {
+    let ctx = EngineContext {
+        plant: &model.plant,
+        disturbance: &model.disturbance,
+        base: model.base.as_ref(),
+        ts: model.sampler.ts,
+        initial: model.initial,
+    };
+    plugin.build(keys, &ctx).map_err(|e| {
+        let key = if e.key.starts_with("plant.") {
+            e.key
+        } else {
+            format!("engine.{}", e.key)
+        };
+        (key, e.message)
+    })
 }
 
 /// The run of a lumped scene on `engine`: compiled once per engine type, so the exact

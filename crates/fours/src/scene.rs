@@ -542,7 +542,7 @@ pub fn parse(
         err(line, Some(v.key), message)
     })?;
     let warnings = scene.warnings();
-    Ok(LoadedScene {
+    let loaded = LoadedScene {
         path: path.to_path_buf(),
         text,
         law: plugins.laws.get(&scene.law.kind).cloned(),
@@ -560,7 +560,15 @@ pub fn parse(
             .and_then(|e| Some((plugins.engine(&e.kind)?.clone(), Keys(e.keys.clone())))),
         scene,
         warnings,
-    })
+    };
+    // A plugin engine checks the plant against what it models when it is built.
+    if let Some((plugin, keys)) = &loaded.engine {
+        let model = crate::runner::Model::from_scene(&loaded)
+            .map_err(|e| err(None, None, e.to_string()))?;
+        crate::runner::plugin_engine(plugin.as_ref(), keys, &model)
+            .map_err(|(key, message)| err(line_of_key(&loaded.text, &key), Some(key), message))?;
+    }
+    Ok(loaded)
 }
 
 fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String, (String, String)> {

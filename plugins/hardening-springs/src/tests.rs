@@ -1,5 +1,5 @@
 use super::*;
-use fours::runner::{RunOptions, Summary};
+use fours::runner::Summary;
 use fours::Plugins;
 use std::path::{Path, PathBuf};
 
@@ -175,12 +175,9 @@ fn the_engine_says_what_it_cannot_model() {
     );
     let e = load(&["engine.substeps=2.5"], &plugins()).unwrap_err();
     assert!(e.contains("engine.substeps"), "{e}");
-    // A plant it does not model is refused when the run starts, naming the plant's key.
-    let loaded = load(&["plant.m2=0.1"], &plugins()).unwrap();
-    let e = fours::runner::run(&loaded, &RunOptions::default())
-        .err()
-        .unwrap()
-        .to_string();
+    // A plant it does not model is refused when the scene loads (`fours check`), naming the
+    // plant's key and its line.
+    let e = load(&["plant.m2=0.1"], &plugins()).unwrap_err();
     assert!(
         e.contains("plant.m2: 0.1: engine hardening_springs models the ideal 4S"),
         "{e}"
