@@ -15,7 +15,7 @@ use crate::elements::clutch::ClutchPair;
 use crate::elements::encoder::{quantise, VelocityEstimator};
 use crate::elements::motor::DcMotor;
 use crate::elements::spring;
-use crate::physics::{Dof, RigWorld, STICK_SPEED};
+use crate::physics::{BodyLoads, Dof, RigWorld, STICK_SPEED};
 
 /// The schedule run by `app.update()`.
 #[derive(ScheduleLabel, Clone, Debug, PartialEq, Eq, Hash)]
@@ -158,9 +158,8 @@ pub struct Books(pub RigBooks);
 /// Torques that user elements (bevy plugins added to the app, e.g. plugins/air-drag) apply
 /// to the plate and the shaft over the next step [N·m], about the rig axis. Each element adds
 /// its share in [`Stage::Actuate`], reading [`Physics`]; the physics stage applies the sum,
-/// books its work in [`RigBooks::elements`] and clears it. A torque that jumps on the shaft
-/// is not restarted as the motor's is ([`RigWorld::restart_at_jump`]): elements should be
-/// smooth there.
+/// books its work in [`RigBooks::elements`] and clears it. Its step-to-step changes are
+/// restarted as the motor's are ([`RigWorld::restart_at_jump`]).
 #[derive(Resource, Default, Copy, Clone, Debug, PartialEq)]
 pub struct BodyTorques {
     pub plate: f64,
@@ -484,8 +483,11 @@ fn apply_loads(
     applied.rose = [0, 1].map(|i| applied.bound[i] > last_bound[i]);
     // The clamps' and the motor's jumps since the last step act from the step's start.
     if clock.k > 0 {
-        let plate_jump = act.motor_torque + el.plate - (applied.motor + applied.elements.plate);
-        w.restart_at_jump(last_bound, applied.bound, plate_jump);
+        let jump = BodyLoads {
+            plate: act.motor_torque + el.plate - (applied.motor + applied.elements.plate),
+            shaft: el.shaft - applied.elements.shaft,
+        };
+        w.restart_at_jump(last_bound, applied.bound, jump);
     }
     for d in [Dof::Shaft, Dof::Plate] {
         (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);

@@ -21,4 +21,4 @@ pub use config::{
 };
 pub use elements::clutch::{ClutchPair, EmClutchConfig, TriangleSpring};
 pub use elements::motor::DcMotorConfig;
-pub use physics::{body_meshes, rotor_inertia, Dof, RigWorld, RingBody};
+pub use physics::{body_meshes, rotor_inertia, BodyLoads, Dof, RigWorld, RingBody};

@@ -33,6 +33,20 @@
 use parry3d_f64::mass_properties::MassProperties;
 use rapier3d_f64::prelude::*;
 
+/// External torques about the rig axis on the plate and the shaft [N·m].
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct BodyLoads {
+    pub plate: f64,
+    pub shaft: f64,
+}
+
+impl BodyLoads {
+    /// The generalized torques on the DoFs (θ2 − θ0, θ1 − θ2): δW = M_s δθ2 + M_p δθ1.
+    pub fn generalized(self) -> [f64; 2] {
+        [self.shaft + self.plate, self.plate]
+    }
+}
+
 /// Which generalized coordinate.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum Dof {
@@ -401,19 +415,21 @@ impl RigWorld {
     }
 
     /// Generalized accelerations [rad/s²] of the shaft and plate DoFs, M q̈ = Q + F, at the
-    /// present velocities under the set torques with `plate_offset` [N·m] more on the plate,
+    /// present velocities under the set torques with `offset` [N·m] more on the plate and the
+    /// shaft,
     /// the viscous damping, the base's acceleration and the dry-friction bounds `bound` [N·m]:
     /// a sliding DoF's F is −bound sign(q̇); a DoF at rest is held (q̈ = 0) while the torque
     /// holding it is within its bound, else it breaks away against its bound (the two rows'
     /// Coulomb problem, by enumeration). A sliding DoF that this q̈ stops within a substep
     /// counts as at rest.
-    fn friction_accelerations(&self, bound: [f64; 2], plate_offset: f64) -> [f64; 2] {
+    fn friction_accelerations(&self, bound: [f64; 2], offset: BodyLoads) -> [f64; 2] {
         let m = self.mass_matrix();
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
         let damping = self.with_multibody(|mb, i| mb.damping()[i]);
         let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
+        let offset = offset.generalized();
         let q = [0, 1].map(|i| {
-            self.torques[i] + plate_offset - damping[i] * v[i] - m[i][0] * self.base_acceleration
+            self.torques[i] + offset[i] - damping[i] * v[i] - m[i][0] * self.base_acceleration
         });
         let solve = |free: [bool; 2], f: [f64; 2]| {
             let r = [q[0] + f[0], q[1] + f[1]];
@@ -513,8 +529,8 @@ impl RigWorld {
     }
 
     /// Restarts the velocities where the held external loads jump at the step's start: the
-    /// dry-friction bounds from `last` to `bound` [N·m] (per DoF: shaft, plate) and the torque
-    /// on the plate (the motor's) by `plate_jump` [N·m]. Rapier's substeps are symplectic
+    /// dry-friction bounds from `last` to `bound` [N·m] (per DoF: shaft, plate) and the torques
+    /// on the bodies (the motor's, the elements') by `jump` [N·m]. Rapier's substeps are symplectic
     /// Euler, so q̇ lags q by half a substep h = dt/n and a load changed at the step acts on q̇
     /// from h/2 before it: a clamp engaging on a sliding DoF took (h/2) ΔM_c |q̇| more energy
     /// than it did work, a clutch released its DoF h/2 early, and the motor's step-to-step
@@ -526,13 +542,17 @@ impl RigWorld {
     /// ([`RigWorld::friction_accelerations`]), makes the jump act at the step's start. The
     /// springs' held torques are not restarted: their lead ([`RigWorld::held_torque_lead`])
     /// already makes their map area-preserving.
-    pub fn restart_at_jump(&mut self, last: [f64; 2], bound: [f64; 2], plate_jump: f64) {
-        if last == bound && plate_jump == 0.0 {
+    pub fn restart_at_jump(&mut self, last: [f64; 2], bound: [f64; 2], jump: BodyLoads) {
+        if last == bound && jump == BodyLoads::default() {
             return;
         }
+        let back = BodyLoads {
+            plate: -jump.plate,
+            shaft: -jump.shaft,
+        };
         let (a_last, a) = (
-            self.friction_accelerations(last, -plate_jump),
-            self.friction_accelerations(bound, 0.0),
+            self.friction_accelerations(last, back),
+            self.friction_accelerations(bound, BodyLoads::default()),
         );
         let half = 0.5 * self.substep();
         for (i, d) in [Dof::Shaft, Dof::Plate].into_iter().enumerate() {
@@ -544,8 +564,7 @@ impl RigWorld {
 
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].
     pub fn set_torques(&mut self, plate: f64, shaft: f64) {
-        // δW = τ_shaft δθ2 + τ_plate δθ1 on the DoFs (θ2 − θ0, θ1 − θ2).
-        self.torques = [shaft + plate, plate];
+        self.torques = BodyLoads { plate, shaft }.generalized();
         for (h, m) in [(self.plate, plate), (self.shaft, shaft)] {
             let rb = &mut self.world.bodies[h];
             rb.reset_torques(false);

@@ -92,3 +92,69 @@ fn free_oscillation_keeps_its_amplitude() {
     );
     assert!((last / first - 1.0).abs() < 1e-3, "{first} -> {last}");
 }
+
+/// A user element's harmonic torque M̂ sin(Ω t), Ω = 3 ω0, on the plate and the shaft.
+#[derive(bevy::prelude::Resource, Copy, Clone)]
+struct Shake {
+    plate: f64,
+    shaft: f64,
+}
+
+impl bevy::app::Plugin for Shake {
+    fn build(&self, app: &mut bevy::app::App) {
+        use bevy::ecs::schedule::IntoScheduleConfigs;
+        app.insert_resource(*self).add_systems(
+            fours_rig::app::RigStep,
+            shake.in_set(fours_rig::Stage::Actuate),
+        );
+    }
+}
+
+fn shake(
+    s: bevy::prelude::Res<Shake>,
+    clock: bevy::prelude::Res<fours_rig::app::Clock>,
+    scene: bevy::prelude::Res<fours_rig::app::Scene>,
+    mut torques: bevy::prelude::ResMut<fours_rig::BodyTorques>,
+) {
+    let omega = 3.0 * (0.15f64 / 0.121).sqrt();
+    let m = (omega * clock.k as f64 * scene.0.dt()).sin();
+    torques.plate += s.plate * m;
+    torques.shaft += s.shaft * m;
+}
+
+/// Books with an element's torque that changes every step, under a fixed S = [0, 1] (plate
+/// and shaft clutched, spring 2), relative to the element's work.
+fn element_books(shake: Shake) -> f64 {
+    let mut cfg = RigConfig::table_4_2();
+    cfg.duration = 30.0;
+    let mut app = fours_rig::build_app(cfg, Box::new(Fixed(SwitchState::K2))).unwrap();
+    app.add_plugins(shake);
+    let b = fours_rig::run_app_while(app, |_| true, |_| {}).unwrap();
+    let rel = b.residual() / b.elements.abs();
+    eprintln!(
+        "element books: {b:?}; residual {:.4} % of its work",
+        100.0 * rel
+    );
+    rel
+}
+
+/// An element's torque is restarted at its step-to-step changes on either body, as the
+/// motor's is. Measured: 0.0023 % on the plate, 0.0022 % on the shaft (clutched to the plate,
+/// so the same run); the shaft's was 0.31 % before it was restarted too. 0.1 %: ten times
+/// under issue 3's 1 %, forty times the measured.
+#[test]
+fn element_torques_that_change_every_step_keep_the_books_closed() {
+    for shake in [
+        Shake {
+            plate: 0.05,
+            shaft: 0.0,
+        },
+        Shake {
+            plate: 0.0,
+            shaft: 0.05,
+        },
+    ] {
+        let rel = element_books(shake);
+        assert!(rel.abs() < 1e-3, "{rel}");
+    }
+}
