@@ -586,7 +586,7 @@ impl<W: Augmented> Core<W> {
         self.n += 1;
         // n < 2⁶³, and the signed conversion is a single instruction.
         self.t = self.n as i64 as f64 * self.ts;
-        if self.n % RESYNC_EVERY == 0 {
+        if self.n.is_multiple_of(RESYNC_EVERY) {
             self.sync_exosystem();
         }
         if self.next_break <= self.t {
@@ -711,7 +711,7 @@ impl<W: Augmented> Core<W> {
                     net.signum()
                 } else {
                     let g = |t: f64| self.net_force_at_rest(osc, t).abs() - osc.coulomb;
-                    let t_break = first_root(|t| g(t) > 0.0, &g, remaining, h);
+                    let t_break = first_root(|t| g(t) > 0.0, g, remaining, h);
                     let dt = t_break.unwrap_or(remaining);
                     self.rest(dt);
                     remaining -= dt;
@@ -751,7 +751,7 @@ impl<W: Augmented> Core<W> {
             }
         };
         let g = |t: f64| -sigma * v_at(t);
-        match first_root(|t| g(t) >= 0.0, &g, total, h) {
+        match first_root(|t| g(t) >= 0.0, g, total, h) {
             Some(t_rev) => {
                 self.propagate_segment(osc, sigma, t_rev);
                 self.w_mut()[V] = 0.0;

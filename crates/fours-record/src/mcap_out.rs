@@ -23,10 +23,13 @@ const CHUNK_BYTES: u64 = 256 * 1024;
 /// The parent frame of every body.
 pub const WORLD: &str = "world";
 
+/// A signal group's members: each one's index in the frame's values and its name.
+type Members = Vec<(usize, &'static str)>;
+
 pub struct McapRecorder {
     path: PathBuf,
     // Channels before the writer: they must outlive no sink, but the writer closes the file.
-    groups: Vec<(Arc<RawChannel>, Vec<(usize, &'static str)>)>,
+    groups: Vec<(Arc<RawChannel>, Members)>,
     tf: Channel<FrameTransform>,
     scene: Channel<SceneUpdate>,
     events: Channel<Log>,
@@ -72,7 +75,7 @@ impl McapRecorder {
                 data: Cow::Owned(info.scene_toml.clone().into_bytes()),
             })
             .map_err(w)?;
-        let mut groups: Vec<(&'static str, Vec<(usize, &'static str)>)> = vec![];
+        let mut groups: Vec<(&'static str, Members)> = vec![];
         for (i, s) in layout.signals.iter().enumerate() {
             match groups.iter_mut().find(|g| g.0 == s.group) {
                 Some(g) => g.1.push((i, s.name)),

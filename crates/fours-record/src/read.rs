@@ -47,11 +47,12 @@ fn is_entity(blueprint: bool, chunk: &Chunk, entity: &str) -> bool {
         && chunk.entity_path().to_string().trim_start_matches('/') == entity.trim_start_matches('/')
 }
 
+/// One `/signals/<group>` message: the group's name, the log time [ns] and the JSON object.
+pub type SignalMessage = (String, u64, serde_json::Map<String, serde_json::Value>);
+
 /// Every message of every `/signals/<group>` channel of an MCAP file, in file order: the
 /// group's name, the log time [ns] and the decoded JSON object.
-pub fn mcap_signals(
-    path: &Path,
-) -> Result<Vec<(String, u64, serde_json::Map<String, serde_json::Value>)>, String> {
+pub fn mcap_signals(path: &Path) -> Result<Vec<SignalMessage>, String> {
     let mut out = vec![];
     for_each_message(path, |m| {
         if let Some(group) = m.channel.topic.strip_prefix("/signals/") {

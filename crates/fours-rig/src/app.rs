@@ -218,7 +218,7 @@ fn dt(scene: &RigConfig) -> f64 {
 }
 
 fn at_sample(clock: &Clock, scene: &RigConfig) -> bool {
-    clock.k % scene.steps_per_sample as u64 == 0
+    clock.k.is_multiple_of(scene.steps_per_sample as u64)
 }
 
 /// Which clutch the state asks for: S = [1, 0] clamps the shaft to the base (clutch 2),
@@ -420,6 +420,8 @@ fn idx(d: Dof) -> usize {
     }
 }
 
+// a bevy system: one parameter per resource it reads
+#[allow(clippy::too_many_arguments)]
 fn apply_loads(
     scene: Res<Scene>,
     clock: Res<Clock>,
@@ -513,6 +515,8 @@ fn step_physics(mut phys: ResMut<Physics>) {
 }
 
 /// Energy books and the clutches' lock/slip state after the step.
+// a bevy system: one parameter per resource it reads
+#[allow(clippy::too_many_arguments)]
 fn account(
     scene: Res<Scene>,
     clock: Res<Clock>,
@@ -588,11 +592,11 @@ fn account(
     const SLIP: f64 = 1e-4;
     let want = powered(cmd.decision.state);
     for mut c in &mut clutches {
-        for j in 0..2 {
+        for (j, &wanted) in want.iter().enumerate() {
             let dof_i = if j == 0 { 1 } else { 0 };
             let cap = act.capacity[j];
             let v = rel[dof_i].abs();
-            if !want[j] || cap <= 0.0 {
+            if !wanted || cap <= 0.0 {
                 c.locked[j] = false;
                 c.slipping[j] = false;
                 continue;
@@ -677,6 +681,8 @@ impl Plugin for BearingPlugin {
 
 // ---------------------------------------------------------------- record
 
+// a bevy system: one parameter per resource it reads
+#[allow(clippy::too_many_arguments)]
 fn record(
     scene: Res<Scene>,
     mut clock: ResMut<Clock>,
@@ -784,10 +790,10 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
     if !(c.j1 > 0.0 && c.j2 > 0.0) {
         return bad("j1 and j2 must be > 0");
     }
-    if !(c.ts > 0.0) || c.steps_per_sample == 0 {
+    if c.ts.is_nan() || c.ts <= 0.0 || c.steps_per_sample == 0 {
         return bad("ts must be > 0 and steps_per_sample >= 1");
     }
-    if c.springs.iter().any(|s| !(s.k > 0.0)) {
+    if c.springs.iter().any(|s| s.k.is_nan() || s.k <= 0.0) {
         return bad("spring stiffness must be > 0");
     }
     if let Some(g) = c.ring {
@@ -796,7 +802,7 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
         }
     }
     if let Some(r) = c.ring_body() {
-        if !(r.inertia < c.j2) {
+        if r.inertia.is_nan() || c.j2.is_nan() || r.inertia >= c.j2 {
             return Err(RigError::Config(format!(
                 "the armature ring's inertia {:.4e} kg·m² (mass {} kg, Eq. 4.12) must be below J2 = {:.4e} kg·m², which includes it",
                 r.inertia, r.mass, c.j2
@@ -970,6 +976,8 @@ pub fn run_app_while(
     Ok(app.world().resource::<Books>().0)
 }
 
+// a bevy system: one parameter per resource it reads
+#[allow(clippy::too_many_arguments)]
 fn initial_sample(
     scene: Res<Scene>,
     phys: Res<Physics>,

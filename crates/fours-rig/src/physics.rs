@@ -577,11 +577,14 @@ impl RigWorld {
     }
 }
 
+/// A body's name and its triangle mesh: the vertices in its frame and the triangles' indices.
+pub type BodyMesh = (&'static str, Vec<[f32; 3]>, Vec<[u32; 3]>);
+
 /// The shapes the viewers draw for the rig's bodies (base, shaft, armature ring, plate), as
 /// parry3d shapes turned into triangle meshes in each body's frame, the rig axis along y.
 /// The thesis gives inertias, not drawings: the sizes are only plausible, and the discs have
 /// eight sides so that their rotation shows.
-pub fn body_meshes() -> [(&'static str, Vec<[f32; 3]>, Vec<[u32; 3]>); 4] {
+pub fn body_meshes() -> [BodyMesh; 4] {
     use parry3d_f64::shape::{Cuboid, Cylinder};
     let f32s = |(v, t): (Vec<Vector>, Vec<[u32; 3]>)| -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
         (

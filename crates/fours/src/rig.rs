@@ -218,6 +218,10 @@ fn as_sample(s: &RigSample, c: &RigConfig) -> Sample {
     }
 }
 
+/// A rig event waiting for the next sample's output: time, level, text and, for a command, the
+/// switch state.
+type QueuedEvent = (f64, Level, String, Option<SwitchState>);
+
 pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError> {
     let model = Model::from_scene(loaded)?;
     let config = config(loaded, &model);
@@ -245,8 +249,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     };
     let (mut saturated, mut saturation_events) = (false, 0u32);
     let mut last: Option<RigSample> = None;
-    let events: std::cell::RefCell<Vec<(f64, Level, String, Option<SwitchState>)>> =
-        Default::default();
+    let events: std::cell::RefCell<Vec<QueuedEvent>> = Default::default();
     let start = Instant::now();
     let result = fours_rig::build_app(config.clone(), model.law).and_then(|mut app| {
         for (element, keys) in &loaded.elements {

@@ -82,6 +82,8 @@ pub struct SteadyChattering {
 impl SteadyChattering {
     /// From the initial state (x10, ẋ10, x20 = u2s) of Eq. 3.27 and the disturbance
     /// F̂ sin(η_d ω0 t) acting on m1–k, sampled at η_s.
+    // The thesis's parameters of Eq. 3.27 and the disturbance, each by its own name.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         x10: f64,
         v10: f64,

@@ -175,9 +175,9 @@ fn table_6_3_isolation_only_under_supercritical_shock_without_pre_storage() {
     }
     // Fig. 6.4(c), (e): amplification at η_d = 1 and 0.5 for the 4S without pre-storage and
     // the undamped PDS.
-    for i in 1..3 {
+    for (i, row) in x.iter().enumerate().skip(1) {
         for j in [0, 2] {
-            assert!(x[i][j] > 1.0, "{} at row {i}: {}", systems[j].0, x[i][j]);
+            assert!(row[j] > 1.0, "{} at row {i}: {}", systems[j].0, row[j]);
         }
     }
 }

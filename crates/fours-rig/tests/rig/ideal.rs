@@ -55,6 +55,10 @@ fn exact_decisions(law: &mut dyn SwitchingLaw) -> Vec<(SwitchState, f64)> {
     out
 }
 
+/// An exact-engine sample as compared with the rig's: x1, u1, u2, the switch bits it was
+/// reached under, v1.
+type ExactSample = (f64, f64, f64, [u8; 2], f64);
+
 fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
     let cfg = RigConfig::ideal_table_5_1();
     let plant = cfg.lumped_plant();
@@ -76,9 +80,8 @@ fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
         rig.len(),
         exact.len()
     );
-    let peak = |f: &dyn Fn(&(f64, f64, f64, [u8; 2], f64)) -> f64| {
-        exact.iter().map(|e| f(e).abs()).fold(0.0, f64::max)
-    };
+    let peak =
+        |f: &dyn Fn(&ExactSample) -> f64| exact.iter().map(|e| f(e).abs()).fold(0.0, f64::max);
     let (p1, pu1, pu2) = (peak(&|e| e.0), peak(&|e| e.1), peak(&|e| e.2));
     let mut worst = [0.0f64; 3];
     let mut first = None;
