@@ -63,20 +63,20 @@ pub const METRICS: &[(&str, &str)] = &[
     ),
     (
         "coulomb_lines",
-        "Coulomb force or torque by the lines of Eq. 4.31, half the gap of their intercepts [N | N·m]",
+        "Coulomb force or torque by the lines of Eq. 4.31, half the gap of their intercepts [N | N·m] ([analysis] identification)",
     ),
     (
         "k_dynamic",
-        "stiffness by the dynamic fit F = k x1 + m ẍ1 + d ẋ1 + F_c sgn ẋ1 + b [N/m | N·m/rad]",
+        "stiffness by the dynamic fit F = k x1 + m ẍ1 + d ẋ1 + F_c sgn ẋ1 + b [N/m | N·m/rad] ([analysis] identification)",
     ),
-    ("inertia_dynamic", "mass or inertia by the dynamic fit [kg | kg·m²]"),
+    ("inertia_dynamic", "mass or inertia by the dynamic fit [kg | kg·m²] ([analysis] identification)"),
     (
         "viscous_dynamic",
-        "viscous coefficient d by the dynamic fit [N·s/m | N·m·s/rad]",
+        "viscous coefficient d by the dynamic fit [N·s/m | N·m·s/rad] ([analysis] identification)",
     ),
     (
         "coulomb_dynamic",
-        "Coulomb force or torque by the dynamic fit [N | N·m]",
+        "Coulomb force or torque by the dynamic fit [N | N·m] ([analysis] identification)",
     ),
 ];
 
