@@ -354,7 +354,6 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     decimator.flush(|r| keep(&mut out, r));
     let last = last.map(|s| as_sample(&s, &config)).unwrap_or_default();
     let error = result.as_ref().err().map(|e| e.to_string());
-    let (rows, recordings) = close(out, bar, last.n, last.t, error, interrupted)?;
     let mut notes = vec![format!(
         "rig        dt = {:.4e} s ({} steps a sample); {locks} clutch locks{}, {slips} slips, {overloads} spring overloads",
         config.dt(),
@@ -384,6 +383,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
         result.as_ref().ok(),
     );
     notes.extend(collector.notes(last.t));
+    let (rows, recordings) = close(out, bar, last.n, last.t, error, interrupted, &notes)?;
     Ok(Summary {
         samples_run: last.n,
         ts,

@@ -598,6 +598,7 @@ pub(crate) fn close(
     t: f64,
     error: Option<String>,
     interrupted: bool,
+    notes: &[String],
 ) -> Result<(u64, Vec<PathBuf>), RunError> {
     if let Some(b) = bar {
         b.finish_and_clear();
@@ -607,6 +608,10 @@ pub(crate) fn close(
     }
     if interrupted {
         out.event(n, t, Level::Warning, "interrupted".into());
+    }
+    // The summary's analyses (books, shock criteria, identification) end the recording's log.
+    for note in notes {
+        out.event(n, t, Level::Info, note.clone());
     }
     let rows = out.rows;
     Ok((rows, out.finish()?))
@@ -774,7 +779,8 @@ impl RunEnd {
     ) -> Result<Summary, RunError> {
         let last = self.last;
         let error = result.as_ref().err().map(|e| e.to_string());
-        let (rows, recordings) = close(out, bar, last.n, last.t, error, self.interrupted)?;
+        let notes = collector.notes(last.t);
+        let (rows, recordings) = close(out, bar, last.n, last.t, error, self.interrupted, &notes)?;
         Ok(Summary {
             samples_run: last.n,
             ts: self.ts,
@@ -786,7 +792,7 @@ impl RunEnd {
             wall_seconds: self.start.elapsed().as_secs_f64(),
             interrupted: self.interrupted,
             diverged: result.err(),
-            notes: collector.notes(last.t),
+            notes,
         })
     }
 }

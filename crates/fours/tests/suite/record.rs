@@ -261,3 +261,22 @@ fn the_rrd_carries_a_blueprint_with_the_figures_views() {
         assert!(entities.contains(e), "{e} in {entities:?}");
     }
 }
+
+/// The summary's analyses end the recording's log, so a viewer shows them beside the run:
+/// an identification run's last `/events` entry is its `identify` line, the same text the
+/// summary prints.
+#[test]
+fn the_recording_ends_with_the_summarys_analyses() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = "scenes/thesis/sec-4.4.1-identification.toml";
+    let (_, mcap, _) = recorded(dir.path(), scene, &[]);
+    let events = fours_record::read::mcap_events(&mcap).unwrap();
+    let last = events.last().unwrap();
+    assert!(
+        last.starts_with("identify   lines of Eq. 4.31"),
+        "{events:?}"
+    );
+    let o = run(&["run", scene, "--no-record"]);
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(printed.lines().any(|l| l == last), "{printed}");
+}
