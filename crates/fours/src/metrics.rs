@@ -112,6 +112,8 @@ pub struct Collector<S = SwitchState> {
     pub shock: Option<ShockCriteria>,
     /// Sec. 4.4.1's identification of the run (`[analysis] identification`).
     pub identification: Option<Sweep>,
+    /// Whether the plant is rotational, for the identification's symbols and units.
+    rotational: bool,
 }
 
 impl<S: Copy + PartialEq> Collector<S> {
@@ -124,13 +126,15 @@ impl<S: Copy + PartialEq> Collector<S> {
             rms: Rms::default(),
             shock,
             identification: None,
+            rotational: false,
         }
     }
 
-    /// Identifies the run from its samples (θ1, θ̇1, driving torque), `sweep` set up with T_s
-    /// and the engine's speed at rest.
-    pub fn identifying(mut self, sweep: Option<Sweep>) -> Self {
+    /// Identifies the run from its samples (x1, ẋ1, driving force; θ1, θ̇1, M_d on a
+    /// `rotational` plant), `sweep` set up with T_s and the engine's speed at rest.
+    pub fn identifying(mut self, sweep: Option<Sweep>, rotational: bool) -> Self {
         self.identification = sweep;
+        self.rotational = rotational;
         self
     }
 
@@ -195,7 +199,10 @@ impl<S> Collector<S> {
     /// The summary lines of the run's analyses: shock criteria, identification.
     pub fn notes(&self, t_end: f64) -> Vec<String> {
         let shock = self.shock.as_ref().map(|c| shock_note(c, t_end));
-        let identification = self.identification.as_ref().map(identification_note);
+        let identification = self
+            .identification
+            .as_ref()
+            .map(|s| identification_note(s, self.rotational));
         shock.into_iter().chain(identification).collect()
     }
 }
@@ -218,11 +225,17 @@ fn shock_note(c: &ShockCriteria, t_end: f64) -> String {
     )
 }
 
-/// Both identifications in SI units (N·m and rad on a rotational plant, N and m otherwise).
-fn identification_note(s: &Sweep) -> String {
+/// Both identifications in SI units, in the thesis's symbols on a rotational plant (M_d, θ1:
+/// N·m, rad) and the translational ones otherwise (F, x1: N, m).
+fn identification_note(s: &Sweep, rotational: bool) -> String {
+    let [f, x, v, k, fc, m] = if rotational {
+        ["M_d", "θ1", "θ̇1", "kθ", "M_fc", "J"]
+    } else {
+        ["F", "x1", "ẋ1", "k", "F_c", "m"]
+    };
     let lines = match s.lines() {
         Some(q) => format!(
-            "lines of Eq. 4.31 F = {:.5} x1 {:+.5} (ẋ1 > 0) and {:.5} x1 {:+.5} (ẋ1 < 0): k = {:.5}, F_c = {:.5}",
+            "lines of Eq. 4.31 {f} = {:.5} {x} {:+.5} ({v} > 0) and {:.5} {x} {:+.5} ({v} < 0): {k} = {:.5}, {fc} = {:.5}",
             q.rising.slope,
             q.rising.intercept,
             q.falling.slope,
@@ -233,9 +246,9 @@ fn identification_note(s: &Sweep) -> String {
         None => "no regression lines: the run does not move both ways".into(),
     };
     let dynamic = match s.dynamic() {
-        Some(f) => format!(
-            "dynamic fit k = {:.5}, m = {:.5}, d = {:.4e}, F_c = {:.5}",
-            f.stiffness, f.inertia, f.viscous, f.coulomb
+        Some(d) => format!(
+            "dynamic fit {k} = {:.5}, {m} = {:.5}, d = {:.4e}, {fc} = {:.5}",
+            d.stiffness, d.inertia, d.viscous, d.coulomb
         ),
         None => "no dynamic fit: too few slipping samples".into(),
     };

@@ -240,7 +240,7 @@ pub fn run(loaded: &LoadedScene, opts: &RunOptions) -> Result<Summary, RunError>
     // A stuck plate creeps at ≈ 1e-6 rad/s through the solver's compliance; the sweeps of
     // Sec. 4.4.1 move at up to ≈ 0.06 rad/s.
     let mut collector = Collector::new(model.sampler.instant(total), shock)
-        .identifying(identification(loaded, ts, 1e-3));
+        .identifying(identification(loaded, ts, 1e-3), true);
     let (mut locks, mut delay_sum, mut slips, mut overloads) = (0u64, 0.0, 0u64, 0u64);
     let mut interrupted = false;
     let m_max = match &config.motor {

@@ -710,8 +710,10 @@ fn run_lumped(
     let shock = model.shock.map(|(x_hat0, tau, n)| {
         ShockCriteria::new(x_hat0, tau, std::f64::consts::TAU / model.plant.omega0(), n)
     });
-    let mut collector = Collector::new(model.sampler.instant(total), shock)
-        .identifying(identification(loaded, ts, 0.0));
+    let mut collector = Collector::new(model.sampler.instant(total), shock).identifying(
+        identification(loaded, ts, 0.0),
+        loaded.scene.plant.rotational,
+    );
     let mut interrupted = false;
     let mut previous: Option<SwitchState> = None;
     let start = Instant::now();
