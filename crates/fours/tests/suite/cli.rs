@@ -1233,3 +1233,14 @@ fn slower_identification_sweeps_converge_to_the_quasi_static_lines() {
     }
     assert!(last < 0.01, "{last}");
 }
+
+/// A free decay's energy comes from its initial state, so its books' residual is taken
+/// relative to that (measured 1.5e-5 on spring 1; against the motor's ≈ 1e-9 J of work it was
+/// 169). 1e-3: issue 3's 1 % with a margin of ten.
+#[test]
+fn a_free_decays_energy_residual_is_relative_to_its_initial_energy() {
+    let m = run_metrics("scenes/rig/table-4.2-free-decay-spring1.toml", &[]);
+    let r = metric(&m, "energy_residual");
+    eprintln!("free decay, spring 1: energy_residual {r:.3e}");
+    assert!(r.abs() < 1e-3, "{m:?}");
+}
