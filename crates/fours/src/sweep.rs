@@ -8,7 +8,7 @@
 //! [⌊i·len/N⌋, ⌊(i+1)·len/N⌋) of it. Runs go in chunks: a chunk runs in parallel, its rows
 //! are written in order, so memory holds one chunk, not the grid.
 
-use crate::metrics::{self, METRICS};
+use crate::metrics::{self, Metrics, METRICS};
 use crate::runner::{self, RunOptions, INTERRUPTED};
 use crate::scene::{self, BaseKind, LoadedScene, PlantKind, SceneError};
 use crate::Plugins;
@@ -261,14 +261,96 @@ struct SceneFile {
     name: String,
 }
 
+/// Scene files read once, the `--set` overrides of every run and the plugins: what a sweep
+/// and a solve run their points with.
+#[derive(Clone)]
+pub(crate) struct SceneSet {
+    files: Vec<SceneFile>,
+    set: Vec<String>,
+    plugins: Plugins,
+}
+
+impl SceneSet {
+    pub(crate) fn read(
+        paths: &[PathBuf],
+        set: Vec<String>,
+        plugins: &Plugins,
+    ) -> Result<Self, SceneError> {
+        let mut files = vec![];
+        for path in paths {
+            let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+                file: path.clone(),
+                line: None,
+                key: None,
+                message: format!("cannot read the scene: {e}"),
+            })?;
+            let name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "scene".into());
+            files.push(SceneFile {
+                path: path.clone(),
+                text,
+                name,
+            });
+        }
+        Ok(SceneSet {
+            files,
+            set,
+            plugins: plugins.clone(),
+        })
+    }
+
+    pub(crate) fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    /// Scene `i`'s file stem.
+    pub(crate) fn name(&self, i: usize) -> &str {
+        &self.files[i].name
+    }
+
+    /// Scene `i` with `keys` set to `values` (after the `--set` overrides).
+    pub(crate) fn load(
+        &self,
+        i: usize,
+        keys: &[&str],
+        values: &[f64],
+    ) -> Result<LoadedScene, SceneError> {
+        let f = &self.files[i];
+        let mut overrides = self.set.clone();
+        overrides.extend(
+            keys.iter()
+                .zip(values)
+                .map(|(k, x)| format!("{k}={}", toml_number(*x))),
+        );
+        scene::parse(&f.path, &f.text, &overrides, &self.plugins)
+    }
+
+    /// Runs scene `i` at `values` of `keys`: its metrics (none when it could not run) and
+    /// status (`ok`, `diverged: …`, `invalid: …`, `failed: …`).
+    pub(crate) fn run(&self, i: usize, keys: &[&str], values: &[f64]) -> (Option<Metrics>, String) {
+        match self.load(i, keys, values) {
+            Err(e) => (None, format!("invalid: {e}")),
+            Ok(loaded) => match runner::run(&loaded, &RunOptions::default()) {
+                Err(e) => (None, format!("failed: {e}")),
+                Ok(s) => {
+                    let status = match &s.diverged {
+                        None => "ok".into(),
+                        Some(e) => format!("diverged: {e}"),
+                    };
+                    (Some(s.metrics), status)
+                }
+            },
+        }
+    }
+}
+
 /// A sweep: scenes × the grid of the varied keys, and the metrics to tabulate.
 pub struct Sweep {
-    scenes: Vec<SceneFile>,
-    /// `--set` overrides applied to every run.
-    set: Vec<String>,
+    scenes: SceneSet,
     pub vary: Vec<Vary>,
     pub metrics: Vec<&'static str>,
-    plugins: Plugins,
 }
 
 /// TOML for a value: whole numbers without a point (integer keys accept them, float keys
@@ -320,35 +402,15 @@ impl Sweep {
         metrics: &[String],
         plugins: &Plugins,
     ) -> Result<Self, SweepError> {
-        let mut files = vec![];
-        for path in scenes {
-            let text = std::fs::read_to_string(path).map_err(|e| SceneError {
-                file: path.clone(),
-                line: None,
-                key: None,
-                message: format!("cannot read the scene: {e}"),
-            })?;
-            let name = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scene".into());
-            files.push(SceneFile {
-                path: path.clone(),
-                text,
-                name,
-            });
-        }
         for (i, v) in vary.iter().enumerate() {
             if vary[..i].iter().any(|w| w.key == v.key) {
                 return Err(vary_error(&v.key, format!("{} is varied twice", v.key)));
             }
         }
         let mut sweep = Sweep {
-            scenes: files,
-            set,
+            scenes: SceneSet::read(scenes, set, plugins)?,
             vary,
             metrics: vec![],
-            plugins: plugins.clone(),
         };
         // A key the scene does not have, or a range its validation rejects, shows at a corner.
         for s in 0..sweep.scenes.len() {
@@ -454,15 +516,11 @@ impl Sweep {
     }
 
     fn load(&self, scene: usize, values: &[f64]) -> Result<LoadedScene, SceneError> {
-        let f = &self.scenes[scene];
-        let mut overrides = self.set.clone();
-        overrides.extend(
-            self.vary
-                .iter()
-                .zip(values)
-                .map(|(v, x)| format!("{}={}", v.key, toml_number(*x))),
-        );
-        scene::parse(&f.path, &f.text, &overrides, &self.plugins)
+        self.scenes.load(scene, &self.keys(), values)
+    }
+
+    fn keys(&self) -> Vec<&str> {
+        self.vary.iter().map(|v| v.key.as_str()).collect()
     }
 
     /// The table's columns: `run`, `scene` (with several scenes), the keys, the metrics,
@@ -482,23 +540,12 @@ impl Sweep {
     /// status (`ok`, `diverged: …`, `invalid: …`, `failed: …`).
     pub fn run(&self, i: u64) -> RunRow {
         let (scene, values) = self.point(i);
-        let nan = vec![f64::NAN; self.metrics.len()];
-        let (metrics, status) = match self.load(scene, &values) {
-            Err(e) => (nan, format!("invalid: {e}")),
-            Ok(loaded) => match runner::run(&loaded, &RunOptions::default()) {
-                Err(e) => (nan, format!("failed: {e}")),
-                Ok(s) => (
-                    self.metrics
-                        .iter()
-                        .map(|m| s.metrics.get(m).unwrap_or(f64::NAN))
-                        .collect(),
-                    match &s.diverged {
-                        None => "ok".into(),
-                        Some(e) => format!("diverged: {e}"),
-                    },
-                ),
-            },
-        };
+        let (metrics, status) = self.scenes.run(scene, &self.keys(), &values);
+        let metrics = self
+            .metrics
+            .iter()
+            .map(|m| metrics.as_ref().and_then(|s| s.get(m)).unwrap_or(f64::NAN))
+            .collect();
         RunRow {
             run: i,
             scene,
@@ -626,7 +673,7 @@ impl RunRow {
     fn record(&self, sweep: &Sweep) -> Vec<String> {
         let mut r = vec![self.run.to_string()];
         if sweep.scenes.len() > 1 {
-            r.push(sweep.scenes[self.scene].name.clone());
+            r.push(sweep.scenes.name(self.scene).to_string());
         }
         r.extend(self.values.iter().map(|v| cell(*v)));
         r.extend(self.metrics.iter().map(|v| cell(*v)));
