@@ -1,4 +1,4 @@
-//! The `fours` command line: run, check, list, sweep and plot scenes. A plugin crate's binary
+//! The `fours` command line: run, check, list, sweep, solve and plot scenes. A plugin crate's binary
 //! is this CLI with its plugins added: `fours::cli::main(Plugins::builtin().with_law(MyLaw))`.
 
 use crate as fours;
@@ -105,6 +105,44 @@ enum Command {
         #[arg(long)]
         no_plot: bool,
     },
+    /// Find the values of scene keys at which metrics take target values (the inverse of a
+    /// sweep), by Levenberg–Marquardt; every run goes into a table.
+    Solve {
+        /// The scene file(s); the free keys are set in every one.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// A key to solve for and the value to start from, e.g. plant.coulomb1=0.0087
+        /// (repeatable).
+        #[arg(long = "free", value_name = "KEY=GUESS", required = true)]
+        free: Vec<String>,
+        /// A metric and its target, e.g. coulomb_lines=0.0087; with several scenes, prefix
+        /// the scene's file stem: table-4.2-free-decay-subsystem-1:x1_rms=0.12 (repeatable;
+        /// at least one per free key, more make it a least-squares fit).
+        #[arg(long = "target", value_name = "[SCENE:]METRIC=VALUE", required = true)]
+        target: Vec<String>,
+        /// Override a key in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// A target is met at this relative error (absolute for a target of 0).
+        #[arg(long, default_value_t = 1e-6)]
+        tol: f64,
+        /// The Jacobian's difference step, relative to each key's guess (larger for the rig,
+        /// whose metrics move in steps of its time step).
+        #[arg(long, default_value_t = 1e-4)]
+        step: f64,
+        /// Stop after about this many runs.
+        #[arg(long, default_value_t = 200)]
+        max_runs: usize,
+        /// Threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The folder for the table of runs.
+        #[arg(long, default_value = "recordings/solves")]
+        out: PathBuf,
+        /// The table's name (default: the first scene's file stem).
+        #[arg(long)]
+        name: Option<String>,
+    },
     /// Join the tables of a sweep's shards (any order) into one, and draw its figures.
     Merge {
         /// The shards' CSV tables.
@@ -198,6 +236,33 @@ pub fn main(plugins: Plugins) -> ExitCode {
             no_plot,
         } => sweep(
             &scenes, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot, &plugins,
+        ),
+        Command::Solve {
+            scenes,
+            free,
+            target,
+            set,
+            tol,
+            step,
+            max_runs,
+            jobs,
+            out,
+            name,
+        } => solve(
+            &scenes,
+            &free,
+            &target,
+            set,
+            fours::solve::SolveOptions {
+                tol,
+                step,
+                max_runs,
+                jobs: jobs
+                    .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+            },
+            &out,
+            name,
+            &plugins,
         ),
         Command::Merge {
             shards,
@@ -515,6 +580,105 @@ fn sweep(
         return ExitCode::SUCCESS;
     }
     sweep_figures(&table)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve(
+    scenes: &[PathBuf],
+    free: &[String],
+    target: &[String],
+    set: Vec<String>,
+    opts: fours::solve::SolveOptions,
+    out: &Path,
+    name: Option<String>,
+    plugins: &Plugins,
+) -> ExitCode {
+    use fours::solve::{Free, Solve, Target};
+    if !(opts.tol > 0.0 && opts.step > 0.0 && opts.step < 1.0 && opts.max_runs > 0) {
+        return fail(
+            EXIT_INPUT,
+            &format!(
+                "--tol {}, --step {}, --max-runs {}: allowed tol > 0, 0 < step < 1, max-runs >= 1",
+                opts.tol, opts.step, opts.max_runs
+            ),
+        );
+    }
+    let prepared = (|| {
+        let free = free
+            .iter()
+            .map(|f| Free::parse(f))
+            .collect::<Result<Vec<_>, _>>()?;
+        let target = target
+            .iter()
+            .map(|t| Target::parse(t))
+            .collect::<Result<Vec<_>, _>>()?;
+        Solve::new(scenes, set, free, target, plugins)
+    })();
+    let problem = match prepared {
+        Ok(p) => p,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    let name = name.unwrap_or_else(|| {
+        scenes[0]
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "solve".into())
+    });
+    let table = out.join(format!("{name}.csv"));
+    let _ = ctrlc::set_handler(|| {
+        runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)
+    });
+    let s = match problem.run(&opts, &table) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_RUN, &e),
+    };
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    println!(
+        "solve      {}, {}: {} after {} in {:.3} s",
+        count(problem.free.len(), "key"),
+        count(problem.targets.len(), "target"),
+        s.termination,
+        count(s.runs, "run"),
+        s.wall_seconds
+    );
+    for (f, v) in problem.free.iter().zip(&s.values) {
+        let head = if s.met { "solved" } else { "best" };
+        println!("{head:<10} {} = {v:.6e} (guess {})", f.key, f.guess);
+    }
+    for ((t, g), e) in problem.targets.iter().zip(&s.got).zip(&s.errors) {
+        let label = match &t.scene {
+            Some(sc) => format!("{sc}:{}", t.metric),
+            None => t.metric.to_string(),
+        };
+        println!(
+            "target     {label} = {g:.6e} (target {}, error {e:+.2e}{})",
+            t.value,
+            if e.abs() <= opts.tol { "" } else { ", not met" }
+        );
+    }
+    println!(
+        "set        {}",
+        problem
+            .free
+            .iter()
+            .zip(&s.values)
+            .map(|(f, v)| format!("--set {}={v:?}", f.key))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!("table      {}", table.display());
+    if s.interrupted {
+        println!("interrupted; the table holds every finished run");
+        ExitCode::from(EXIT_RUN)
+    } else if s.met {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "error: the targets are not all met to {} (the best point found is above)",
+            opts.tol
+        );
+        ExitCode::from(EXIT_RUN)
+    }
 }
 
 /// Draws a sweep table's figures and lists them.

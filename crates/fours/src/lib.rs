@@ -10,6 +10,7 @@ pub mod plot;
 pub mod rig;
 pub mod runner;
 pub mod scene;
+pub mod solve;
 pub mod sweep;
 pub mod sweep_plot;
 

@@ -3,5 +3,6 @@
 mod suite {
     mod cli;
     mod record;
+    mod solve;
     mod sweep;
 }

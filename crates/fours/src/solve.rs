@@ -1,0 +1,594 @@
+//! `fours solve`: the values of scene keys at which runs' metrics hit targets, the inverse
+//! of a sweep. E.g. the bearing friction at which the thesis's regression (Eq. 4.31) of a
+//! simulated Sec. 4.4.1 sweep gives Table 4.2, or the air gap at which the clutch locks
+//! 21 ms after the command.
+//!
+//! MINPACK's Levenberg–Marquardt (the `levenberg-marquardt` crate) minimises the targets'
+//! relative errors over the free keys, each scaled by its guess, with a forward-difference
+//! Jacobian whose runs go in parallel. Every run is a row of a table written as it goes, so
+//! a solve that fails or is interrupted keeps what it tried.
+
+use crate::metrics::{self, METRICS};
+use crate::runner::INTERRUPTED;
+use crate::scene::SceneError;
+use crate::sweep::{reported_by, SceneSet, SweepError, TableWriter};
+use crate::Plugins;
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
+use nalgebra::{DMatrix, DVector, Dyn, Owned};
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+/// Why a solve cannot start; each names the argument at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    #[error("--free {spec}: {message}")]
+    Free { spec: String, message: String },
+    #[error("--target {spec}: {message}")]
+    Target { spec: String, message: String },
+    #[error("{0}")]
+    Scene(#[from] SceneError),
+    #[error("{0}")]
+    Table(#[from] SweepError),
+    #[error("{0}")]
+    Usage(String),
+}
+
+/// A free key and the value the search starts from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Free {
+    /// Dotted scene key, e.g. `plant.coulomb1`.
+    pub key: String,
+    pub guess: f64,
+}
+
+impl Free {
+    /// Parses `key=guess`.
+    pub fn parse(spec: &str) -> Result<Self, SolveError> {
+        let err = |m: &str| SolveError::Free {
+            spec: spec.into(),
+            message: m.into(),
+        };
+        let (key, guess) = spec
+            .split_once('=')
+            .ok_or_else(|| err("write key=guess, e.g. plant.coulomb1=0.0087"))?;
+        let guess: f64 = guess
+            .trim()
+            .parse()
+            .map_err(|_| err("the guess is not a number"))?;
+        if !guess.is_finite() {
+            return Err(err("the guess must be finite"));
+        }
+        Ok(Free {
+            key: key.trim().into(),
+            guess,
+        })
+    }
+
+    /// The key's value per unit of the search's variable: the guess's size, so every key
+    /// moves on the same relative scale.
+    fn scale(&self) -> f64 {
+        if self.guess == 0.0 {
+            1.0
+        } else {
+            self.guess.abs()
+        }
+    }
+}
+
+/// A metric of one scene and the value it should take.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target {
+    /// The scene's file stem; optional with one scene.
+    pub scene: Option<String>,
+    pub metric: &'static str,
+    pub value: f64,
+}
+
+impl Target {
+    /// Parses `[scene:]metric=value`.
+    pub fn parse(spec: &str) -> Result<Self, SolveError> {
+        let err = |m: String| SolveError::Target {
+            spec: spec.into(),
+            message: m,
+        };
+        let (name, value) = spec
+            .split_once('=')
+            .ok_or_else(|| err("write [scene:]metric=value, e.g. coulomb_lines=0.0087".into()))?;
+        let (scene, metric) = match name.rsplit_once(':') {
+            Some((s, m)) => (Some(s.trim().to_string()), m.trim()),
+            None => (None, name.trim()),
+        };
+        let Some(&(metric, _)) = METRICS.iter().find(|(n, _)| *n == metric) else {
+            return Err(err(format!(
+                "no metric {metric}; the metrics are: {}",
+                METRICS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        };
+        let value: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| err("the value is not a number".into()))?;
+        if !value.is_finite() {
+            return Err(err("the value must be finite".into()));
+        }
+        Ok(Target {
+            scene,
+            metric,
+            value,
+        })
+    }
+
+    /// The error that counts: relative to the target, absolute for a target of 0.
+    fn error(&self, got: f64) -> f64 {
+        (got - self.value)
+            / if self.value == 0.0 {
+                1.0
+            } else {
+                self.value.abs()
+            }
+    }
+
+    fn label(&self) -> String {
+        match &self.scene {
+            Some(s) => format!("{s}:{}", self.metric),
+            None => self.metric.to_string(),
+        }
+    }
+}
+
+/// How hard to search.
+#[derive(Clone, Debug)]
+pub struct SolveOptions {
+    /// A target is met when its relative error (absolute for a target of 0) is at most this.
+    pub tol: f64,
+    /// The Jacobian's difference step, relative to each key's guess.
+    pub step: f64,
+    /// Stop after about this many runs.
+    pub max_runs: usize,
+    pub jobs: usize,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            tol: 1e-6,
+            step: 1e-4,
+            max_runs: 200,
+            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        }
+    }
+}
+
+/// A checked problem: scenes, free keys, and targets resolved to their scenes.
+pub struct Solve {
+    scenes: SceneSet,
+    pub free: Vec<Free>,
+    pub targets: Vec<Target>,
+    /// The scene of each target.
+    target_scene: Vec<usize>,
+}
+
+impl Solve {
+    /// Reads the scenes and checks that every scene takes the free keys at their guesses,
+    /// every target names a scene and a metric that scene reports, and every scene has a
+    /// target.
+    pub fn new(
+        scenes: &[PathBuf],
+        set: Vec<String>,
+        free: Vec<Free>,
+        targets: Vec<Target>,
+        plugins: &Plugins,
+    ) -> Result<Self, SolveError> {
+        if free.is_empty() || targets.is_empty() {
+            return Err(SolveError::Usage(
+                "give at least one --free key=guess and one --target [scene:]metric=value".into(),
+            ));
+        }
+        if targets.len() < free.len() {
+            return Err(SolveError::Usage(format!(
+                "{} free keys need at least as many targets, not {}",
+                free.len(),
+                targets.len()
+            )));
+        }
+        for (i, f) in free.iter().enumerate() {
+            if free[..i].iter().any(|g| g.key == f.key) {
+                return Err(SolveError::Free {
+                    spec: f.key.clone(),
+                    message: "is free twice".into(),
+                });
+            }
+        }
+        let set = SceneSet::read(scenes, set, plugins)?;
+        let keys: Vec<&str> = free.iter().map(|f| f.key.as_str()).collect();
+        let guesses: Vec<f64> = free.iter().map(|f| f.guess).collect();
+        let mut reports = vec![];
+        for s in 0..set.len() {
+            set.load(s, &[], &[])?;
+            match set.load(s, &keys, &guesses) {
+                Ok(l) => reports.push(reported_by(&l.scene)),
+                Err(e) => {
+                    let f = free
+                        .iter()
+                        .find(|f| e.key.as_deref() == Some(f.key.as_str()));
+                    return Err(SolveError::Free {
+                        spec: f
+                            .map_or_else(|| keys.join(", "), |f| format!("{}={}", f.key, f.guess)),
+                        message: format!("the scene rejects the guess: {e}"),
+                    });
+                }
+            }
+        }
+        let names: Vec<&str> = (0..set.len()).map(|s| set.name(s)).collect();
+        let mut target_scene = vec![];
+        for t in &targets {
+            let err = |m: String| SolveError::Target {
+                spec: format!("{}={}", t.label(), t.value),
+                message: m,
+            };
+            let s = match (&t.scene, names.len()) {
+                (None, 1) => 0,
+                (None, _) => {
+                    return Err(err(format!("name its scene, one of: {}", names.join(", "))))
+                }
+                (Some(n), _) => names.iter().position(|m| m == n).ok_or_else(|| {
+                    err(format!(
+                        "no scene {n}; the scenes are: {}",
+                        names.join(", ")
+                    ))
+                })?,
+            };
+            if !reports[s].contains(&t.metric) {
+                return Err(err(format!(
+                    "{} does not report it ({})",
+                    names[s],
+                    metrics::describe(t.metric).unwrap_or_default()
+                )));
+            }
+            target_scene.push(s);
+        }
+        if let Some(s) = (0..set.len()).find(|s| !target_scene.contains(s)) {
+            return Err(SolveError::Usage(format!(
+                "scene {} has no target: name it in a --target {}:metric=value",
+                names[s], names[s]
+            )));
+        }
+        Ok(Solve {
+            scenes: set,
+            free,
+            targets,
+            target_scene,
+        })
+    }
+
+    /// The table's columns: `run`, `kind` (start, step or jacobian), the free keys, the
+    /// targets' metrics, `max_error`, `status`.
+    fn header(&self) -> Vec<String> {
+        let mut h = vec!["run".to_string(), "kind".into()];
+        h.extend(self.free.iter().map(|f| f.key.clone()));
+        h.extend(self.targets.iter().map(Target::label));
+        h.extend(["max_error".into(), "status".into()]);
+        h
+    }
+
+    /// Runs every scene at the free keys' `values`.
+    fn evaluate(&self, values: &[f64]) -> Point {
+        let keys: Vec<&str> = self.free.iter().map(|f| f.key.as_str()).collect();
+        let runs: Vec<_> = (0..self.scenes.len())
+            .map(|s| self.scenes.run(s, &keys, values))
+            .collect();
+        let got: Vec<f64> = self
+            .targets
+            .iter()
+            .zip(&self.target_scene)
+            .map(|(t, &s)| {
+                runs[s]
+                    .0
+                    .as_ref()
+                    .and_then(|m| m.get(t.metric))
+                    .unwrap_or(f64::NAN)
+            })
+            .collect();
+        let status = runs
+            .iter()
+            .enumerate()
+            .find(|(_, (_, st))| st != "ok")
+            .map_or("ok".to_string(), |(s, (_, st))| {
+                format!("{}: {st}", self.scenes.name(s))
+            });
+        let errors: Vec<f64> = self
+            .targets
+            .iter()
+            .zip(&got)
+            .map(|(t, g)| t.error(*g))
+            .collect();
+        Point {
+            values: values.to_vec(),
+            got,
+            errors,
+            status,
+        }
+    }
+
+    /// Searches from the guesses; the table goes to `table`.
+    pub fn run(&self, opts: &SolveOptions, table: &Path) -> Result<Solution, SolveError> {
+        let start = Instant::now();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(opts.jobs.max(1))
+            .build()
+            .map_err(|e| SolveError::Usage(e.to_string()))?;
+        let p0 = DVector::from_iterator(
+            self.free.len(),
+            self.free.iter().map(|f| f.guess / f.scale()),
+        );
+        let problem = Problem {
+            solve: self,
+            opts,
+            pool,
+            p: p0,
+            book: RefCell::new(Book {
+                points: vec![],
+                table: TableWriter::create(table, &self.header(), false)?,
+                failure: None,
+                interrupted: false,
+                flat: None,
+            }),
+        };
+        let n = self.free.len();
+        // MINPACK counts evaluations of the residuals, a Jacobian as none: allow for one
+        // Jacobian (n runs) per step.
+        let patience = (opts.max_runs / (n + 1) / (n + 1)).max(1);
+        let (problem, report) = LevenbergMarquardt::new()
+            .with_patience(patience)
+            .with_stepbound(1.0)
+            .minimize(problem);
+        let book = problem.book.into_inner();
+        if let Some(e) = book.failure {
+            return Err(e);
+        }
+        let runs = book.points.len();
+        // The best point of any run, by the sum of squared errors.
+        let best = book
+            .points
+            .into_iter()
+            .filter(|p| p.status == "ok")
+            .min_by(|a, b| a.norm().total_cmp(&b.norm()));
+        let Some(best) = best else {
+            return Err(SolveError::Usage(
+                "no run of the search ended ok: see the table's status column".into(),
+            ));
+        };
+        book.table.finish()?;
+        let met = best.max_error() <= opts.tol;
+        Ok(Solution {
+            values: best.values,
+            got: best.got,
+            errors: best.errors,
+            met,
+            runs,
+            termination: match report.termination {
+                TerminationReason::ResidualsZero => "every target met".into(),
+                _ if !met && book.flat.is_some() => book.flat.unwrap_or_default(),
+                TerminationReason::User(_) if book.interrupted => "interrupted".into(),
+                TerminationReason::LostPatience => "stopped at --max-runs".into(),
+                t => format!("{t:?}"),
+            },
+            interrupted: book.interrupted,
+            wall_seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+/// What a solve found: the best point of its runs.
+#[derive(Clone, Debug)]
+pub struct Solution {
+    /// The free keys' values, in the order given.
+    pub values: Vec<f64>,
+    /// The targets' metrics there.
+    pub got: Vec<f64>,
+    /// Their errors: relative (absolute for a target of 0).
+    pub errors: Vec<f64>,
+    /// Whether every target is met to the tolerance.
+    pub met: bool,
+    pub runs: usize,
+    /// Why the search stopped.
+    pub termination: String,
+    pub interrupted: bool,
+    pub wall_seconds: f64,
+}
+
+/// One evaluation: every scene run once.
+#[derive(Clone, Debug)]
+struct Point {
+    values: Vec<f64>,
+    got: Vec<f64>,
+    errors: Vec<f64>,
+    /// `ok`, or the first scene's status that is not.
+    status: String,
+}
+
+impl Point {
+    fn norm(&self) -> f64 {
+        self.errors.iter().map(|e| e * e).sum::<f64>()
+    }
+
+    fn max_error(&self) -> f64 {
+        self.errors.iter().fold(0.0, |m, e| m.max(e.abs()))
+    }
+
+    fn record(&self, run: usize, kind: &str) -> Vec<String> {
+        let cell = |v: f64| format!("{v:?}");
+        let mut r = vec![run.to_string(), kind.to_string()];
+        r.extend(self.values.iter().map(|v| cell(*v)));
+        r.extend(self.got.iter().map(|v| cell(*v)));
+        r.push(cell(self.max_error()));
+        r.push(self.status.clone());
+        r
+    }
+}
+
+/// Every run so far, and the table they go to.
+struct Book {
+    points: Vec<Point>,
+    table: TableWriter,
+    failure: Option<SolveError>,
+    interrupted: bool,
+    /// A free key no target moved with, over the Jacobian's step.
+    flat: Option<String>,
+}
+
+/// The search's view of a solve: variables p = value / guess's size.
+struct Problem<'a> {
+    solve: &'a Solve,
+    opts: &'a SolveOptions,
+    pool: rayon::ThreadPool,
+    p: DVector<f64>,
+    book: RefCell<Book>,
+}
+
+/// The residual of a run that failed: far worse than any run that did not, so the trust
+/// region shrinks away from it.
+const FAILED: f64 = 1e6;
+
+impl Problem<'_> {
+    fn values(&self, p: &DVector<f64>) -> Vec<f64> {
+        p.iter()
+            .zip(&self.solve.free)
+            .map(|(p, f)| p * f.scale())
+            .collect()
+    }
+
+    /// The points at `ps`, run in parallel where not run before, and booked in order.
+    fn points(&self, ps: &[DVector<f64>], kind: &str) -> Option<Vec<Point>> {
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            self.book.borrow_mut().interrupted = true;
+            return None;
+        }
+        let values: Vec<Vec<f64>> = ps.iter().map(|p| self.values(p)).collect();
+        let known = |v: &Vec<f64>| {
+            self.book
+                .borrow()
+                .points
+                .iter()
+                .find(|q| &q.values == v)
+                .cloned()
+        };
+        let cached: Vec<Option<Point>> = values.iter().map(known).collect();
+        let solve = self.solve;
+        let fresh: Vec<Point> = self.pool.install(|| {
+            values
+                .par_iter()
+                .zip(&cached)
+                .filter(|(_, c)| c.is_none())
+                .map(|(v, _)| solve.evaluate(v))
+                .collect()
+        });
+        let mut book = self.book.borrow_mut();
+        for p in &fresh {
+            let record = p.record(book.points.len(), kind);
+            if let Err(e) = book.table.write(&[record]) {
+                book.failure.get_or_insert(e.into());
+                return None;
+            }
+            book.points.push(p.clone());
+        }
+        let mut fresh = fresh.into_iter();
+        Some(
+            cached
+                .into_iter()
+                .map(|c| c.unwrap_or_else(|| fresh.next().expect("one fresh point per gap")))
+                .collect(),
+        )
+    }
+
+    fn residuals_of(p: &Point) -> Option<DVector<f64>> {
+        (p.status == "ok" && p.errors.iter().all(|e| e.is_finite()))
+            .then(|| DVector::from_column_slice(&p.errors))
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, p: &DVector<f64>) {
+        self.p.copy_from(p);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.p.clone()
+    }
+
+    /// The targets' errors; all zero once every one is within the tolerance, which is how
+    /// the search learns it is done.
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let kind = if self.book.borrow().points.is_empty() {
+            "start"
+        } else {
+            "step"
+        };
+        let point = self.points(std::slice::from_ref(&self.p), kind)?.remove(0);
+        let m = self.solve.targets.len();
+        Some(match Self::residuals_of(&point) {
+            Some(_) if point.max_error() <= self.opts.tol => DVector::zeros(m),
+            Some(r) => r,
+            None => DVector::from_element(m, FAILED),
+        })
+    }
+
+    /// Forward differences; a backward one where the forward run fails.
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        let (n, m) = (self.p.len(), self.solve.targets.len());
+        let base = self
+            .points(std::slice::from_ref(&self.p), "step")?
+            .remove(0);
+        let r0 = Self::residuals_of(&base)?;
+        let h: Vec<f64> = self
+            .p
+            .iter()
+            .map(|p| self.opts.step * p.abs().max(1e-2))
+            .collect();
+        let shifted = |sign: f64| -> Vec<DVector<f64>> {
+            (0..n)
+                .map(|i| {
+                    let mut q = self.p.clone();
+                    q[i] += sign * h[i];
+                    q
+                })
+                .collect()
+        };
+        let forward = self.points(&shifted(1.0), "jacobian")?;
+        let mut j = DMatrix::zeros(m, n);
+        for i in 0..n {
+            let (r, sign) = match Self::residuals_of(&forward[i]) {
+                Some(r) => (r, 1.0),
+                None => {
+                    let back = self.points(&shifted(-1.0)[i..=i], "jacobian")?;
+                    (Self::residuals_of(&back[0])?, -1.0)
+                }
+            };
+            if r == r0 {
+                self.book.borrow_mut().flat.get_or_insert_with(|| {
+                    let f = &self.solve.free[i];
+                    format!(
+                        "no target moves with {} over a step of {:e}: give a larger --step \
+                         (a metric that moves in steps, like the rig's lock_delay, needs one \
+                         larger than its steps)",
+                        f.key,
+                        h[i] * f.scale()
+                    )
+                });
+            }
+            j.set_column(i, &((r - &r0) * (sign / h[i])));
+        }
+        Some(j)
+    }
+}

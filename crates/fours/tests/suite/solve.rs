@@ -1,0 +1,297 @@
+//! `fours solve`: closed-form answers, the inversion of Sec. 4.4.1's regression checked on
+//! the other engine, the table of runs, and bad arguments.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn fours(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .output()
+        .expect("the binary runs")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// The value printed on the line `solved     KEY = …` or `target     METRIC = …`.
+fn printed(out: &str, head: &str, name: &str) -> f64 {
+    let line = out
+        .lines()
+        .find(|l| l.starts_with(head) && l[head.len()..].trim_start().starts_with(name))
+        .unwrap_or_else(|| panic!("no {head} {name} in\n{out}"));
+    let v = line.split(" = ").nth(1).unwrap();
+    v.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+/// A mass on spring 1 under a step force, damped to rest: u1 → F/k1, spring energy
+/// F²/(2 k1).
+fn step_scene(dir: &Path) -> String {
+    let path = dir.join("static-step.toml");
+    std::fs::write(
+        &path,
+        r#"description = "a step force on spring 1, damped to its static deflection"
+[plant]
+kind = "ideal"
+m1 = 1.0
+m2 = 0.0
+k1 = 1.0
+k2 = 1.0
+damping_ratio1 = 0.7
+damping_ratio2 = 0.7
+[sampling]
+eta_s = 100
+[law]
+kind = "fixed"
+state = "k1"
+[disturbance]
+kind = "step"
+amplitude = 1.0
+[run]
+t_end = 200.0
+"#,
+    )
+    .unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn solve_finds_the_static_deflections_closed_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = step_scene(dir.path());
+    let out_dir = dir.path().to_str().unwrap();
+    // u1 = F/k1 = 0.25 and F²/(2 k1) = 0.5 hold at F = 4 N, k1 = 16 N/m only.
+    let o = fours(&[
+        "solve",
+        &scene,
+        "--free",
+        "disturbance.amplitude=1",
+        "--free",
+        "plant.k1=1",
+        "--target",
+        "u1_end=0.25",
+        "--target",
+        "stored_energy=0.5",
+        "--tol",
+        "1e-9",
+        "--out",
+        out_dir,
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let f = printed(&out, "solved", "disturbance.amplitude");
+    let k = printed(&out, "solved", "plant.k1");
+    assert!((f - 4.0).abs() < 1e-6 * 4.0, "F = {f}\n{out}");
+    assert!((k - 16.0).abs() < 1e-6 * 16.0, "k1 = {k}\n{out}");
+    assert!(out.contains("every target met"), "{out}");
+    // Every run is a row: the start first, then steps and Jacobian runs.
+    let table = std::fs::read_to_string(dir.path().join("static-step.csv")).unwrap();
+    let mut lines = table.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "run,kind,disturbance.amplitude,plant.k1,u1_end,stored_energy,max_error,status"
+    );
+    assert!(lines.next().unwrap().starts_with("0,start,1.0,1.0,"));
+    let runs: usize = out
+        .lines()
+        .find(|l| l.starts_with("solve"))
+        .and_then(|l| l.split(" after ").nth(1))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap();
+    assert_eq!(table.lines().count(), runs + 1, "{table}");
+}
+
+#[test]
+fn the_regression_inverted_on_the_exact_engine_gives_table_4_2_on_the_rig() {
+    // Which bearing friction and spring stiffness does the thesis's regression (Eq. 4.31)
+    // of the Sec. 4.4.1 sweep map onto Table 4.2's kθ1 = 0.15, M_fc1 = 0.0087? Solved on the
+    // exact engine, checked on the multibody rig, which shares none of its dynamics code.
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().unwrap();
+    let o = fours(&[
+        "solve",
+        "scenes/thesis/sec-4.4.1-identification.toml",
+        "--free",
+        "plant.coulomb1=0.0087",
+        "--free",
+        "plant.k1=0.15",
+        "--target",
+        "coulomb_lines=0.0087",
+        "--target",
+        "k_lines=0.15",
+        "--out",
+        out_dir,
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let coulomb = printed(&out, "solved", "plant.coulomb1");
+    let k = printed(&out, "solved", "plant.k1");
+    println!("exact engine: M_fc1 = {coulomb:.6e} N·m, kθ1 = {k:.6e} N·m/rad");
+    // The regression overstates M_fc and understates kθ (its bias at Ω = 0.11 rad/s), so
+    // the physical values lie below and above Table 4.2's.
+    assert!(coulomb < 0.0087 && k > 0.15, "{out}");
+    let o = fours(&[
+        "run",
+        "scenes/rig/sec-4.4.1-identification-spring1.toml",
+        "--no-record",
+        "--set",
+        &format!("plant.coulomb1={coulomb}"),
+        "--set",
+        &format!("plant.k1={k}"),
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let metric = |name: &str| -> f64 {
+        let m = out.lines().find(|l| l.starts_with("metrics")).unwrap();
+        let at = m.find(&format!("{name} = ")).unwrap() + name.len() + 3;
+        m[at..].split(',').next().unwrap().trim().parse().unwrap()
+    };
+    let (rig_coulomb, rig_k) = (metric("coulomb_lines"), metric("k_lines"));
+    println!(
+        "rig: lines give M_fc1 = {rig_coulomb:.6e} ({:+.3} %), kθ1 = {rig_k:.6e} ({:+.3} %)",
+        100.0 * (rig_coulomb / 0.0087 - 1.0),
+        100.0 * (rig_k / 0.15 - 1.0)
+    );
+    // The two engines' regressions agree to within their own difference at Table 4.2's
+    // values (rig −2.28 % / +6.15 %, exact −2.24 % / +5.91 %): 1 %.
+    assert!((rig_coulomb / 0.0087 - 1.0).abs() < 0.01, "{out}");
+    assert!((rig_k / 0.15 - 1.0).abs() < 0.01, "{out}");
+}
+
+#[test]
+fn a_target_out_of_reach_is_not_met_and_the_table_keeps_every_run() {
+    // u1 = F/k1 < 0 needs k1 < 0, which the scene rejects: the search stops, says so and
+    // exits 1, and the table holds each run with its status.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = step_scene(dir.path());
+    let o = fours(&[
+        "solve",
+        &scene,
+        "--free",
+        "plant.k1=1",
+        "--target",
+        "u1_end=-1",
+        "--max-runs",
+        "40",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("not met"), "{out}");
+    let table = std::fs::read_to_string(dir.path().join("static-step.csv")).unwrap();
+    assert!(table.lines().count() > 2, "{table}");
+    assert!(
+        table
+            .lines()
+            .skip(1)
+            .all(|l| l.ends_with(",ok") || l.contains("invalid: ")),
+        "{table}"
+    );
+}
+
+#[test]
+fn a_metric_that_moves_in_steps_asks_for_a_larger_step() {
+    // The rig's lock delay moves in physics steps (≈ 1 ms): a 1e-4 change of the gap
+    // moves no lock.
+    let o = fours(&[
+        "solve",
+        "scenes/rig/fig-4.20-harmonic.toml",
+        "--set",
+        "run.t_end=3",
+        "--free",
+        "rig.air_gap=0.6e-3",
+        "--target",
+        "lock_delay=0.024",
+        "--out",
+        tempfile::tempdir().unwrap().path().to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("no target moves with rig.air_gap") && out.contains("larger --step"),
+        "{out}"
+    );
+}
+
+#[test]
+fn bad_arguments_name_the_argument_and_the_rule() {
+    let id = "scenes/thesis/sec-4.4.1-identification.toml";
+    let decay = "scenes/thesis/table-4.2-free-decay-subsystem-1.toml";
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[id, "--free", "plant.k1", "--target", "k_lines=0.15"],
+            "--free plant.k1: write key=guess",
+        ),
+        (
+            &[id, "--free", "plant.k1=0.15", "--target", "k_line=0.15"],
+            "--target k_line=0.15: no metric k_line; the metrics are: x1_max",
+        ),
+        (
+            &[id, "--free", "plant.k1=-1", "--target", "k_lines=0.15"],
+            "--free plant.k1=-1: the scene rejects the guess",
+        ),
+        (
+            &[id, "--free", "plant.kk=1", "--target", "k_lines=0.15"],
+            "--free plant.kk: the scene rejects the guess",
+        ),
+        (
+            &[
+                id,
+                "--free",
+                "plant.k1=0.15",
+                "--free",
+                "plant.coulomb1=0.0087",
+                "--target",
+                "k_lines=0.15",
+            ],
+            "2 free keys need at least as many targets, not 1",
+        ),
+        (
+            &[id, decay, "--free", "plant.k1=0.15", "--target", "k_lines=0.15"],
+            "--target k_lines=0.15: name its scene, one of: sec-4.4.1-identification, table-4.2-free-decay-subsystem-1",
+        ),
+        (
+            &[
+                id,
+                decay,
+                "--free",
+                "plant.k1=0.15",
+                "--target",
+                "table-4.2-free-decay-subsystem-1:k_lines=0.15",
+            ],
+            "table-4.2-free-decay-subsystem-1 does not report it",
+        ),
+        (
+            &[
+                id,
+                decay,
+                "--free",
+                "plant.k1=0.15",
+                "--target",
+                "sec-4.4.1-identification:k_lines=0.15",
+            ],
+            "scene table-4.2-free-decay-subsystem-1 has no target",
+        ),
+        (
+            &[id, "--free", "plant.k1=0.15", "--target", "k_lines=0.15", "--step", "2"],
+            "allowed tol > 0, 0 < step < 1",
+        ),
+    ];
+    for (args, expected) in cases {
+        let o = fours(&[&["solve"], *args].concat());
+        let out = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {out}");
+        assert!(
+            out.contains(expected),
+            "{args:?}: expected {expected:?} in\n{out}"
+        );
+    }
+}
