@@ -108,38 +108,39 @@ enum Command {
     /// Find the values of scene keys at which metrics take target values (the inverse of a
     /// sweep), by Levenberg–Marquardt; every run goes into a table.
     Solve {
-        /// The scene file(s); the free keys are set in every one.
+        /// The scene file(s), the free keys set in every one; or one solve file
+        /// (scenes/solves/), whose keys the options below extend.
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
         /// A key to solve for and the value to start from, e.g. plant.coulomb1=0.0087
         /// (repeatable).
-        #[arg(long = "free", value_name = "KEY=GUESS", required = true)]
+        #[arg(long = "free", value_name = "KEY=GUESS")]
         free: Vec<String>,
         /// A metric and its target, e.g. coulomb_lines=0.0087; with several scenes, prefix
         /// the scene's file stem: table-4.2-free-decay-subsystem-1:x1_rms=0.12 (repeatable;
         /// at least one per free key, more make it a least-squares fit).
-        #[arg(long = "target", value_name = "[SCENE:]METRIC=VALUE", required = true)]
+        #[arg(long = "target", value_name = "[SCENE:]METRIC=VALUE")]
         target: Vec<String>,
         /// Override a key in every run (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// A target is met at this relative error (absolute for a target of 0).
-        #[arg(long, default_value_t = 1e-6)]
-        tol: f64,
-        /// The Jacobian's difference step, relative to each key's guess (larger for the rig,
-        /// whose metrics move in steps of its time step).
-        #[arg(long, default_value_t = 1e-4)]
-        step: f64,
-        /// Stop after about this many runs.
-        #[arg(long, default_value_t = 200)]
-        max_runs: usize,
+        /// A target is met at this relative error (absolute for a target of 0) [default: 1e-6].
+        #[arg(long)]
+        tol: Option<f64>,
+        /// The Jacobian's difference step, relative to each key's guess; larger for a metric
+        /// that moves in steps, like the rig's lock_delay [default: 1e-4].
+        #[arg(long)]
+        step: Option<f64>,
+        /// Stop after about this many runs [default: 200].
+        #[arg(long)]
+        max_runs: Option<usize>,
         /// Threads (default: every core).
         #[arg(long)]
         jobs: Option<usize>,
         /// The folder for the table of runs.
         #[arg(long, default_value = "recordings/solves")]
         out: PathBuf,
-        /// The table's name (default: the first scene's file stem).
+        /// The table's name (default: the file stem of the solve file or the first scene).
         #[arg(long)]
         name: Option<String>,
     },
@@ -250,15 +251,14 @@ pub fn main(plugins: Plugins) -> ExitCode {
             name,
         } => solve(
             &scenes,
-            &free,
-            &target,
-            set,
-            fours::solve::SolveOptions {
+            SolveArgs {
+                free,
+                target,
+                set,
                 tol,
                 step,
                 max_runs,
-                jobs: jobs
-                    .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+                jobs,
             },
             &out,
             name,
@@ -582,18 +582,67 @@ fn sweep(
     sweep_figures(&table)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// `fours solve`'s arguments that a solve file can also give.
+struct SolveArgs {
+    free: Vec<String>,
+    target: Vec<String>,
+    set: Vec<String>,
+    tol: Option<f64>,
+    step: Option<f64>,
+    max_runs: Option<usize>,
+    jobs: Option<usize>,
+}
+
 fn solve(
     scenes: &[PathBuf],
-    free: &[String],
-    target: &[String],
-    set: Vec<String>,
-    opts: fours::solve::SolveOptions,
+    args: SolveArgs,
     out: &Path,
     name: Option<String>,
     plugins: &Plugins,
 ) -> ExitCode {
-    use fours::solve::{Free, Solve, Target};
+    use fours::solve::{Free, Solve, SolveFile, SolveOptions, Target};
+    // A solve file gives the scenes, keys and targets; the command line adds to them.
+    let text = match scenes {
+        [one] => std::fs::read_to_string(one).unwrap_or_default(),
+        _ => String::new(),
+    };
+    let name = name.unwrap_or_else(|| {
+        scenes[0]
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "solve".into())
+    });
+    let (scenes, free, target, set, file) = if SolveFile::is_solve(&text) {
+        let f = match SolveFile::load(&scenes[0]) {
+            Ok(f) => f.solve,
+            Err(e) => return fail(EXIT_INPUT, &e),
+        };
+        (
+            f.scenes.clone(),
+            [f.free.clone(), args.free].concat(),
+            [f.targets.clone(), args.target].concat(),
+            [f.set.clone(), args.set].concat(),
+            Some(f),
+        )
+    } else {
+        (scenes.to_vec(), args.free, args.target, args.set, None)
+    };
+    let defaults = SolveOptions::default();
+    let opts = SolveOptions {
+        tol: args
+            .tol
+            .or(file.as_ref().and_then(|f| f.tol))
+            .unwrap_or(defaults.tol),
+        step: args
+            .step
+            .or(file.as_ref().and_then(|f| f.step))
+            .unwrap_or(defaults.step),
+        max_runs: args
+            .max_runs
+            .or(file.as_ref().and_then(|f| f.max_runs))
+            .unwrap_or(defaults.max_runs),
+        jobs: args.jobs.unwrap_or(defaults.jobs).max(1),
+    };
     if !(opts.tol > 0.0 && opts.step > 0.0 && opts.step < 1.0 && opts.max_runs > 0) {
         return fail(
             EXIT_INPUT,
@@ -612,18 +661,12 @@ fn solve(
             .iter()
             .map(|t| Target::parse(t))
             .collect::<Result<Vec<_>, _>>()?;
-        Solve::new(scenes, set, free, target, plugins)
+        Solve::new(&scenes, set, free, target, plugins)
     })();
     let problem = match prepared {
         Ok(p) => p,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
-    let name = name.unwrap_or_else(|| {
-        scenes[0]
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "solve".into())
-    });
     let table = out.join(format!("{name}.csv"));
     let _ = ctrlc::set_handler(|| {
         runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)

@@ -1359,6 +1359,8 @@ pub fn list(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, Scene
             let text = std::fs::read_to_string(&f).unwrap_or_default();
             let d = if crate::sweep::SweepFile::is_sweep(&text) {
                 crate::sweep::SweepFile::load(&f).map(|s| format!("[sweep] {}", s.description))
+            } else if crate::solve::SolveFile::is_solve(&text) {
+                crate::solve::SolveFile::load(&f).map(|s| format!("[solve] {}", s.description))
             } else {
                 load(&f, &[], plugins).map(|s| s.scene.description)
             };

@@ -11,7 +11,9 @@
 use crate::metrics::{self, METRICS};
 use crate::runner::INTERRUPTED;
 use crate::scene::SceneError;
-use crate::sweep::{reported_by, SceneSet, SweepError, TableWriter};
+use crate::sweep::{
+    file_error, load_toml, reported_by, resolve_scenes, SceneSet, SweepError, TableWriter,
+};
 use crate::Plugins;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
@@ -34,6 +36,52 @@ pub enum SolveError {
     Table(#[from] SweepError),
     #[error("{0}")]
     Usage(String),
+}
+
+/// A solve file: a calibration or a design question as one command, `fours solve FILE`.
+/// Scene paths are relative to the file.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolveFile {
+    /// What the solve finds (shown by `fours list`).
+    pub description: String,
+    pub solve: SolveSpec,
+}
+
+/// `[solve]`: the same as the command line's arguments.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolveSpec {
+    pub scenes: Vec<PathBuf>,
+    #[serde(default)]
+    pub set: Vec<String>,
+    pub free: Vec<String>,
+    pub targets: Vec<String>,
+    pub tol: Option<f64>,
+    pub step: Option<f64>,
+    pub max_runs: Option<usize>,
+}
+
+impl SolveFile {
+    /// Whether a TOML text is a solve file (it has a `[solve]` table).
+    pub fn is_solve(text: &str) -> bool {
+        text.parse::<toml::Table>()
+            .is_ok_and(|t| t.get("solve").is_some_and(toml::Value::is_table))
+    }
+
+    /// Reads a solve file; its scene paths come back relative to the current directory, and
+    /// each must exist and every free key and target must parse.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let mut f: SolveFile = load_toml(path, "solve")?;
+        resolve_scenes(path, &mut f.solve.scenes, "solve.scenes")?;
+        for v in &f.solve.free {
+            Free::parse(v).map_err(|e| file_error(path, Some("solve.free"), e.to_string()))?;
+        }
+        for t in &f.solve.targets {
+            Target::parse(t).map_err(|e| file_error(path, Some("solve.targets"), e.to_string()))?;
+        }
+        Ok(f)
+    }
 }
 
 /// A free key and the value the search starts from.

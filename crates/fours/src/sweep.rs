@@ -83,43 +83,69 @@ impl SweepFile {
     /// Reads a sweep file; its scene paths come back relative to the current directory,
     /// and each must exist and every `vary` must parse.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let err = |line: Option<usize>, key: Option<&str>, message: String| SceneError {
-            file: path.to_path_buf(),
-            line,
-            key: key.map(str::to_string),
-            message,
-        };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| err(None, None, format!("cannot read the sweep: {e}")))?;
-        let mut f: SweepFile = toml::from_str(&text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            err(line, None, e.message().trim().to_string())
-        })?;
-        let dir = path.parent().unwrap_or(Path::new(""));
-        for s in &mut f.sweep.scenes {
-            *s = dir.join(&*s);
-            if !s.is_file() {
-                return Err(err(
-                    None,
-                    Some("sweep.scenes"),
-                    format!("{} is not a file", s.display()),
-                ));
-            }
-        }
-        if f.sweep.scenes.is_empty() || f.sweep.vary.is_empty() {
-            return Err(err(
-                None,
-                Some("sweep"),
-                "give at least one scene and one vary".into(),
+        let mut f: SweepFile = load_toml(path, "sweep")?;
+        resolve_scenes(path, &mut f.sweep.scenes, "sweep.scenes")?;
+        if f.sweep.vary.is_empty() {
+            return Err(file_error(
+                path,
+                Some("sweep.vary"),
+                "give at least one vary",
             ));
         }
         for v in &f.sweep.vary {
-            Vary::parse(v).map_err(|e| err(None, Some("sweep.vary"), e.to_string()))?;
+            Vary::parse(v).map_err(|e| file_error(path, Some("sweep.vary"), e.to_string()))?;
         }
         Ok(f)
     }
+}
+
+/// An error in a sweep or solve file, at `key`.
+pub(crate) fn file_error(path: &Path, key: Option<&str>, message: impl Into<String>) -> SceneError {
+    SceneError {
+        file: path.to_path_buf(),
+        line: None,
+        key: key.map(str::to_string),
+        message: message.into(),
+    }
+}
+
+/// Reads a TOML file of `what` (sweep, solve) into `T`; a parse error names its line.
+pub(crate) fn load_toml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    what: &str,
+) -> Result<T, SceneError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| file_error(path, None, format!("cannot read the {what}: {e}")))?;
+    toml::from_str(&text).map_err(|e| SceneError {
+        line: e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
+        ..file_error(path, None, e.message().trim())
+    })
+}
+
+/// Makes a file's scene paths relative to the current directory; each must exist, and there
+/// must be one at least.
+pub(crate) fn resolve_scenes(
+    path: &Path,
+    scenes: &mut [PathBuf],
+    key: &str,
+) -> Result<(), SceneError> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    if scenes.is_empty() {
+        return Err(file_error(path, Some(key), "give at least one scene"));
+    }
+    for s in scenes {
+        *s = dir.join(&*s);
+        if !s.is_file() {
+            return Err(file_error(
+                path,
+                Some(key),
+                format!("{} is not a file", s.display()),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// One varied key and its values.

@@ -110,7 +110,8 @@ fn every_shipped_scene_is_valid() {
         "table-4.2-free-decay-spring1",
         "table-4.2-free-decay-spring2",
         "table-4.2-free-decay-spring2-j2-neglected",
-        "sec-4.4.1-identification",
+        "sec-4.4.1-identification-subsystem-1",
+        "sec-4.4.1-identification-subsystem-2",
         "fig-4.20-reduced-rig",
         "sec-4.4.1-identification-spring1",
         "sec-4.4.1-identification-spring2",
@@ -120,6 +121,8 @@ fn every_shipped_scene_is_valid() {
         "fig-5.11-surface-law-long",
         "fig-5.12-surface-law-harmonic",
         "base-shock-versine",
+        "[solve] ",
+        "table-4.2-regression-subsystem-1",
     ] {
         assert!(out.contains(name), "{name} missing from:\n{out}");
     }
@@ -1213,7 +1216,7 @@ fn slower_identification_sweeps_converge_to_the_quasi_static_lines() {
     for omega in [0.11, 0.055, 0.0275, 0.011] {
         let t_end = 3.0 * std::f64::consts::TAU / omega;
         let m = run_metrics(
-            "scenes/thesis/sec-4.4.1-identification.toml",
+            "scenes/thesis/sec-4.4.1-identification-subsystem-1.toml",
             &[
                 format!("disturbance.omega={omega}"),
                 format!("run.t_end={t_end}"),

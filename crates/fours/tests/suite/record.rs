@@ -268,7 +268,7 @@ fn the_rrd_carries_a_blueprint_with_the_figures_views() {
 #[test]
 fn the_recording_ends_with_the_summarys_analyses() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = "scenes/thesis/sec-4.4.1-identification.toml";
+    let scene = "scenes/thesis/sec-4.4.1-identification-subsystem-1.toml";
     let (_, mcap, _) = recorded(dir.path(), scene, &[]);
     let events = fours_record::read::mcap_events(&mcap).unwrap();
     let last = events.last().unwrap();

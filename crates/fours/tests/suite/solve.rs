@@ -117,7 +117,7 @@ fn the_regression_inverted_on_the_exact_engine_gives_table_4_2_on_the_rig() {
     let out_dir = dir.path().to_str().unwrap();
     let o = fours(&[
         "solve",
-        "scenes/thesis/sec-4.4.1-identification.toml",
+        "scenes/thesis/sec-4.4.1-identification-subsystem-1.toml",
         "--free",
         "plant.coulomb1=0.0087",
         "--free",
@@ -223,7 +223,7 @@ fn a_metric_that_moves_in_steps_asks_for_a_larger_step() {
 
 #[test]
 fn bad_arguments_name_the_argument_and_the_rule() {
-    let id = "scenes/thesis/sec-4.4.1-identification.toml";
+    let id = "scenes/thesis/sec-4.4.1-identification-subsystem-1.toml";
     let decay = "scenes/thesis/table-4.2-free-decay-subsystem-1.toml";
     let cases: &[(&[&str], &str)] = &[
         (
@@ -256,7 +256,7 @@ fn bad_arguments_name_the_argument_and_the_rule() {
         ),
         (
             &[id, decay, "--free", "plant.k1=0.15", "--target", "k_lines=0.15"],
-            "--target k_lines=0.15: name its scene, one of: sec-4.4.1-identification, table-4.2-free-decay-subsystem-1",
+            "--target k_lines=0.15: name its scene, one of: sec-4.4.1-identification-subsystem-1, table-4.2-free-decay-subsystem-1",
         ),
         (
             &[
@@ -276,7 +276,7 @@ fn bad_arguments_name_the_argument_and_the_rule() {
                 "--free",
                 "plant.k1=0.15",
                 "--target",
-                "sec-4.4.1-identification:k_lines=0.15",
+                "sec-4.4.1-identification-subsystem-1:k_lines=0.15",
             ],
             "scene table-4.2-free-decay-subsystem-1 has no target",
         ),
@@ -293,5 +293,88 @@ fn bad_arguments_name_the_argument_and_the_rule() {
             out.contains(expected),
             "{args:?}: expected {expected:?} in\n{out}"
         );
+    }
+}
+
+#[test]
+fn a_solve_file_is_one_command_and_the_options_extend_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().unwrap();
+    let file = "scenes/solves/table-4.2-regression-subsystem-2.toml";
+    let o = fours(&["solve", file, "--out", out_dir]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let coulomb = printed(&out, "solved", "plant.coulomb2");
+    let k = printed(&out, "solved", "plant.k2");
+    println!("exact engine, subsystem 2: M_fc2 = {coulomb:.6e} N·m, kθ2 = {k:.6e} N·m/rad");
+    // The same problem on the command line gives the same keys to the tolerance (1e-6 of
+    // the targets); the table takes the file's name.
+    let o = fours(&[
+        "solve",
+        "scenes/thesis/sec-4.4.1-identification-subsystem-2.toml",
+        "--free",
+        "plant.coulomb2=0.0092",
+        "--free",
+        "plant.k2=0.156",
+        "--target",
+        "coulomb_lines=0.0092",
+        "--target",
+        "k_lines=0.156",
+        "--out",
+        out_dir,
+    ]);
+    let cli = text(&o);
+    assert!(o.status.success(), "{cli}");
+    assert!((printed(&cli, "solved", "plant.coulomb2") / coulomb - 1.0).abs() < 1e-5);
+    assert!((printed(&cli, "solved", "plant.k2") / k - 1.0).abs() < 1e-5);
+    assert!(dir
+        .path()
+        .join("table-4.2-regression-subsystem-2.csv")
+        .is_file());
+    // The command line adds to the file: a third target the two keys cannot also meet
+    // turns it into a least-squares fit, which is not met.
+    let o = fours(&[
+        "solve",
+        file,
+        "--target",
+        "coulomb_dynamic=0.0092",
+        "--out",
+        out_dir,
+    ]);
+    let more = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{more}");
+    assert!(
+        more.contains("3 targets") && more.contains("not met"),
+        "{more}"
+    );
+}
+
+#[test]
+fn a_bad_solve_file_names_the_file_and_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/thesis/sec-4.4.1-identification-subsystem-1.toml"
+    );
+    for (body, expected) in [
+        (
+            format!("description = \"x\"\n[solve]\nscenes = [\"{scene}\"]\nfree = [\"plant.k1\"]\ntargets = [\"k_lines=0.15\"]\n"),
+            "bad.toml: solve.free: --free plant.k1: write key=guess",
+        ),
+        (
+            format!("description = \"x\"\n[solve]\nscenes = [\"{scene}\"]\nfree = [\"plant.k1=0.15\"]\ntargets = [\"k_lines=0.15\"]\nstep = \"big\"\n"),
+            "bad.toml:6: invalid type",
+        ),
+        (
+            "description = \"x\"\n[solve]\nscenes = [\"nowhere.toml\"]\nfree = []\ntargets = []\n".to_string(),
+            "bad.toml: solve.scenes: ",
+        ),
+    ] {
+        std::fs::write(&path, body).unwrap();
+        let o = fours(&["solve", path.to_str().unwrap()]);
+        let out = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{out}");
+        assert!(out.contains(expected), "expected {expected:?} in\n{out}");
     }
 }
