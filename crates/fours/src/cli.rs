@@ -112,31 +112,8 @@ enum Command {
         /// (scenes/solves/), whose keys the options below extend.
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
-        /// A key to solve for and the value to start from, e.g. plant.coulomb1=0.0087
-        /// (repeatable).
-        #[arg(long = "free", value_name = "KEY=GUESS")]
-        free: Vec<String>,
-        /// A metric and its target, e.g. coulomb_lines=0.0087; with several scenes, prefix
-        /// the scene's file stem: table-4.2-free-decay-subsystem-1:x1_rms=0.12 (repeatable;
-        /// at least one per free key, more make it a least-squares fit).
-        #[arg(long = "target", value_name = "[SCENE:]METRIC=VALUE")]
-        target: Vec<String>,
-        /// Override a key in every run (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// A target is met at this relative error (absolute for a target of 0) [default: 1e-6].
-        #[arg(long)]
-        tol: Option<f64>,
-        /// The Jacobian's difference step, relative to each key's guess; larger for a metric
-        /// that moves in steps, like the rig's lock_delay [default: 1e-4].
-        #[arg(long)]
-        step: Option<f64>,
-        /// Stop after about this many runs [default: 200].
-        #[arg(long)]
-        max_runs: Option<usize>,
-        /// Threads (default: every core).
-        #[arg(long)]
-        jobs: Option<usize>,
+        #[command(flatten)]
+        args: SolveArgs,
         /// The folder for the table of runs.
         #[arg(long, default_value = "recordings/solves")]
         out: PathBuf,
@@ -240,30 +217,10 @@ pub fn main(plugins: Plugins) -> ExitCode {
         ),
         Command::Solve {
             scenes,
-            free,
-            target,
-            set,
-            tol,
-            step,
-            max_runs,
-            jobs,
+            args,
             out,
             name,
-        } => solve(
-            &scenes,
-            SolveArgs {
-                free,
-                target,
-                set,
-                tol,
-                step,
-                max_runs,
-                jobs,
-            },
-            &out,
-            name,
-            &plugins,
-        ),
+        } => solve(&scenes, args, &out, name, &plugins),
         Command::Merge {
             shards,
             table,
@@ -583,13 +540,32 @@ fn sweep(
 }
 
 /// `fours solve`'s arguments that a solve file can also give.
+#[derive(clap::Args)]
 struct SolveArgs {
+    /// A key to solve for and the value to start from, e.g. plant.coulomb1=0.0087
+    /// (repeatable).
+    #[arg(long = "free", value_name = "KEY=GUESS")]
     free: Vec<String>,
+    /// A metric and its target, e.g. coulomb_lines=0.0087; with several scenes, prefix
+    /// the scene's file stem: table-4.2-free-decay-subsystem-1:x1_rms=0.12 (repeatable;
+    /// at least one per free key, more make it a least-squares fit).
+    #[arg(long = "target", value_name = "[SCENE:]METRIC=VALUE")]
     target: Vec<String>,
+    /// Override a key in every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// A target is met at this relative error (absolute for a target of 0) [default: 1e-6].
+    #[arg(long)]
     tol: Option<f64>,
+    /// The Jacobian's difference step, relative to each key's guess; larger for a metric
+    /// that moves in steps, like the rig's lock_delay [default: 1e-4].
+    #[arg(long)]
     step: Option<f64>,
+    /// Stop after about this many runs [default: 200].
+    #[arg(long)]
     max_runs: Option<usize>,
+    /// Threads (default: every core).
+    #[arg(long)]
     jobs: Option<usize>,
 }
 

@@ -12,7 +12,8 @@ use crate::metrics::{self, METRICS};
 use crate::runner::INTERRUPTED;
 use crate::scene::SceneError;
 use crate::sweep::{
-    file_error, load_toml, reported_by, resolve_scenes, SceneSet, SweepError, TableWriter,
+    file_error, has_table, load_toml, reported_by, resolve_scenes, SceneSet, SweepError,
+    TableWriter,
 };
 use crate::Plugins;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
@@ -65,8 +66,7 @@ pub struct SolveSpec {
 impl SolveFile {
     /// Whether a TOML text is a solve file (it has a `[solve]` table).
     pub fn is_solve(text: &str) -> bool {
-        text.parse::<toml::Table>()
-            .is_ok_and(|t| t.get("solve").is_some_and(toml::Value::is_table))
+        has_table(text, "solve")
     }
 
     /// Reads a solve file; its scene paths come back relative to the current directory, and

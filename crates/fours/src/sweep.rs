@@ -76,8 +76,7 @@ pub struct SweepSpec {
 impl SweepFile {
     /// Whether a TOML text is a sweep file (it has a `[sweep]` table) rather than a scene.
     pub fn is_sweep(text: &str) -> bool {
-        text.parse::<toml::Table>()
-            .is_ok_and(|t| t.get("sweep").is_some_and(toml::Value::is_table))
+        has_table(text, "sweep")
     }
 
     /// Reads a sweep file; its scene paths come back relative to the current directory,
@@ -97,6 +96,12 @@ impl SweepFile {
         }
         Ok(f)
     }
+}
+
+/// Whether a TOML text has the table `[name]`.
+pub(crate) fn has_table(text: &str, name: &str) -> bool {
+    text.parse::<toml::Table>()
+        .is_ok_and(|t| t.get(name).is_some_and(toml::Value::is_table))
 }
 
 /// An error in a sweep or solve file, at `key`.

@@ -2,6 +2,7 @@
 
 mod suite {
     mod cli;
+    mod common;
     mod record;
     mod solve;
     mod sweep;

@@ -1,20 +1,8 @@
 //! The CLI as a user meets it: the README's commands, the CSV, and errors on bad input.
 
+use super::common::fours;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-/// Runs the CLI from the repository root; runs record nothing unless a test asks.
-fn fours(args: &[&str]) -> Output {
-    let mut args = args.to_vec();
-    if args.first() == Some(&"run") && !args.contains(&"--out") && !args.contains(&"--plot") {
-        args.push("--no-record");
-    }
-    Command::new(env!("CARGO_BIN_EXE_fours"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("the binary runs")
-}
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

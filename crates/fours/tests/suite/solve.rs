@@ -1,24 +1,8 @@
 //! `fours solve`: closed-form answers, the inversion of Sec. 4.4.1's regression checked on
 //! the other engine, the table of runs, and bad arguments.
 
+use super::common::{fours, text};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn fours(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fours"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}\n{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
 
 /// The value printed on the line `solved     KEY = …` or `target     METRIC = …`.
 fn printed(out: &str, head: &str, name: &str) -> f64 {

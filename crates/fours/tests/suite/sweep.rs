@@ -1,18 +1,11 @@
 //! `fours sweep` and `fours merge`: determinism across threads and shards, bad `--vary`,
 //! the tables (CSV, Parquet) and figures, and the chapter 6 spectrum through the sweep.
 
+use super::common::fours;
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::{simulate, BaseMotion, Disturbance, ExactEngine, Pid, Plant, State};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn fours(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fours"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .output()
-        .expect("the binary runs")
-}
+use std::process::Output;
 
 fn ok(o: &Output) -> String {
     assert!(
