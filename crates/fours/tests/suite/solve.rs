@@ -121,6 +121,11 @@ fn the_regression_inverted_on_the_exact_engine_gives_table_4_2_on_the_rig() {
     // The regression overstates M_fc and understates kθ (its bias at Ω = 0.11 rad/s), so
     // the physical values lie below and above Table 4.2's.
     assert!(coulomb < 0.0087 && k > 0.15, "{out}");
+    // An independent figure agrees: Table 4.1 gives the bearing's frictional torque as
+    // M_b = 0.008 N·m, and in subsystem 1 only the plate's bearing turns. The solved M_fc1
+    // is within 5 % of it (the data sheet's 0.008 is given to one digit), Table 4.2's 0.0087
+    // is 8.75 % above it.
+    assert!((coulomb / 0.008 - 1.0).abs() < 0.05, "{out}");
     let o = fours(&[
         "run",
         "scenes/rig/sec-4.4.1-identification-spring1.toml",
