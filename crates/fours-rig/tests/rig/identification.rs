@@ -106,7 +106,9 @@ fn sweep_regression_recovers_the_stiffnesses_of_table_4_2() {
 /// the lines' intercepts take the mean viscous torque d |θ̇1| (3.2e-4 / 2.8e-4 N·m, 3–4 % of
 /// M_fc), and the inertia ((Ω/ω0)² ≈ 1 %) with the free oscillation excited at every
 /// break-away lowers the slope. Not the solver: 16 instead of 4 iterations moves the figures by
-/// at most 0.35 points. The two tests below show both effects on the rig.
+/// at most 0.35 points. The two tests below show both effects on the rig. Inverted
+/// (`fours solve scenes/solves/table-4.2-regression-subsystem-1.toml`), the regression returns
+/// Table 4.2's 0.0087 N·m from a bearing of 0.0082 N·m: Table 4.1's M_b = 0.008 N·m.
 #[test]
 #[ignore = "the regression's Coulomb estimate is biased by +6.15 / +5.57 % on the rig (see doc)"]
 fn sweep_regression_recovers_the_coulomb_torques_of_table_4_2() {
