@@ -408,12 +408,18 @@ impl Solve {
             .into_iter()
             .filter(|p| p.status == "ok")
             .min_by(|a, b| a.norm().total_cmp(&b.norm()));
-        let Some(best) = best else {
-            return Err(SolveError::Usage(
-                "no run of the search ended ok: see the table's status column".into(),
-            ));
-        };
         book.table.finish()?;
+        let Some(best) = best else {
+            return Err(SolveError::Usage(format!(
+                "{} before any run ended ok: the table {} holds every run with its status",
+                if book.interrupted {
+                    "interrupted"
+                } else {
+                    "stopped"
+                },
+                table.display()
+            )));
+        };
         let met = best.max_error() <= opts.tol;
         Ok(Solution {
             values: best.values,

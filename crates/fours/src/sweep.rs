@@ -359,7 +359,7 @@ impl SceneSet {
     }
 
     /// Runs scene `i` at `values` of `keys`: its metrics (none when it could not run) and
-    /// status (`ok`, `diverged: …`, `invalid: …`, `failed: …`).
+    /// status (`ok`, `diverged: …`, `interrupted: …`, `invalid: …`, `failed: …`).
     pub(crate) fn run(&self, i: usize, keys: &[&str], values: &[f64]) -> (Option<Metrics>, String) {
         match self.load(i, keys, values) {
             Err(e) => (None, format!("invalid: {e}")),
@@ -367,8 +367,11 @@ impl SceneSet {
                 Err(e) => (None, format!("failed: {e}")),
                 Ok(s) => {
                     let status = match &s.diverged {
-                        None => "ok".into(),
                         Some(e) => format!("diverged: {e}"),
+                        None if s.interrupted => {
+                            format!("interrupted: at t = {:.6} s", s.last.t)
+                        }
+                        None => "ok".into(),
                     };
                     (Some(s.metrics), status)
                 }

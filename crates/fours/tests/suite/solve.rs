@@ -3,6 +3,8 @@
 
 use super::common::{fours, text};
 use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 /// The value printed on the line `solved     KEY = …` or `target     METRIC = …`.
 fn printed(out: &str, head: &str, name: &str) -> f64 {
@@ -366,4 +368,57 @@ fn a_bad_solve_file_names_the_file_and_the_field() {
         assert_eq!(o.status.code(), Some(2), "{out}");
         assert!(out.contains(expected), "expected {expected:?} in\n{out}");
     }
+}
+
+#[test]
+fn ctrl_c_stops_the_search_and_keeps_the_table() {
+    // Runs of 10⁶ s (about 3 s each): interrupted once the first has its row, the run in
+    // flight stops, its row says so, and the best finished run is printed.
+    let dir = tempfile::tempdir().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args([
+            "solve",
+            "scenes/thesis/fig-3.7-extended.toml",
+            "--free",
+            "plant.k1=1",
+            "--target",
+            "x1_rms=0.01",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let table = dir.path().join("fig-3.7-extended.csv");
+    let start = Instant::now();
+    while std::fs::read_to_string(&table).map_or(0, |t| t.lines().count()) < 2 {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "the first run ends"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("interrupted; the table holds every finished run"),
+        "{out}"
+    );
+    assert!(out.contains("best       plant.k1 = 1.000000e0"), "{out}");
+    let rows = std::fs::read_to_string(&table).unwrap();
+    let mut lines = rows.lines().skip(1);
+    assert!(lines.next().unwrap().ends_with(",ok"), "{rows}");
+    assert!(
+        lines.all(|l| l.contains(",fig-3.7-extended: interrupted: at t = ")),
+        "{rows}"
+    );
 }
