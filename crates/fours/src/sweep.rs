@@ -781,6 +781,8 @@ pub fn execute(
         out.write(&records)?;
         at = end;
     }
+    // Ctrl-C during the last chunk stopped its runs too.
+    interrupted |= INTERRUPTED.load(Ordering::Relaxed);
     if let Some(b) = bar {
         b.finish_and_clear();
     }

@@ -450,3 +450,41 @@ fn the_rig_design_map_runs_on_the_multibody_rig() {
     // J2 = J1 / ratio reached the rig: the runs differ between the two ratios.
     assert_ne!(r[0][6], r[3][6]);
 }
+
+#[test]
+fn ctrl_c_marks_the_runs_it_stopped() {
+    // Two runs of 10⁶ s (about 3 s each) on one thread, interrupted during the first: its
+    // row and the next say where they stopped instead of passing off partial metrics as ok.
+    let dir = tempfile::tempdir().unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args([
+            "sweep",
+            "scenes/thesis/fig-3.7-extended.toml",
+            "--vary",
+            "plant.k1=1:2:2",
+            "--metric",
+            "x1_rms",
+            "--jobs",
+            "1",
+            "--no-plot",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    assert!(std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let table = rows(&dir.path().join("fig-3.7-extended.csv"));
+    assert_eq!(table.len(), 2);
+    for r in &table {
+        assert!(r[3].starts_with("interrupted: at t = "), "{r:?}");
+    }
+}
