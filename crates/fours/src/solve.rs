@@ -387,8 +387,17 @@ impl Solve {
                 failure: None,
                 interrupted: false,
                 flat: None,
+                bar: indicatif::ProgressBar::new_spinner().with_style(
+                    indicatif::ProgressStyle::with_template("{spinner} {msg} ({elapsed})")
+                        .expect("a valid template"),
+                ),
             }),
         };
+        problem
+            .book
+            .borrow()
+            .bar
+            .enable_steady_tick(std::time::Duration::from_millis(200));
         let n = self.free.len();
         // MINPACK counts evaluations of the residuals, a Jacobian as none: allow for one
         // Jacobian (n runs) per step.
@@ -398,6 +407,7 @@ impl Solve {
             .with_stepbound(1.0)
             .minimize(problem);
         let book = problem.book.into_inner();
+        book.bar.finish_and_clear();
         if let Some(e) = book.failure {
             return Err(e);
         }
@@ -496,6 +506,8 @@ struct Book {
     interrupted: bool,
     /// A free key no target moved with, over the Jacobian's step.
     flat: Option<String>,
+    /// Runs so far and the best error, drawn only on a terminal.
+    bar: indicatif::ProgressBar,
 }
 
 /// The search's view of a solve: variables p = value / guess's size.
@@ -552,6 +564,16 @@ impl Problem<'_> {
                 return None;
             }
             book.points.push(p.clone());
+            let best = book
+                .points
+                .iter()
+                .filter(|q| q.status == "ok")
+                .map(Point::max_error)
+                .fold(f64::INFINITY, f64::min);
+            let n = book.points.len();
+            book.bar
+                .set_message(format!("{n} runs, smallest max error {best:.2e}"));
+            book.bar.tick();
         }
         let mut fresh = fresh.into_iter();
         Some(
