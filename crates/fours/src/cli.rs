@@ -557,11 +557,12 @@ struct SolveArgs {
     /// A target is met at this relative error (absolute for a target of 0) [default: 1e-6].
     #[arg(long)]
     tol: Option<f64>,
-    /// The Jacobian's difference step, relative to each key's guess; larger for a metric
-    /// that moves in steps, like the rig's lock_delay [default: 1e-4].
+    /// The Jacobian's difference step, relative to each key's value (at least this share of
+    /// 1 % of its guess); larger for a metric that moves in steps, like the rig's lock_delay
+    /// [default: 1e-4].
     #[arg(long)]
     step: Option<f64>,
-    /// Stop after about this many runs [default: 200].
+    /// Stop after this many runs [default: 200].
     #[arg(long)]
     max_runs: Option<usize>,
     /// Threads (default: every core).
@@ -588,6 +589,7 @@ fn solve(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "solve".into())
     });
+    let scenes_arg0 = scenes[0].clone();
     let (scenes, free, target, set, file) = if SolveFile::is_solve(&text) {
         let f = match SolveFile::load(&scenes[0]) {
             Ok(f) => f.solve,
@@ -625,6 +627,20 @@ fn solve(
             &format!(
                 "--tol {}, --step {}, --max-runs {}: allowed tol > 0, 0 < step < 1, max-runs >= 1",
                 opts.tol, opts.step, opts.max_runs
+            ),
+        );
+    }
+    if let (Some(_), true) = (&file, free.is_empty() || target.is_empty()) {
+        return fail(
+            EXIT_INPUT,
+            &format!(
+                "{}: solve.free and solve.targets (with --free and --target) give no {}",
+                scenes_arg0.display(),
+                if free.is_empty() {
+                    "free key"
+                } else {
+                    "target"
+                }
             ),
         );
     }

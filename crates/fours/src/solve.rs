@@ -80,6 +80,23 @@ impl SolveFile {
         for t in &f.solve.targets {
             Target::parse(t).map_err(|e| file_error(path, Some("solve.targets"), e.to_string()))?;
         }
+        let s = &f.solve;
+        let bad = |key: &str, v: String, allowed: &str| {
+            Err(file_error(
+                path,
+                Some(key),
+                format!("{v}: allowed {allowed}"),
+            ))
+        };
+        if let Some(t) = s.tol.filter(|t| t.is_nan() || *t <= 0.0) {
+            return bad("solve.tol", t.to_string(), "> 0");
+        }
+        if let Some(h) = s.step.filter(|h| !(*h > 0.0 && *h < 1.0)) {
+            return bad("solve.step", h.to_string(), "0 < step < 1");
+        }
+        if s.max_runs == Some(0) {
+            return bad("solve.max_runs", "0".into(), ">= 1");
+        }
         Ok(f)
     }
 }
@@ -196,9 +213,10 @@ impl Target {
 pub struct SolveOptions {
     /// A target is met when its relative error (absolute for a target of 0) is at most this.
     pub tol: f64,
-    /// The Jacobian's difference step, relative to each key's guess.
+    /// The Jacobian's difference step, relative to each key's value (and at least that
+    /// share of 1 % of its guess; of 1 for a guess of 0).
     pub step: f64,
-    /// Stop after about this many runs.
+    /// Stop after this many runs.
     pub max_runs: usize,
     pub jobs: usize,
 }
@@ -234,6 +252,14 @@ impl Solve {
         targets: Vec<Target>,
         plugins: &Plugins,
     ) -> Result<Self, SolveError> {
+        for (i, f) in free.iter().enumerate() {
+            if free[..i].iter().any(|g| g.key == f.key) {
+                return Err(SolveError::Free {
+                    spec: f.key.clone(),
+                    message: "is free twice".into(),
+                });
+            }
+        }
         if free.is_empty() || targets.is_empty() {
             return Err(SolveError::Usage(
                 "give at least one --free key=guess and one --target [scene:]metric=value".into(),
@@ -245,14 +271,6 @@ impl Solve {
                 free.len(),
                 targets.len()
             )));
-        }
-        for (i, f) in free.iter().enumerate() {
-            if free[..i].iter().any(|g| g.key == f.key) {
-                return Err(SolveError::Free {
-                    spec: f.key.clone(),
-                    message: "is free twice".into(),
-                });
-            }
         }
         let set = SceneSet::read(scenes, set, plugins)?;
         let keys: Vec<&str> = free.iter().map(|f| f.key.as_str()).collect();
@@ -275,6 +293,17 @@ impl Solve {
             }
         }
         let names: Vec<&str> = (0..set.len()).map(|s| set.name(s)).collect();
+        if let Some((i, n)) = names
+            .iter()
+            .enumerate()
+            .find(|(i, n)| names[..*i].contains(n))
+        {
+            return Err(SolveError::Usage(format!(
+                "{} and {} have the same file stem {n}, which targets name a scene by",
+                scenes[names.iter().position(|m| m == n).unwrap_or(0)].display(),
+                scenes[i].display()
+            )));
+        }
         let mut target_scene = vec![];
         for t in &targets {
             let err = |m: String| SolveError::Target {
@@ -386,7 +415,10 @@ impl Solve {
                 table: TableWriter::create(table, &self.header(), false)?,
                 failure: None,
                 interrupted: false,
+                out_of_runs: false,
+                failed_jacobian: None,
                 flat: None,
+                worst_norm: 0.0,
                 bar: indicatif::ProgressBar::new_spinner().with_style(
                     indicatif::ProgressStyle::with_template("{spinner} {msg} ({elapsed})")
                         .expect("a valid template"),
@@ -398,30 +430,34 @@ impl Solve {
             .borrow()
             .bar
             .enable_steady_tick(std::time::Duration::from_millis(200));
-        let n = self.free.len();
-        // MINPACK counts evaluations of the residuals, a Jacobian as none: allow for one
-        // Jacobian (n runs) per step.
-        let patience = (opts.max_runs / (n + 1) / (n + 1)).max(1);
+        // The run budget is kept by the book; MINPACK's own count of residual evaluations
+        // (a Jacobian counts as none) only has to stay out of its way.
         let (problem, report) = LevenbergMarquardt::new()
-            .with_patience(patience)
+            .with_patience(opts.max_runs.max(1))
             .with_stepbound(1.0)
             .minimize(problem);
-        let book = problem.book.into_inner();
+        let mut book = problem.book.into_inner();
         book.bar.finish_and_clear();
+        // Ctrl-C during the last trial stopped its run without the search asking again.
+        book.interrupted |= INTERRUPTED.load(Ordering::Relaxed);
         if let Some(e) = book.failure {
             return Err(e);
         }
         let runs = book.points.len();
-        // The best point of any run, by the sum of squared errors.
+        // The best run: one that meets every target if any does, then by the sum of squared
+        // errors; only runs that ended ok with every metric finite count.
         let best = book
             .points
             .into_iter()
-            .filter(|p| p.status == "ok")
-            .min_by(|a, b| a.norm().total_cmp(&b.norm()));
+            .filter(|p| p.status == "ok" && p.errors.iter().all(|e| e.is_finite()))
+            .min_by(|a, b| {
+                let met = |p: &Point| p.max_error() > opts.tol;
+                met(a).cmp(&met(b)).then(a.norm().total_cmp(&b.norm()))
+            });
         book.table.finish()?;
         let Some(best) = best else {
             return Err(SolveError::Usage(format!(
-                "{} before any run ended ok: the table {} holds every run with its status",
+                "{} before any run ended ok with every target's metric: the table {} holds every run with its status",
                 if book.interrupted {
                     "interrupted"
                 } else {
@@ -431,19 +467,38 @@ impl Solve {
             )));
         };
         let met = best.max_error() <= opts.tol;
+        let termination = if met {
+            "every target met".to_string()
+        } else if book.interrupted {
+            "interrupted".into()
+        } else if book.out_of_runs {
+            format!("stopped at --max-runs {}", opts.max_runs)
+        } else if let Some(why) = book.failed_jacobian {
+            why
+        } else if let Some(flat) = book.flat {
+            flat
+        } else {
+            match report.termination {
+                TerminationReason::Converged { .. } | TerminationReason::Orthogonal => {
+                    "at a least-squares minimum: the steps no longer reduce the errors".into()
+                }
+                TerminationReason::NoImprovementPossible(_) => {
+                    "no step reduces the errors any more at machine precision".into()
+                }
+                TerminationReason::LostPatience => {
+                    format!("stopped at --max-runs {}", opts.max_runs)
+                }
+                TerminationReason::Numerical(what) => format!("a non-finite {what} in the search"),
+                t => format!("stopped ({t:?})"),
+            }
+        };
         Ok(Solution {
             values: best.values,
             got: best.got,
             errors: best.errors,
             met,
             runs,
-            termination: match report.termination {
-                TerminationReason::ResidualsZero => "every target met".into(),
-                _ if !met && book.flat.is_some() => book.flat.unwrap_or_default(),
-                TerminationReason::User(_) if book.interrupted => "interrupted".into(),
-                TerminationReason::LostPatience => "stopped at --max-runs".into(),
-                t => format!("{t:?}"),
-            },
+            termination,
             interrupted: book.interrupted,
             wall_seconds: start.elapsed().as_secs_f64(),
         })
@@ -483,8 +538,15 @@ impl Point {
         self.errors.iter().map(|e| e * e).sum::<f64>()
     }
 
+    /// The largest error; infinite when a metric is missing or not finite.
     fn max_error(&self) -> f64 {
-        self.errors.iter().fold(0.0, |m, e| m.max(e.abs()))
+        self.errors.iter().fold(0.0, |m, e| {
+            if e.is_finite() {
+                m.max(e.abs())
+            } else {
+                f64::INFINITY
+            }
+        })
     }
 
     fn record(&self, run: usize, kind: &str) -> Vec<String> {
@@ -504,8 +566,14 @@ struct Book {
     table: TableWriter,
     failure: Option<SolveError>,
     interrupted: bool,
-    /// A free key no target moved with, over the Jacobian's step.
+    /// The search asked for more runs than `--max-runs`.
+    out_of_runs: bool,
+    /// Why the last Jacobian could not be formed (its runs failed both ways).
+    failed_jacobian: Option<String>,
+    /// A free key no target moved with, over the last Jacobian's step.
     flat: Option<String>,
+    /// The largest norm of the errors of a run that ended ok: a failed run must look worse.
+    worst_norm: f64,
     /// Runs so far and the best error, drawn only on a terminal.
     bar: indicatif::ProgressBar,
 }
@@ -519,8 +587,8 @@ struct Problem<'a> {
     book: RefCell<Book>,
 }
 
-/// The residual of a run that failed: far worse than any run that did not, so the trust
-/// region shrinks away from it.
+/// The residual of a run that failed, at the least: MINPACK rejects a trial whose errors
+/// are ten times those of the point it stands on, so the trust region shrinks away from it.
 const FAILED: f64 = 1e6;
 
 impl Problem<'_> {
@@ -547,6 +615,11 @@ impl Problem<'_> {
                 .cloned()
         };
         let cached: Vec<Option<Point>> = values.iter().map(known).collect();
+        let fresh_needed = cached.iter().filter(|c| c.is_none()).count();
+        if self.book.borrow().points.len() + fresh_needed > self.opts.max_runs {
+            self.book.borrow_mut().out_of_runs = true;
+            return None;
+        }
         let solve = self.solve;
         let fresh: Vec<Point> = self.pool.install(|| {
             values
@@ -562,6 +635,9 @@ impl Problem<'_> {
             if let Err(e) = book.table.write(&[record]) {
                 book.failure.get_or_insert(e.into());
                 return None;
+            }
+            if let Some(r) = Self::residuals_of(p) {
+                book.worst_norm = book.worst_norm.max(r.norm());
             }
             book.points.push(p.clone());
             let best = book
@@ -616,7 +692,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         Some(match Self::residuals_of(&point) {
             Some(_) if point.max_error() <= self.opts.tol => DVector::zeros(m),
             Some(r) => r,
-            None => DVector::from_element(m, FAILED),
+            None => DVector::from_element(m, FAILED.max(10.0 * self.book.borrow().worst_norm)),
         })
     }
 
@@ -643,19 +719,32 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
         };
         let forward = self.points(&shifted(1.0), "jacobian")?;
         let mut j = DMatrix::zeros(m, n);
+        self.book.borrow_mut().flat = None;
         for i in 0..n {
             let (r, sign) = match Self::residuals_of(&forward[i]) {
                 Some(r) => (r, 1.0),
                 None => {
-                    let back = self.points(&shifted(-1.0)[i..=i], "jacobian")?;
-                    (Self::residuals_of(&back[0])?, -1.0)
+                    let back = self.points(&shifted(-1.0)[i..=i], "jacobian")?.remove(0);
+                    match Self::residuals_of(&back) {
+                        Some(r) => (r, -1.0),
+                        None => {
+                            self.book.borrow_mut().failed_jacobian = Some(format!(
+                                "the runs beside {} = {:e} failed both ways ({}; {})",
+                                self.solve.free[i].key,
+                                self.values(&self.p)[i],
+                                forward[i].status,
+                                back.status
+                            ));
+                            return None;
+                        }
+                    }
                 }
             };
             if r == r0 {
                 self.book.borrow_mut().flat.get_or_insert_with(|| {
                     let f = &self.solve.free[i];
                     format!(
-                        "no target moves with {} over a step of {:e}: give a larger --step \
+                        "no target moves with {} over a step of {:.3e}: give a larger --step \
                          (a metric that moves in steps, like the rig's lock_delay, needs one \
                          larger than its steps)",
                         f.key,

@@ -275,6 +275,18 @@ fn bad_arguments_name_the_argument_and_the_rule() {
             &[id, "--free", "plant.k1=0.15", "--target", "k_lines=0.15", "--step", "2"],
             "allowed tol > 0, 0 < step < 1",
         ),
+        (
+            &[
+                "scenes/solves/table-4.2-regression-subsystem-1.toml",
+                "--free",
+                "plant.k1=0.16",
+            ],
+            "--free plant.k1: is free twice",
+        ),
+        (
+            &[id, id, "--free", "plant.k1=0.15", "--target", "k_lines=0.15"],
+            "have the same file stem sec-4.4.1-identification-subsystem-1",
+        ),
     ];
     for (args, expected) in cases {
         let o = fours(&[&["solve"], *args].concat());
@@ -361,6 +373,18 @@ fn a_bad_solve_file_names_the_file_and_the_field() {
             "description = \"x\"\n[solve]\nscenes = [\"nowhere.toml\"]\nfree = []\ntargets = []\n".to_string(),
             "bad.toml: solve.scenes: ",
         ),
+        (
+            format!("description = \"x\"\n[solve]\nscenes = [\"{scene}\"]\nfree = [\"plant.k1=0.15\"]\ntargets = [\"k_lines=0.15\"]\nmax_runs = 0\n"),
+            "bad.toml: solve.max_runs: 0: allowed >= 1",
+        ),
+        (
+            format!("description = \"x\"\n[solve]\nscenes = [\"{scene}\"]\nfree = [\"plant.k1=0.15\"]\ntargets = [\"k_lines=0.15\"]\ntol = -1\n"),
+            "bad.toml: solve.tol: -1: allowed > 0",
+        ),
+        (
+            format!("description = \"x\"\n[solve]\nscenes = [\"{scene}\"]\nfree = []\ntargets = [\"k_lines=0.15\"]\n"),
+            "bad.toml: solve.free and solve.targets (with --free and --target) give no free key",
+        ),
     ] {
         std::fs::write(&path, body).unwrap();
         let o = fours(&["solve", path.to_str().unwrap()]);
@@ -421,4 +445,45 @@ fn ctrl_c_stops_the_search_and_keeps_the_table() {
         lines.all(|l| l.contains(",fig-3.7-extended: interrupted: at t = ")),
         "{rows}"
     );
+}
+
+#[test]
+fn a_missing_metric_is_never_met_and_max_runs_bounds_the_runs() {
+    // 1 ms of the rig has no lock yet, so lock_delay is NaN: no run reports the target,
+    // which must not pass for met.
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().to_str().unwrap();
+    let o = fours(&[
+        "solve",
+        "scenes/rig/fig-4.20-harmonic.toml",
+        "--set",
+        "run.t_end=0.001",
+        "--free",
+        "rig.air_gap=0.6e-3",
+        "--target",
+        "lock_delay=0.021",
+        "--out",
+        out_dir,
+    ]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("before any run ended ok with every target's metric"),
+        "{out}"
+    );
+    // One run allowed: the start, then the search stops and says why.
+    let o = fours(&[
+        "solve",
+        "scenes/solves/table-4.2-regression-subsystem-1.toml",
+        "--max-runs",
+        "1",
+        "--out",
+        out_dir,
+    ]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("stopped at --max-runs 1 after 1 run"), "{out}");
+    let table =
+        std::fs::read_to_string(dir.path().join("table-4.2-regression-subsystem-1.csv")).unwrap();
+    assert_eq!(table.lines().count(), 2, "{table}");
 }
