@@ -108,7 +108,9 @@ fn sweep_regression_recovers_the_stiffnesses_of_table_4_2() {
 /// break-away lowers the slope. Not the solver: 16 instead of 4 iterations moves the figures by
 /// at most 0.35 points. The two tests below show both effects on the rig. Inverted
 /// (`fours solve scenes/solves/table-4.2-regression-subsystem-1.toml`), the regression returns
-/// Table 4.2's 0.0087 N·m from a bearing of 0.0082 N·m: Table 4.1's M_b = 0.008 N·m.
+/// Table 4.2's 0.0087 N·m from a bearing of 0.0082 N·m; with the free-decay fit of D1 inverted
+/// too (`scenes/solves/sec-4.4.1-inverted-subsystem-1.toml`), 0.00809 N·m with D1 = 0.0303:
+/// Table 4.1's M_b = 0.008 N·m.
 #[test]
 #[ignore = "the regression's Coulomb estimate is biased by +6.15 / +5.57 % on the rig (see doc)"]
 fn sweep_regression_recovers_the_coulomb_torques_of_table_4_2() {

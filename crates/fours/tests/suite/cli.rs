@@ -111,6 +111,8 @@ fn every_shipped_scene_is_valid() {
         "base-shock-versine",
         "[solve] ",
         "table-4.2-regression-subsystem-1",
+        "sec-4.4.1-inverted-subsystem-1",
+        "table-4.2-free-decay-subsystem-1-one-period",
     ] {
         assert!(out.contains(name), "{name} missing from:\n{out}");
     }

@@ -487,3 +487,67 @@ fn a_missing_metric_is_never_met_and_max_runs_bounds_the_runs() {
         std::fs::read_to_string(dir.path().join("table-4.2-regression-subsystem-1.csv")).unwrap();
     assert_eq!(table.lines().count(), 2, "{table}");
 }
+
+/// A metric from the `metrics` line of `fours run`.
+fn run_metric(out: &str, name: &str) -> f64 {
+    let m = out.lines().find(|l| l.starts_with("metrics")).unwrap();
+    let at = m.find(&format!(" {name} = ")).unwrap() + name.len() + 4;
+    m[at..].split(',').next().unwrap().trim().parse().unwrap()
+}
+
+#[test]
+fn both_identifications_inverted_hold_on_the_rig_and_give_table_4_1s_bearing() {
+    // The solve file's free-decay target is the thesis's own model after one period.
+    let one_period = "scenes/thesis/table-4.2-free-decay-subsystem-1-one-period.toml";
+    let o = fours(&["run", one_period]);
+    let target = run_metric(&text(&o), "x1_late_peak");
+    assert!((target / 0.21659917 - 1.0).abs() < 1e-6, "{target}"); // printed to 7 digits
+                                                                   // Both identifications of Sec. 4.4.1 inverted on the exact engine …
+    let o = fours(&[
+        "solve",
+        "scenes/solves/sec-4.4.1-inverted-subsystem-1.toml",
+        "--out",
+        tempfile::tempdir().unwrap().path().to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let coulomb = printed(&out, "solved", "plant.coulomb1");
+    let damping = printed(&out, "solved", "plant.damping_ratio1");
+    println!("exact engine: M_fc1 = {coulomb:.6e} N·m, D1 = {damping:.6e}");
+    // … give the bearing friction of Table 4.1 (M_b = 0.008 N·m, one digit) within 5 %, and
+    // more damping than Table 4.2's D1 = 0.023: less Coulomb loss per cycle to make up for.
+    assert!((coulomb / 0.008 - 1.0).abs() < 0.05, "{out}");
+    assert!(damping > 0.023, "{out}");
+    // On the rig, both identifications give Table 4.2 back to 1 %.
+    let set = [
+        "--set".to_string(),
+        format!("plant.coulomb1={coulomb}"),
+        "--set".to_string(),
+        format!("plant.damping_ratio1={damping}"),
+    ];
+    let set: Vec<&str> = set.iter().map(String::as_str).collect();
+    let rig = |scene: &str, extra: &[&str]| {
+        let o = fours(&[&["run", scene], &set[..], extra].concat());
+        let out = text(&o);
+        assert!(o.status.success(), "{out}");
+        out
+    };
+    let lines = run_metric(
+        &rig("scenes/rig/sec-4.4.1-identification-spring1.toml", &[]),
+        "coulomb_lines",
+    );
+    let peak = run_metric(
+        &rig(
+            "scenes/rig/table-4.2-free-decay-spring1.toml",
+            &["--set", "run.t_end=6.2"],
+        ),
+        "x1_late_peak",
+    );
+    println!(
+        "rig: lines M_fc1 = {lines:.6e} ({:+.3} %), amplitude after one period {peak:.6e} ({:+.4} %)",
+        100.0 * (lines / 0.0087 - 1.0),
+        100.0 * (peak / target - 1.0)
+    );
+    assert!((lines / 0.0087 - 1.0).abs() < 0.01);
+    assert!((peak / target - 1.0).abs() < 0.01);
+}
