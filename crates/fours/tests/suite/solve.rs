@@ -139,12 +139,10 @@ fn the_regression_inverted_on_the_exact_engine_gives_table_4_2_on_the_rig() {
     ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
-    let metric = |name: &str| -> f64 {
-        let m = out.lines().find(|l| l.starts_with("metrics")).unwrap();
-        let at = m.find(&format!("{name} = ")).unwrap() + name.len() + 3;
-        m[at..].split(',').next().unwrap().trim().parse().unwrap()
-    };
-    let (rig_coulomb, rig_k) = (metric("coulomb_lines"), metric("k_lines"));
+    let (rig_coulomb, rig_k) = (
+        run_metric(&out, "coulomb_lines"),
+        run_metric(&out, "k_lines"),
+    );
     println!(
         "rig: lines give M_fc1 = {rig_coulomb:.6e} ({:+.3} %), kθ1 = {rig_k:.6e} ({:+.3} %)",
         100.0 * (rig_coulomb / 0.0087 - 1.0),
