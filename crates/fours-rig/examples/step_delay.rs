@@ -57,7 +57,7 @@ impl SwitchingLaw for Delayed {
 
 /// (u1 peak [rad], its time [s]) over 120 s.
 fn peak(delay: [u64; 2], backward: bool) -> (f64, f64) {
-    let cfg = RigConfig::table_4_2();
+    let cfg = RigConfig::thesis_rig();
     let h = cfg.ts / M as f64;
     let mut engine = ExactEngine::new(
         cfg.lumped_plant(),
@@ -87,7 +87,7 @@ fn peak(delay: [u64; 2], backward: bool) -> (f64, f64) {
 }
 
 fn main() {
-    let h_ms = RigConfig::table_4_2().ts / M as f64 * 1e3;
+    let h_ms = RigConfig::thesis_rig().ts / M as f64 * 1e3;
     let (p, t) = peak([0, 0], true);
     println!("backward difference, no delay: u1 peak {p:.4} rad at {t:.2} s");
     println!("exact velocity; u1 peak [rad] at [s] by delay into K2 (rows), into K1 (columns):");

@@ -36,6 +36,60 @@ pub struct BearingConfig {
     pub coulomb: f64,
 }
 
+/// The bearing friction of the two subsystems in the terms of Table 4.2: Coulomb torques
+/// M_fc [N·m] and damping ratios D1 = d1 / (2 √(kθ1 J1)), D2 = d2 / (2 √(kθ2 (J1 + J2))) [-].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SubsystemFriction {
+    pub coulomb: [f64; 2],
+    pub damping_ratio: [f64; 2],
+}
+
+impl SubsystemFriction {
+    /// Table 4.2 as printed: what the thesis's identification (Sec. 4.4.1) returned from the
+    /// real rig, and the friction of the thesis's simulations.
+    pub const TABLE_4_2: Self = SubsystemFriction {
+        coulomb: [0.0087, 0.0092],
+        damping_ratio: [0.023, 0.02],
+    };
+
+    /// The rig's bearings: the friction at which both of Sec. 4.4.1's identifications, run on a
+    /// plant, return Table 4.2. At Ω = 0.11 rad/s the regression lines (Eq. 4.31) put the mean
+    /// viscous torque into the intercepts and overstate M_fc (here by 7.8 / 7.0 %), and a lower
+    /// M_fc needs a larger D to decay as the thesis's fitted model does. Solved on the exact
+    /// engine by `scenes/solves/sec-4.4.1-inverted-subsystem-{1,2}.toml` (lines: Table 4.2's
+    /// M_fc; amplitude after one free period: the thesis's model's). M_fc1 is Table 4.1's
+    /// bearing friction M_b = 0.008 N·m within 1.2 %.
+    pub const SEC_4_4_1_INVERTED: Self = SubsystemFriction {
+        coulomb: [0.00809, 0.00862],
+        damping_ratio: [0.0303, 0.0267],
+    };
+
+    /// The two bearings on a rig of plate J1, shaft J2 [kg·m²] and springs kθ1, kθ2 [N·m/rad].
+    pub fn bearings(&self, j1: f64, j2: f64, k1: f64, k2: f64) -> [BearingConfig; 2] {
+        let plant = Plant {
+            m1: j1,
+            m2: j2,
+            k1,
+            k2,
+            d1: 0.0,
+            d2: 0.0,
+            coulomb1: self.coulomb[0],
+            coulomb2: self.coulomb[1],
+        }
+        .with_damping_ratios(self.damping_ratio[0], self.damping_ratio[1]);
+        [
+            BearingConfig {
+                viscous: plant.d1,
+                coulomb: plant.coulomb1,
+            },
+            BearingConfig {
+                viscous: plant.d2,
+                coulomb: plant.coulomb2,
+            },
+        ]
+    }
+}
+
 /// How the two clutches are modelled.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ClutchModel {
@@ -138,22 +192,11 @@ pub fn ts_eta(eta_s: f64, k1: f64, j1: f64) -> f64 {
 }
 
 impl RigConfig {
-    /// The identified rig (Table 4.1, 4.2) with the electromagnetic clutches and the
+    /// The rig of chapter 4: Table 4.1's inertias, Table 4.2's springs, the bearings of
+    /// [`SubsystemFriction::SEC_4_4_1_INVERTED`], the electromagnetic clutches and the
     /// current-controlled motor, η_s = 100, encoders on.
-    pub fn table_4_2() -> Self {
+    pub fn thesis_rig() -> Self {
         let (j1, j2, k1, k2) = (0.121, 0.008, 0.15, 0.156);
-        // D = d / (2 √(k J)) (Sec. 4.4.1), through the model crate's plant.
-        let plant = Plant {
-            m1: j1,
-            m2: j2,
-            k1,
-            k2,
-            d1: 0.0,
-            d2: 0.0,
-            coulomb1: 0.0087,
-            coulomb2: 0.0092,
-        }
-        .with_damping_ratios(0.023, 0.02);
         let spring = |k| SpiralSpringConfig {
             k,
             m_kmax: 0.677,
@@ -164,16 +207,7 @@ impl RigConfig {
             j2,
             ring: Some(RingGeometry::default()),
             springs: [spring(k1), spring(k2)],
-            bearings: [
-                BearingConfig {
-                    viscous: plant.d1,
-                    coulomb: plant.coulomb1,
-                },
-                BearingConfig {
-                    viscous: plant.d2,
-                    coulomb: plant.coulomb2,
-                },
-            ],
+            bearings: SubsystemFriction::SEC_4_4_1_INVERTED.bearings(j1, j2, k1, k2),
             clutch: ClutchModel::Electromagnetic(EmClutchConfig::thesis()),
             motor: MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
             encoders: Some(EncoderConfig::default()),
@@ -189,10 +223,16 @@ impl RigConfig {
         }
     }
 
-    /// The Fig. 4.20 experiment on the [`Self::table_4_2`] rig: M_d = 0.05 sin(3 ω01 t) N·m
+    /// The same rig with other bearing friction (e.g. [`SubsystemFriction::TABLE_4_2`]).
+    pub fn with_friction(mut self, f: SubsystemFriction) -> Self {
+        self.bearings = f.bearings(self.j1, self.j2, self.springs[0].k, self.springs[1].k);
+        self
+    }
+
+    /// The Fig. 4.20 experiment on the [`Self::thesis_rig`]: M_d = 0.05 sin(3 ω01 t) N·m
     /// (Eq. 4.30, η_d = 3 on ω01 = √(kθ1/J1)) for 120 s.
     pub fn fig_4_20() -> Self {
-        let mut c = Self::table_4_2();
+        let mut c = Self::thesis_rig();
         let omega01 = (c.springs[0].k / c.j1).sqrt();
         c.disturbance = Disturbance::harmonic(0.05, 3.0 * omega01);
         c.duration = 120.0;

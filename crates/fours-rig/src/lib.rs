@@ -2,7 +2,7 @@
 //! bodies and joints in a headless bevy schedule, with the switching laws, sampler and
 //! disturbances of `fours-model`.
 //!
-//! Entry point: [`run_rig`] with a [`RigConfig`] (presets [`RigConfig::table_4_2`] and
+//! Entry point: [`run_rig`] with a [`RigConfig`] (presets [`RigConfig::thesis_rig`] and
 //! [`RigConfig::ideal_table_5_1`]) and any `fours_model::SwitchingLaw`.
 
 pub mod app;
@@ -17,7 +17,7 @@ pub use app::{
 };
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,
-    RingGeometry, SpiralSpringConfig,
+    RingGeometry, SpiralSpringConfig, SubsystemFriction,
 };
 pub use elements::clutch::{ClutchPair, EmClutchConfig, TriangleSpring};
 pub use elements::motor::DcMotorConfig;

@@ -30,7 +30,7 @@ pub fn config(loaded: &LoadedScene, model: &Model) -> RigConfig {
     let scene = &loaded.scene;
     let r = scene.rig.clone().unwrap_or_default();
     let p = &model.plant;
-    let mut c = RigConfig::table_4_2();
+    let mut c = RigConfig::thesis_rig();
     c.j1 = p.m1;
     c.j2 = p.m2;
     c.springs[0].k = p.k1;

@@ -162,24 +162,24 @@ fn a_scene_names_an_element_only_where_it_is_registered() {
     assert!(e.contains("elements are for plant kind rig"), "{e}");
 }
 
-/// Issue 3's Coulomb criterion, not met with Table 4.2's viscous damping (+6.15 / +5.57 % by
-/// the thesis's regression lines, `sweep_regression_recovers_the_coulomb_torques_of_table_4_2`
-/// in fours-rig), under a hypothesis this element can state: that the rig's damping is air
-/// drag, not viscous. The drag here loses per cycle what the viscous damping d of Table 4.2
-/// loses at the free decay's 0.5 rad (π d ω A² = (8/3) c ω² A³, so c = 3π d/(8 ω A)); with it
-/// the regression of the Sec. 4.4.1 sweep gives M_fc within 3 % (measured +2.72 / +2.71 %, the
-/// same as a Python fit of the run's MCAP). This does not meet the criterion as issue 3 states
-/// it; it shows what the rig would have to be for the thesis's regression to hold.
+/// On a rig with Table 4.2's friction as printed, the thesis's regression lines overstate
+/// M_fc by 6.15 / 5.57 % (fours-rig's `identification` tests), under a hypothesis this element
+/// can state: that the rig's damping is air drag, not viscous. The drag here loses per cycle
+/// what the viscous damping d of Table 4.2 loses at the free decay's 0.5 rad
+/// (π d ω A² = (8/3) c ω² A³, so c = 3π d/(8 ω A)); with it the regression of the Sec. 4.4.1
+/// sweep gives M_fc within 3 % (measured +2.72 / +2.71 %, the same as a Python fit of the
+/// run's MCAP). The rig's default keeps viscous bearings: a drag this large would need a
+/// paddle of ≈ 0.65 m² at 0.3 m.
 #[test]
 fn with_air_drag_for_its_viscous_damping_the_regression_recovers_the_coulomb_torques() {
     use fours_model::analysis::identification::QuasiStatic;
     use fours_model::{Disturbance, Fixed, SwitchState};
-    use fours_rig::RigConfig;
+    use fours_rig::{RigConfig, SubsystemFriction};
     for (state, i, k, fc) in [
         (SwitchState::K1, 0, 0.15, 0.0087),
         (SwitchState::K2, 1, 0.156, 0.0092),
     ] {
-        let mut cfg = RigConfig::table_4_2();
+        let mut cfg = RigConfig::thesis_rig().with_friction(SubsystemFriction::TABLE_4_2);
         let (kt, i_hat, omega) = (0.0585, 1.5, 0.11);
         cfg.disturbance = Disturbance::harmonic(kt * i_hat, omega);
         cfg.duration = 3.0 * std::f64::consts::TAU / omega;

@@ -1,15 +1,15 @@
 //! The thesis's rig runs on the multibody model: step (Fig. 4.18, 4.19) and harmonic
-//! (Fig. 4.20) torque under the velocity law, Table 4.2 rig with every element on.
+//! (Fig. 4.20) torque under the velocity law, on `RigConfig::thesis_rig` with every element on.
 
 use fours_model::{Disturbance, VelocityZeroCrossing};
-use fours_rig::{ClutchModel, RigConfig, RigSample};
+use fours_rig::{ClutchModel, RigConfig, RigSample, SubsystemFriction};
 
 fn omega01() -> f64 {
     (0.15f64 / 0.121).sqrt()
 }
 
 fn rig_run(disturbance: Disturbance) -> Vec<RigSample> {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig();
     cfg.duration = 120.0;
     cfg.disturbance = disturbance;
     super::run(cfg, Box::new(VelocityZeroCrossing)).0
@@ -43,8 +43,8 @@ fn harmonic_torque_stores_energy_in_both_springs_fig_4_20() {
 }
 
 /// Fig. 4.18: step M_d = 0.0585 N·m on the full rig. θ1 reaches its first peak within half a
-/// damped period and never falls more than 2 % below it (measured: 0.6409 rad at 2.822 s =
-/// T_d/2, lowest after it 0.6400 rad).
+/// damped period and never falls more than 2 % below it (measured: 0.6416 rad at 2.822 s =
+/// T_d/2, lowest after it 0.6408 rad).
 #[test]
 fn step_torque_has_no_overshoot_fig_4_18() {
     StepMeasures::of(&rig_run(Disturbance::step(0.0585, 0.0))).assert_no_overshoot();
@@ -53,7 +53,8 @@ fn step_torque_has_no_overshoot_fig_4_18() {
 /// Fig. 4.19 on the full rig: u1 peaks between 25 and 45 s.
 ///
 /// Fails (default step, 56 steps × 2 solver iterations): u1 peaks at the first θ1 peak, 2.82 s,
-/// and ends at 0.448 rad (u2 0.228 rad; 0 slips). The late peak is the thesis's ideal-switch lumped simulation (Fig. 4.19 a);
+/// and ends at 0.444 rad (u2 0.230 rad; 0 slips; the mechanism's figures below were measured
+/// with Table 4.2's friction, where u1 peaks at 2.82 s as well). The late peak is the thesis's ideal-switch lumped simulation (Fig. 4.19 a);
 /// the rig experiment of Fig. 4.18 was stopped early (Sec. 4.4.2).
 ///
 /// Mechanism (measured at 10 s, before the restart at clamp jumps of `RigWorld::restart_at_jump`,
@@ -89,12 +90,13 @@ fn step_torque_on_the_full_rig_has_u1_peak_late_fig_4_19() {
 
 /// Fig. 4.19 is the thesis's long simulation of the Fig. 4.18 step, with ideal switches and
 /// the controller seeing θ̇1 itself (Sec. 4.2.2: the clamping device "simplified to be an
-/// ideal switch"): the rig with those two elements so, the rest as Table 4.2 (bearings,
-/// motor current loop), meets all three criteria (measured: u1 peaks at 29.18 s, the lumped
+/// ideal switch"): the rig with those two elements so and Table 4.2's friction as the thesis
+/// simulated (`scenes/rig/fig-4.19-step-ideal-switches.toml`), the rest as the rig (motor
+/// current loop), meets all three criteria (measured: u1 peaks at 29.18 s, the lumped
 /// engine's 29.6 s in the model crate's `reduced_rig`).
 #[test]
 fn step_torque_with_ideal_switches_has_u1_peak_late_fig_4_19() {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig().with_friction(SubsystemFriction::TABLE_4_2);
     cfg.duration = 120.0;
     cfg.disturbance = Disturbance::step(0.0585, 0.0);
     cfg.clutch = ClutchModel::Ideal { capacity: 1.85 };
@@ -166,7 +168,7 @@ impl StepMeasures {
     }
 }
 
-/// T_d of subsystem 1 (D1 = 0.023) [s].
+/// T_d of subsystem 1 [s] at Table 4.2's D1 = 0.023 (the rig's 0.0303 shortens it by 0.02 %).
 fn damped_period() -> f64 {
     std::f64::consts::TAU / (omega01() * (1.0f64 - 0.023 * 0.023).sqrt())
 }

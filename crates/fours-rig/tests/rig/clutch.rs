@@ -5,7 +5,7 @@ use fours_model::{Fixed, State, SwitchState};
 use fours_rig::{ClutchModel, EmClutchConfig, MotorModel, RigConfig, RigEvent};
 
 fn delay(gap: f64) -> f64 {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig();
     cfg.clutch = ClutchModel::Electromagnetic(EmClutchConfig::design(gap, 35.0));
     cfg.motor = MotorModel::Ideal;
     cfg.duration = 0.2;
@@ -41,7 +41,7 @@ fn command_to_lock_delay_grows_with_gap() {
 
 #[test]
 fn spring_torque_above_clamping_torque_slips() {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig();
     cfg.motor = MotorModel::Ideal;
     cfg.duration = 3.0;
     // Clutch 2 holds the shaft; spring 1 wound to 1.8 N·m and the plate moving on: the torque
@@ -65,7 +65,7 @@ fn spring_torque_above_clamping_torque_slips() {
 }
 
 /// A clamped shaft holds still while the plate sticks in its bearing: spring 2 pre-stored
-/// (θ2 = −0.05 rad, 7.8e-3 N·m), spring 1 at u1 = 0.03 rad (4.5e-3 N·m, below M_fc1 = 0.0087
+/// (θ2 = −0.05 rad, 7.8e-3 N·m), spring 1 at u1 = 0.03 rad (4.5e-3 N·m, below M_fc1 = 0.00809
 /// N·m, so the plate never moves), clutch 2 holding with 1.85 N·m. The shaft should not move
 /// (1e-6 rad over 10 s: the creep the books treat as stuck, 1e-6 rad/s, for a tenth of a
 /// second).
@@ -78,7 +78,7 @@ fn spring_torque_above_clamping_torque_slips() {
 /// see `PGS_PASSES_STUCK` in physics.rs).
 #[test]
 fn clamped_shaft_holds_beside_a_stuck_plate() {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig();
     cfg.motor = MotorModel::Ideal;
     cfg.duration = 10.0;
     cfg.initial = State {

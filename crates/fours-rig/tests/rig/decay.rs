@@ -1,7 +1,10 @@
-//! Free decay of each subsystem with Table 4.2's friction (ideal clutch holding the other).
+//! Free decay of each subsystem on the rig's bearings (ideal clutch holding the other).
 
 use fours_model::{Fixed, State, SwitchState};
-use fours_rig::{ClutchModel, MotorModel, RigConfig};
+use fours_rig::{ClutchModel, MotorModel, RigConfig, SubsystemFriction};
+
+/// The rig's damping ratios D1, D2 (on J1 and J1 + J2 = 0.129 kg·m²).
+const D: [f64; 2] = SubsystemFriction::SEC_4_4_1_INVERTED.damping_ratio;
 
 /// Mean period between the maxima of θ1 (θ̇1 crossing zero downward, linear interpolation)
 /// [s]: with viscous and Coulomb friction each half cycle is half a damped period about a
@@ -11,7 +14,7 @@ fn period(state: SwitchState, x: State, j2: f64) -> (f64, usize) {
 }
 
 fn period_with(state: SwitchState, x: State, set: impl FnOnce(&mut RigConfig)) -> (f64, usize) {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig();
     set(&mut cfg);
     cfg.clutch = ClutchModel::Ideal { capacity: 1e9 };
     cfg.motor = MotorModel::Ideal;
@@ -44,8 +47,8 @@ fn damped(k: f64, j: f64, d: f64) -> f64 {
 
 /// Table 4.2's damped periods: simulated 5.7 s (J1–kθ1) and 5.57 s ((J1 + J2)–kθ2), measured
 /// 5.624 s and 5.699 s. With Table 4.1's J2 = 0.008 kg·m² the rig is within 2 % of both
-/// measured periods (−0.94 % and +0.31 %) and of the formula within 0.5 %; subsystem 1 is
-/// within 2 % of its simulated period too. Subsystem 2 is +2.63 % from the simulated 5.57 s:
+/// measured periods (+0.42 % and +0.33 %) and of the formula within 0.5 %; subsystem 1 is
+/// within 2 % of its simulated period too (−0.92 %). Subsystem 2 is +2.65 % from the simulated 5.57 s:
 /// the thesis's simulation neglects J2 (next test).
 #[test]
 fn free_decay_periods_table_4_2() {
@@ -56,7 +59,7 @@ fn free_decay_periods_table_4_2() {
     };
     let (t1, n1) = period(SwitchState::K1, x, 0.008);
     let (t2, n2) = period(SwitchState::K2, x, 0.008);
-    let (f1, f2) = (damped(0.15, 0.121, 0.023), damped(0.156, 0.129, 0.02));
+    let (f1, f2) = (damped(0.15, 0.121, D[0]), damped(0.156, 0.129, D[1]));
     let pct = |t: f64, r: f64| 100.0 * (t / r - 1.0);
     eprintln!(
         "free decay: subsystem 1 T_d = {t1:.4} s ({n1} crossings; formula {f1:.4} s; Table 4.2 simulated 5.7 s: {:+.2} %, measured 5.624 s: {:+.2} %), \
@@ -97,9 +100,9 @@ fn with_j2_neglected_as_the_thesis_modelled_it_the_rig_has_the_simulated_periods
     };
     let (t1, _) = period_with(SwitchState::K1, x, light);
     let (t2, n2) = period_with(SwitchState::K2, x, light);
-    // d2 stays the rig's (D2 = 0.02 on J1 + J2 = 0.129), as in the next test.
+    // d2 stays the rig's (D2 on J1 + J2 = 0.129), as in the next test.
     let j = 0.121 * (1.0 + 1.0 / 500.0);
-    let f2 = damped(0.156, j, 0.02 * (0.129 / j).sqrt());
+    let f2 = damped(0.156, j, D[1] * (0.129 / j).sqrt());
     let pct = |t: f64, r: f64| 100.0 * (t / r - 1.0);
     eprintln!(
         "J2 neglected: subsystem 1 T_d = {t1:.4} s (simulated 5.7 s: {:+.2} %), subsystem 2 T_d = {t2:.4} s ({n2} crossings; formula {f2:.4} s: {:+.2} %; simulated 5.57 s: {:+.2} %)",
@@ -128,8 +131,8 @@ fn free_decay_follows_the_formula_up_to_inertia_ratio_500() {
     for ratio in [15.125, 200.0, 500.0] {
         let j2 = 0.121 / ratio;
         let (t, _) = period(SwitchState::K2, x, j2);
-        // d2 stays the rig's (D2 = 0.02 on J1 + J2 = 0.129).
-        let d2 = 2.0 * 0.02 * (0.156f64 * 0.129).sqrt();
+        // d2 stays the rig's (D2 on J1 + J2 = 0.129).
+        let d2 = 2.0 * D[1] * (0.156f64 * 0.129).sqrt();
         let f = damped(
             0.156,
             0.121 + j2,

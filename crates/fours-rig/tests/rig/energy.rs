@@ -6,7 +6,7 @@ use fours_rig::RigConfig;
 /// Motor work against kinetic + spring energy + losses over the first `seconds` of the
 /// Fig. 4.20 scene, relative to the input.
 fn fig_4_20_residual(seconds: f64) -> f64 {
-    books_residual(RigConfig::table_4_2(), seconds)
+    books_residual(RigConfig::thesis_rig(), seconds)
 }
 
 fn books_residual(cfg: RigConfig, seconds: f64) -> f64 {
@@ -29,9 +29,10 @@ fn energy_books_close_fig_4_20_scene() {
     assert!(rel.abs() < 0.01, "{rel}");
 }
 
-/// The whole 120 s scene. Measured at the default 2 solver iterations: 0.012 % (7.4e-6 J of
-/// 6.03e-2 J), 0.016 / 0.040 / 0.026 / 0.012 % after 30 / 60 / 90 / 120 s, and 0.18 / 0.012 /
-/// 0.014 / 0.004 % at 28 / 56 / 112 / 224 steps a sample. Before the impulsive stops were
+/// The whole 120 s scene. Measured at the default 2 solver iterations: 0.040 % (2.7e-5 J of
+/// 6.68e-2 J; 0.023 % after 30 s). The figures that follow were measured with Table 4.2's
+/// friction: 0.012 % (7.4e-6 J of 6.03e-2 J), 0.016 / 0.040 / 0.026 / 0.012 % after 30 / 60 /
+/// 90 / 120 s, and 0.18 / 0.012 / 0.014 / 0.004 % at 28 / 56 / 112 / 224 steps a sample. Before the impulsive stops were
 /// booked (see `energy_books_close_with_ideal_clutches`) +0.074 %, and +0.38 / +0.074 /
 /// +0.017 / +0.004 % (at 3 iterations 0.128 / 0.031 / 0.009 / 0.002 %).
 /// At 3 iterations it was 2.29 %, growing
@@ -49,12 +50,12 @@ fn energy_books_close_over_the_whole_fig_4_20_scene() {
 
 /// The same 120 s with ideal clutches: each engages at once on a moving shaft or plate, and
 /// rapier's friction row stops it in its first substep with no slide, so the books take the
-/// stop's kinetic energy ½ J_stop q̇² as the clamp's work. Measured 0.130 % (the scene file
-/// with `rig.clutch = "ideal"`: 0.27 / 0.13 / 0.08 / 0.30 % at 28 / 56 / 112 / 224 steps a
-/// sample); booked as bound × slide only it was 3.66 %.
+/// stop's kinetic energy ½ J_stop q̇² as the clamp's work. Measured 0.128 % (with Table 4.2's
+/// friction, the scene file with `rig.clutch = "ideal"`: 0.27 / 0.13 / 0.08 / 0.30 % at 28 /
+/// 56 / 112 / 224 steps a sample); booked as bound × slide only it was 3.66 %.
 #[test]
 fn energy_books_close_with_ideal_clutches() {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig();
     cfg.clutch = fours_rig::ClutchModel::Ideal { capacity: 1.85 };
     let omega0 = (0.15f64 / 0.121).sqrt();
     cfg.disturbance = Disturbance::harmonic(0.05, 3.0 * omega0);
@@ -125,7 +126,7 @@ fn shake(
 /// Books with an element's torque that changes every step, under a fixed S = [0, 1] (plate
 /// and shaft clutched, spring 2), relative to the element's work.
 fn element_books(shake: Shake) -> f64 {
-    let mut cfg = RigConfig::table_4_2();
+    let mut cfg = RigConfig::thesis_rig();
     cfg.duration = 30.0;
     let mut app = fours_rig::build_app(cfg, Box::new(Fixed(SwitchState::K2))).unwrap();
     app.add_plugins(shake);

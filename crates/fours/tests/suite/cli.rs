@@ -1090,10 +1090,10 @@ fn the_step_scenes_put_the_u1_peak_where_their_models_do() {
 
 /// Table 4.2's free decays from their scene files, released from 0.5 rad: the damped period
 /// between the first two minima of θ1 (θ̇1 crossing zero upward; a crossing that ends at
-/// rest is a stick, not a minimum). Measured: spring 1 on the rig 5.653 s (simulated 5.7 s
-/// −0.83 %, measured 5.624 s +0.51 %); spring 2 on the rig, J2 = 0.008, 5.728 s (measured
-/// 5.699 s +0.52 %; simulated 5.57 s +2.8 %); spring 2 with J2 neglected as the thesis
-/// modelled it, 5.560 s on the rig and 5.549 s on the exact engine (simulated 5.57 s −0.18 %
+/// rest is a stick, not a minimum). Measured: spring 1 on the rig 5.655 s (simulated 5.7 s
+/// −0.79 %, measured 5.624 s +0.55 %); spring 2 on the rig, J2 = 0.008, 5.728 s (measured
+/// 5.699 s +0.51 %; simulated 5.57 s +2.84 %); spring 2 with J2 neglected as the thesis
+/// modelled it, 5.559 s on the rig and 5.549 s on the exact engine (simulated 5.57 s −0.20 %
 /// and −0.38 %); the exact engine's subsystem 1, 5.651 s (−0.85 %). 2 %: issue 3's bound.
 #[test]
 fn the_free_decay_scenes_have_table_4_2s_periods() {
@@ -1162,36 +1162,41 @@ fn metric(m: &[(String, f64)], name: &str) -> f64 {
     m.iter().find(|(k, _)| k == name).unwrap().1
 }
 
-/// The rig's identification scenes identify themselves (`[analysis] identification`): the
-/// lines of Eq. 4.31 give kθ1 = 0.14658, kθ2 = 0.15236 N·m/rad (−2.28 / −2.33 %, inside issue
-/// 3's 3 %) and M_fc +6.15 / +5.57 % (the bias of the ignored rig test); the dynamic fit gives
-/// Table 4.2 to 0.01 % (0.1 % asserted: θ̈1 from differences of the sampled velocity).
+/// The rig's identification scenes identify themselves (`[analysis] identification`): on
+/// the rig's bearings the lines of Eq. 4.31 give Table 4.2's kθ and M_fc within issue 3's 3 %
+/// (measured kθ −2.22 / −2.28 %, M_fc +0.21 / +0.22 %); the dynamic fit gives the bearings' own
+/// M_fc (0.00809 / 0.00862 N·m) and Table 4.2's kθ to 0.01 % (0.1 % asserted: θ̈1 from
+/// differences of the sampled velocity).
 #[test]
 fn identification_scenes_report_the_lines_and_the_dynamic_fit() {
-    for (scene, k, fc) in [
+    for (scene, k, fc, bearing) in [
         (
             "scenes/rig/sec-4.4.1-identification-spring1.toml",
             0.15,
             0.0087,
+            0.00809,
         ),
         (
             "scenes/rig/sec-4.4.1-identification-spring2.toml",
             0.156,
             0.0092,
+            0.00862,
         ),
     ] {
         let m = run_metrics(scene, &[]);
         let pct = |name: &str, want: f64| 100.0 * (metric(&m, name) / want - 1.0);
         eprintln!(
-            "{scene}: lines kθ {:+.2} %, M_fc {:+.2} %; dynamic kθ {:+.3} %, M_fc {:+.3} %",
+            "{scene}: lines kθ {:+.2} %, M_fc {:+.2} % (of the bearing {:+.2} %); dynamic kθ {:+.3} %, M_fc {:+.3} % of the bearing",
             pct("k_lines", k),
             pct("coulomb_lines", fc),
+            pct("coulomb_lines", bearing),
             pct("k_dynamic", k),
-            pct("coulomb_dynamic", fc)
+            pct("coulomb_dynamic", bearing)
         );
         assert!(pct("k_lines", k).abs() < 3.0, "{m:?}");
+        assert!(pct("coulomb_lines", fc).abs() < 3.0, "{m:?}");
         assert!(pct("k_dynamic", k).abs() < 0.1, "{m:?}");
-        assert!(pct("coulomb_dynamic", fc).abs() < 0.1, "{m:?}");
+        assert!(pct("coulomb_dynamic", bearing).abs() < 0.1, "{m:?}");
     }
 }
 

@@ -136,6 +136,8 @@ fn the_regression_inverted_on_the_exact_engine_gives_table_4_2_on_the_rig() {
         &format!("plant.coulomb1={coulomb}"),
         "--set",
         &format!("plant.k1={k}"),
+        "--set",
+        "plant.damping_ratio1=0.023", // the exact engine's: Table 4.2's
     ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
@@ -516,6 +518,14 @@ fn both_identifications_inverted_hold_on_the_rig_and_give_table_4_1s_bearing() {
     // more damping than Table 4.2's D1 = 0.023: less Coulomb loss per cycle to make up for.
     assert!((coulomb / 0.008 - 1.0).abs() < 0.05, "{out}");
     assert!(damping > 0.023, "{out}");
+    // The rig's shipped bearings are these, to the three digits they are given in (half a
+    // unit in the third digit: 0.07 % of M_fc1, 0.17 % of D1).
+    let shipped = fours_rig::SubsystemFriction::SEC_4_4_1_INVERTED;
+    assert!((shipped.coulomb[0] / coulomb - 1.0).abs() < 7e-4, "{out}");
+    assert!(
+        (shipped.damping_ratio[0] / damping - 1.0).abs() < 1.7e-3,
+        "{out}"
+    );
     // On the rig, both identifications give Table 4.2 back to 1 %.
     let set = [
         "--set".to_string(),
