@@ -19,7 +19,7 @@ pub use law::{
     Decision, DutyCycle, Fixed, Observation, Pid, SwitchingLaw, SwitchingSurface,
     VelocityZeroCrossing,
 };
-pub use plant::{Oscillator, Plant, State, SwitchState};
+pub use plant::{Oscillator, Plant, State, SubsystemFriction, SwitchState};
 pub use psss::{Psss, PsssBooks, PsssEngine, PsssLaw, PsssSample, PsssState};
 pub use sampler::Sampler;
 

@@ -57,6 +57,43 @@ pub struct Plant {
     pub coulomb2: f64,
 }
 
+/// The friction of the rotary rig's two subsystems in the terms of Table 4.2: Coulomb torques
+/// M_fc [N·m] and damping ratios D1 = d1 / (2 √(kθ1 J1)), D2 = d2 / (2 √(kθ2 (J1 + J2))) [-].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SubsystemFriction {
+    pub coulomb: [f64; 2],
+    pub damping_ratio: [f64; 2],
+}
+
+impl SubsystemFriction {
+    /// Table 4.2 as printed: what the thesis's identification (Sec. 4.4.1) returned from the
+    /// real rig, and the friction of the thesis's simulations.
+    pub const TABLE_4_2: Self = SubsystemFriction {
+        coulomb: [0.0087, 0.0092],
+        damping_ratio: [0.023, 0.02],
+    };
+
+    /// The rig's bearings: the friction at which both of Sec. 4.4.1's identifications, run on a
+    /// plant, return Table 4.2. At Ω = 0.11 rad/s the regression lines (Eq. 4.31) put the mean
+    /// viscous torque into the intercepts and overstate M_fc (on the rig by 7.8 / 7.0 %), and a
+    /// lower M_fc needs a larger D to decay as the thesis's fitted model does. Solved on the
+    /// exact engine by `scenes/solves/sec-4.4.1-inverted-subsystem-{1,2}.toml` (lines: Table
+    /// 4.2's M_fc; amplitude after one free period: the thesis's model's). M_fc1 is Table 4.1's
+    /// bearing friction M_b = 0.008 N·m within 1.2 %.
+    pub const SEC_4_4_1_INVERTED: Self = SubsystemFriction {
+        coulomb: [0.00809, 0.00862],
+        damping_ratio: [0.0303, 0.0267],
+    };
+
+    /// `plant` with this friction (its d1, d2 from the damping ratios on its own k and m).
+    pub fn applied_to(&self, plant: Plant) -> Plant {
+        let mut p = plant.with_damping_ratios(self.damping_ratio[0], self.damping_ratio[1]);
+        p.coulomb1 = self.coulomb[0];
+        p.coulomb2 = self.coulomb[1];
+        p
+    }
+}
+
 /// One active subsystem between switching instants: m ü + d u̇ + k u = F ∓ F_c.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Oscillator {

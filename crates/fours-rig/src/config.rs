@@ -1,6 +1,6 @@
 //! The scene of one rig run: every parameter with its thesis source and SI unit.
 
-use fours_model::{BaseMotion, Disturbance, Plant, Sampler, State};
+use fours_model::{BaseMotion, Disturbance, Plant, Sampler, State, SubsystemFriction};
 
 use crate::elements::clutch::EmClutchConfig;
 use crate::elements::motor::DcMotorConfig;
@@ -36,58 +36,12 @@ pub struct BearingConfig {
     pub coulomb: f64,
 }
 
-/// The bearing friction of the two subsystems in the terms of Table 4.2: Coulomb torques
-/// M_fc [N·m] and damping ratios D1 = d1 / (2 √(kθ1 J1)), D2 = d2 / (2 √(kθ2 (J1 + J2))) [-].
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct SubsystemFriction {
-    pub coulomb: [f64; 2],
-    pub damping_ratio: [f64; 2],
-}
-
-impl SubsystemFriction {
-    /// Table 4.2 as printed: what the thesis's identification (Sec. 4.4.1) returned from the
-    /// real rig, and the friction of the thesis's simulations.
-    pub const TABLE_4_2: Self = SubsystemFriction {
-        coulomb: [0.0087, 0.0092],
-        damping_ratio: [0.023, 0.02],
+impl BearingConfig {
+    /// A frictionless bearing.
+    pub const FREE: Self = BearingConfig {
+        viscous: 0.0,
+        coulomb: 0.0,
     };
-
-    /// The rig's bearings: the friction at which both of Sec. 4.4.1's identifications, run on a
-    /// plant, return Table 4.2. At Ω = 0.11 rad/s the regression lines (Eq. 4.31) put the mean
-    /// viscous torque into the intercepts and overstate M_fc (here by 7.8 / 7.0 %), and a lower
-    /// M_fc needs a larger D to decay as the thesis's fitted model does. Solved on the exact
-    /// engine by `scenes/solves/sec-4.4.1-inverted-subsystem-{1,2}.toml` (lines: Table 4.2's
-    /// M_fc; amplitude after one free period: the thesis's model's). M_fc1 is Table 4.1's
-    /// bearing friction M_b = 0.008 N·m within 1.2 %.
-    pub const SEC_4_4_1_INVERTED: Self = SubsystemFriction {
-        coulomb: [0.00809, 0.00862],
-        damping_ratio: [0.0303, 0.0267],
-    };
-
-    /// The two bearings on a rig of plate J1, shaft J2 [kg·m²] and springs kθ1, kθ2 [N·m/rad].
-    pub fn bearings(&self, j1: f64, j2: f64, k1: f64, k2: f64) -> [BearingConfig; 2] {
-        let plant = Plant {
-            m1: j1,
-            m2: j2,
-            k1,
-            k2,
-            d1: 0.0,
-            d2: 0.0,
-            coulomb1: self.coulomb[0],
-            coulomb2: self.coulomb[1],
-        }
-        .with_damping_ratios(self.damping_ratio[0], self.damping_ratio[1]);
-        [
-            BearingConfig {
-                viscous: plant.d1,
-                coulomb: plant.coulomb1,
-            },
-            BearingConfig {
-                viscous: plant.d2,
-                coulomb: plant.coulomb2,
-            },
-        ]
-    }
 }
 
 /// How the two clutches are modelled.
@@ -207,7 +161,7 @@ impl RigConfig {
             j2,
             ring: Some(RingGeometry::default()),
             springs: [spring(k1), spring(k2)],
-            bearings: SubsystemFriction::SEC_4_4_1_INVERTED.bearings(j1, j2, k1, k2),
+            bearings: [BearingConfig::FREE; 2],
             clutch: ClutchModel::Electromagnetic(EmClutchConfig::thesis()),
             motor: MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
             encoders: Some(EncoderConfig::default()),
@@ -221,11 +175,22 @@ impl RigConfig {
             initial: State::default(),
             solver_iterations: 2,
         }
+        .with_friction(SubsystemFriction::SEC_4_4_1_INVERTED)
     }
 
     /// The same rig with other bearing friction (e.g. [`SubsystemFriction::TABLE_4_2`]).
     pub fn with_friction(mut self, f: SubsystemFriction) -> Self {
-        self.bearings = f.bearings(self.j1, self.j2, self.springs[0].k, self.springs[1].k);
+        let p = f.applied_to(self.lumped_plant());
+        self.bearings = [
+            BearingConfig {
+                viscous: p.d1,
+                coulomb: p.coulomb1,
+            },
+            BearingConfig {
+                viscous: p.d2,
+                coulomb: p.coulomb2,
+            },
+        ];
         self
     }
 
@@ -243,10 +208,6 @@ impl RigConfig {
     /// ideal instant clutches, ideal motor and sensors, θ̇1(0) = −1.75 rad/s, η_s = 100.
     pub fn ideal_table_5_1() -> Self {
         let (j1, k) = (0.121, 0.15);
-        let free = BearingConfig {
-            viscous: 0.0,
-            coulomb: 0.0,
-        };
         let spring = SpiralSpringConfig {
             k,
             m_kmax: f64::INFINITY,
@@ -257,7 +218,7 @@ impl RigConfig {
             j2: 1e-6,
             ring: None,
             springs: [spring.clone(), spring],
-            bearings: [free, free],
+            bearings: [BearingConfig::FREE; 2],
             clutch: ClutchModel::Ideal { capacity: 1e9 },
             motor: MotorModel::Ideal,
             encoders: None,

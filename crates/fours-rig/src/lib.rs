@@ -17,7 +17,7 @@ pub use app::{
 };
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,
-    RingGeometry, SpiralSpringConfig, SubsystemFriction,
+    RingGeometry, SpiralSpringConfig,
 };
 pub use elements::clutch::{ClutchPair, EmClutchConfig, TriangleSpring};
 pub use elements::motor::DcMotorConfig;

@@ -50,10 +50,10 @@ impl Model {
             k2: p.k2.unwrap_or(scene.k1()),
             d1: 0.0,
             d2: 0.0,
-            coulomb1: p.coulomb1,
-            coulomb2: p.coulomb2,
+            coulomb1: p.coulombs()[0],
+            coulomb2: p.coulombs()[1],
         }
-        .with_damping_ratios(p.damping_ratio1, p.damping_ratio2);
+        .with_damping_ratios(p.damping_ratios()[0], p.damping_ratios()[1]);
         plant.validate()?;
         let omega0 = plant.omega0();
         let sampler = Sampler::from_eta_s(scene.sampling.eta_s, omega0)?;

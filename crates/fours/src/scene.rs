@@ -252,6 +252,28 @@ pub enum PlantKind {
     Psss,
 }
 
+/// `[plant] friction`: a named set of the rotary rig's friction per subsystem.
+#[derive(Copy, Clone, Debug, Deserialize, PartialEq)]
+pub enum FrictionSet {
+    /// Table 4.2 as printed (the thesis's simulations): D = 0.023 / 0.02, M_fc = 0.0087 /
+    /// 0.0092 N·m.
+    #[serde(rename = "table_4_2")]
+    Table42,
+    /// The rig's bearings, at which Sec. 4.4.1's identifications return Table 4.2:
+    /// D = 0.0303 / 0.0267, M_fc = 0.00809 / 0.00862 N·m.
+    #[serde(rename = "sec_4_4_1_inverted")]
+    Sec441Inverted,
+}
+
+impl FrictionSet {
+    pub fn values(self) -> fours_model::SubsystemFriction {
+        match self {
+            FrictionSet::Table42 => fours_model::SubsystemFriction::TABLE_4_2,
+            FrictionSet::Sec441Inverted => fours_model::SubsystemFriction::SEC_4_4_1_INVERTED,
+        }
+    }
+}
+
 /// Parameters of the lumped plant; rotational scenes read kg as kg·m², m as rad, N as N·m.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -269,18 +291,18 @@ pub struct PlantSection {
     pub k1: Option<f64>,
     /// Stiffness of spring 2 [N/m | N·m/rad], > 0 (default k1).
     pub k2: Option<f64>,
-    /// Damping ratio D1 of subsystem 1 (Sec. 4.4.1) [-], 0 ≤ D1 < 10 (default 0).
-    #[serde(default)]
-    pub damping_ratio1: f64,
-    /// Damping ratio D2 of subsystem 2 [-], 0 ≤ D2 < 10 (default 0).
-    #[serde(default)]
-    pub damping_ratio2: f64,
-    /// Coulomb friction of subsystem 1 [N | N·m], ≥ 0 (default 0).
-    #[serde(default)]
-    pub coulomb1: f64,
-    /// Coulomb friction of subsystem 2 [N | N·m], ≥ 0 (default 0).
-    #[serde(default)]
-    pub coulomb2: f64,
+    /// A named friction set of the rotary rig (rotational plants only): `table_4_2` or
+    /// `sec_4_4_1_inverted`. It gives the four keys below that the scene leaves out.
+    pub friction: Option<FrictionSet>,
+    /// Damping ratio D1 of subsystem 1 (Sec. 4.4.1) [-], 0 ≤ D1 < 10 (default: the friction
+    /// set's, else 0).
+    damping_ratio1: Option<f64>,
+    /// Damping ratio D2 of subsystem 2 [-], 0 ≤ D2 < 10 (default as D1).
+    damping_ratio2: Option<f64>,
+    /// Coulomb friction of subsystem 1 [N | N·m], ≥ 0 (default as D1).
+    coulomb1: Option<f64>,
+    /// Coulomb friction of subsystem 2 [N | N·m], ≥ 0 (default as D1).
+    coulomb2: Option<f64>,
     /// Rotational rig (angles in rad) rather than translational (default false).
     #[serde(default)]
     pub rotational: bool,
@@ -289,6 +311,32 @@ pub struct PlantSection {
     /// PSSS damper Δd of the released spring [N·s/m], ≥ 0 (Table 6.2: 1). Kind psss only,
     /// required.
     pub delta_d: Option<f64>,
+}
+
+impl PlantSection {
+    fn friction_set(&self) -> fours_model::SubsystemFriction {
+        self.friction
+            .map(FrictionSet::values)
+            .unwrap_or(fours_model::SubsystemFriction {
+                coulomb: [0.0; 2],
+                damping_ratio: [0.0; 2],
+            })
+    }
+
+    /// D1, D2 [-]: the scene's keys, else its friction set's, else 0.
+    pub fn damping_ratios(&self) -> [f64; 2] {
+        let f = self.friction_set().damping_ratio;
+        [
+            self.damping_ratio1.unwrap_or(f[0]),
+            self.damping_ratio2.unwrap_or(f[1]),
+        ]
+    }
+
+    /// M_fc1, M_fc2 [N | N·m]: the scene's keys, else its friction set's, else 0.
+    pub fn coulombs(&self) -> [f64; 2] {
+        let f = self.friction_set().coulomb;
+        [self.coulomb1.unwrap_or(f[0]), self.coulomb2.unwrap_or(f[1])]
+    }
 }
 
 /// `[initial]`: the state at t = 0.
@@ -744,20 +792,27 @@ impl Scene {
         if let Some(k2) = p.k2 {
             c.positive("plant.k2", k2);
         }
+        let ([d1, d2], [fc1, fc2]) = (p.damping_ratios(), p.coulombs());
         c.check(
             "plant.damping_ratio1",
-            p.damping_ratio1,
-            (0.0..10.0).contains(&p.damping_ratio1),
+            d1,
+            (0.0..10.0).contains(&d1),
             "0 <= D1 < 10",
         );
         c.check(
             "plant.damping_ratio2",
-            p.damping_ratio2,
-            (0.0..10.0).contains(&p.damping_ratio2),
+            d2,
+            (0.0..10.0).contains(&d2),
             "0 <= D2 < 10",
         );
-        c.non_negative("plant.coulomb1", p.coulomb1);
-        c.non_negative("plant.coulomb2", p.coulomb2);
+        c.non_negative("plant.coulomb1", fc1);
+        c.non_negative("plant.coulomb2", fc2);
+        if p.friction.is_some() && !p.rotational {
+            c.fail(
+                "plant.friction",
+                "names a set of the rotary rig (N·m): for rotational plants only (plant.rotational = true)".into(),
+            );
+        }
         c.finite("initial.x1", self.initial.x1);
         c.finite("initial.v1", self.initial.v1);
         c.finite("initial.x2", self.initial.x2);
@@ -936,12 +991,13 @@ impl Scene {
             c.non_negative("plant.delta_d", d);
         }
         let only = "0 for plant kind psss (its springs are k1 − Δk and Δk, its damper delta_d)";
+        let ([d1, d2], [fc1, fc2]) = (p.damping_ratios(), p.coulombs());
         for (key, v) in [
             ("plant.m2", p.m2),
-            ("plant.damping_ratio1", p.damping_ratio1),
-            ("plant.damping_ratio2", p.damping_ratio2),
-            ("plant.coulomb1", p.coulomb1),
-            ("plant.coulomb2", p.coulomb2),
+            ("plant.damping_ratio1", d1),
+            ("plant.damping_ratio2", d2),
+            ("plant.coulomb1", fc1),
+            ("plant.coulomb2", fc2),
         ] {
             c.check(key, v, v == 0.0, only);
         }
@@ -1059,8 +1115,8 @@ impl Scene {
         if self.plant.kind == PlantKind::Ideal {
             for (key, v) in [
                 ("plant.m2", self.plant.m2),
-                ("plant.coulomb1", self.plant.coulomb1),
-                ("plant.coulomb2", self.plant.coulomb2),
+                ("plant.coulomb1", self.plant.coulombs()[0]),
+                ("plant.coulomb2", self.plant.coulombs()[1]),
             ] {
                 c.check(key, v, v == 0.0, "0 with a [base] (base excitation needs a massless connection point and no Coulomb friction)");
             }

@@ -173,8 +173,8 @@ fn a_scene_names_an_element_only_where_it_is_registered() {
 #[test]
 fn with_air_drag_for_its_viscous_damping_the_regression_recovers_the_coulomb_torques() {
     use fours_model::analysis::identification::QuasiStatic;
-    use fours_model::{Disturbance, Fixed, SwitchState};
-    use fours_rig::{RigConfig, SubsystemFriction};
+    use fours_model::{Disturbance, Fixed, SubsystemFriction, SwitchState};
+    use fours_rig::RigConfig;
     for (state, i, k, fc) in [
         (SwitchState::K1, 0, 0.15, 0.0087),
         (SwitchState::K2, 1, 0.156, 0.0092),

@@ -1,8 +1,8 @@
 //! The thesis's rig runs on the multibody model: step (Fig. 4.18, 4.19) and harmonic
 //! (Fig. 4.20) torque under the velocity law, on `RigConfig::thesis_rig` with every element on.
 
-use fours_model::{Disturbance, VelocityZeroCrossing};
-use fours_rig::{ClutchModel, RigConfig, RigSample, SubsystemFriction};
+use fours_model::{Disturbance, SubsystemFriction, VelocityZeroCrossing};
+use fours_rig::{ClutchModel, RigConfig, RigSample};
 
 fn omega01() -> f64 {
     (0.15f64 / 0.121).sqrt()

@@ -1,7 +1,7 @@
 //! Free decay of each subsystem on the rig's bearings (ideal clutch holding the other).
 
-use fours_model::{Fixed, State, SwitchState};
-use fours_rig::{ClutchModel, MotorModel, RigConfig, SubsystemFriction};
+use fours_model::{Fixed, State, SubsystemFriction, SwitchState};
+use fours_rig::{ClutchModel, MotorModel, RigConfig};
 
 /// The rig's damping ratios D1, D2 (on J1 and J1 + J2 = 0.129 kg·m²).
 const D: [f64; 2] = SubsystemFriction::SEC_4_4_1_INVERTED.damping_ratio;

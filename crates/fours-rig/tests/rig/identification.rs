@@ -3,8 +3,8 @@
 //! locked), and the thesis's regression lines (Eq. 4.31, 4.32) against Table 4.2.
 
 use fours_model::analysis::identification::{DynamicFit, QuasiStatic};
-use fours_model::{Disturbance, Fixed, SwitchState};
-use fours_rig::{RigConfig, SubsystemFriction};
+use fours_model::{Disturbance, Fixed, SubsystemFriction, SwitchState};
+use fours_rig::RigConfig;
 
 /// Below this plate speed [rad/s] a sample counts as stuck (at rest), as the regression
 /// leaves samples at rest out: the sweep moves at up to ≈ 0.06 rad/s, a stuck clutch or bearing

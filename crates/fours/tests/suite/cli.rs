@@ -1200,6 +1200,51 @@ fn identification_scenes_report_the_lines_and_the_dynamic_fit() {
     }
 }
 
+/// `plant.friction` names a friction set that fills the four friction keys a scene leaves
+/// out; a key the scene (or `--set`) gives wins. The shipped rig scenes name
+/// `sec_4_4_1_inverted`, the thesis's `table_4_2`: the same runs as with the numbers written
+/// out, to the last printed digit.
+#[test]
+fn friction_sets_fill_the_keys_a_scene_leaves_out() {
+    let scene = "scenes/thesis/sec-4.4.1-identification-subsystem-1.toml";
+    let named = run_metrics(scene, &["plant.friction=\"sec_4_4_1_inverted\"".into()]);
+    let written = run_metrics(
+        scene,
+        &[
+            "plant.coulomb1=0.00809".into(),
+            "plant.damping_ratio1=0.0303".into(),
+        ],
+    );
+    assert_eq!(named, written);
+    // The set on, one key given: the key wins (Table 4.2's M_fc1 on the inverted D1).
+    let mixed = run_metrics(
+        scene,
+        &[
+            "plant.friction=\"sec_4_4_1_inverted\"".into(),
+            "plant.coulomb1=0.0087".into(),
+        ],
+    );
+    let both = run_metrics(
+        scene,
+        &[
+            "plant.coulomb1=0.0087".into(),
+            "plant.damping_ratio1=0.0303".into(),
+        ],
+    );
+    assert_eq!(mixed, both);
+    assert_ne!(mixed, named);
+    rejects(
+        GOOD,
+        &["plant.friction=\"table_4_2\""],
+        &["plant.friction", "rotational plants only"],
+    );
+    rejects(
+        GOOD,
+        &["plant.rotational=true", "plant.friction=\"dry\""],
+        &["unknown variant `dry`", "table_4_2", "sec_4_4_1_inverted"],
+    );
+}
+
 /// The bias of the thesis's regression is the sweep's speed: slower sweeps of the same three
 /// cycles bring the lines' M_fc1 down to Table 4.2's as Ω → 0 (measured on the exact engine:
 /// +5.91 / +2.41 / +1.06 / +0.38 % at Ω = 0.11 / 0.055 / 0.0275 / 0.011 rad/s; kθ1 −2.24 /

@@ -520,7 +520,7 @@ fn both_identifications_inverted_hold_on_the_rig_and_give_table_4_1s_bearing() {
     assert!(damping > 0.023, "{out}");
     // The rig's shipped bearings are these, to the three digits they are given in (half a
     // unit in the third digit: 0.07 % of M_fc1, 0.17 % of D1).
-    let shipped = fours_rig::SubsystemFriction::SEC_4_4_1_INVERTED;
+    let shipped = fours_model::SubsystemFriction::SEC_4_4_1_INVERTED;
     assert!((shipped.coulomb[0] / coulomb - 1.0).abs() < 7e-4, "{out}");
     assert!(
         (shipped.damping_ratio[0] / damping - 1.0).abs() < 1.7e-3,
