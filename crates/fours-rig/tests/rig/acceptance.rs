@@ -168,7 +168,7 @@ impl StepMeasures {
     }
 }
 
-/// T_d of subsystem 1 [s] at Table 4.2's D1 = 0.023 (the rig's 0.0303 shortens it by 0.02 %).
+/// T_d of subsystem 1 [s] at Table 4.2's D1 = 0.023 (the rig's 0.0303 lengthens it by 0.02 %).
 fn damped_period() -> f64 {
     std::f64::consts::TAU / (omega01() * (1.0f64 - 0.023 * 0.023).sqrt())
 }
