@@ -575,7 +575,18 @@ pub fn parse(
     let text = apply_overrides(raw, overrides).map_err(|(k, m)| err(None, Some(k), m))?;
     let scene: Scene = toml::from_str(&text).map_err(|e| {
         let line = e.span().map(|s| line_of_offset(&text, s.start));
-        err(line, None, e.message().trim().to_string())
+        // A sweep or solve file given where a scene belongs: say which command runs it.
+        let other = ["sweep", "solve"]
+            .into_iter()
+            .find(|t| crate::sweep::has_table(&text, t));
+        let message = match other {
+            Some(t) => format!(
+                "has a [{t}] table: a {t} file, not a scene (run it with `fours {t} {}`)",
+                path.display()
+            ),
+            None => e.message().trim().to_string(),
+        };
+        err(line, None, message)
     })?;
     scene.validate(plugins).map_err(|v| {
         let line = line_of_key(&text, &v.key);

@@ -1200,6 +1200,30 @@ fn identification_scenes_report_the_lines_and_the_dynamic_fit() {
     }
 }
 
+/// A sweep or solve file where a scene belongs says which command runs it.
+#[test]
+fn a_sweep_or_solve_file_given_as_a_scene_names_its_command() {
+    for (cmd, file, kind) in [
+        ("run", "scenes/sweeps/pid-gains-ki.toml", "sweep"),
+        (
+            "check",
+            "scenes/solves/sec-4.4.1-inverted-subsystem-1.toml",
+            "solve",
+        ),
+    ] {
+        let o = fours(&[cmd, file]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("{file}:"))
+                && err.contains(&format!(
+                    "a {kind} file, not a scene (run it with `fours {kind} {file}`)"
+                )),
+            "{err}"
+        );
+    }
+}
+
 /// `plant.friction` names a friction set that fills the four friction keys a scene leaves
 /// out; a key the scene (or `--set`) gives wins. The shipped rig scenes name
 /// `sec_4_4_1_inverted`, the thesis's `table_4_2`: the same runs as with the numbers written
