@@ -310,8 +310,10 @@ proptest! {
             r.switch_to(mode);
             r.period(n);
         }
-        // Branching off at the first few samples would make the case vacuous.
-        prop_assert!(compared >= 100 || compared == SAMPLES, "only {} samples compared", compared);
+        // A case that branches off within its first 100 samples says little: draw another. A
+        // tie comes early by chance: in the case kept in proptest-regressions/, a velocity zero
+        // crossing lands on the 50th sampling instant (v1 = -1.8e-9). None in 2000 other cases.
+        prop_assume!(compared >= 100 || compared == SAMPLES, "only {} samples compared", compared);
     }
 }
 
