@@ -495,43 +495,47 @@ fn run_metric(out: &str, name: &str) -> f64 {
     m[at..].split(',').next().unwrap().trim().parse().unwrap()
 }
 
-#[test]
-fn both_identifications_inverted_hold_on_the_rig_and_give_table_4_1s_bearing() {
+/// Sec. 4.4.1's two identifications of subsystem `i` (1 or 2) inverted on the exact engine by
+/// its solve file, then checked on the rig: the shipped bearings are the solution, and the
+/// rig's lines and one-period free decay give Table 4.2's M_fc and the thesis's model's
+/// amplitude back. Returns the solved (M_fc, D).
+fn inversion_holds_on_the_rig(i: usize, fc: f64, rig_decay: &str, t_end: &str) -> (f64, f64) {
     // The solve file's free-decay target is the thesis's own model after one period.
-    let one_period = "scenes/thesis/table-4.2-free-decay-subsystem-1-one-period.toml";
-    let o = fours(&["run", one_period]);
+    let one_period = format!("scenes/thesis/table-4.2-free-decay-subsystem-{i}-one-period.toml");
+    let o = fours(&["run", &one_period]);
     let target = run_metric(&text(&o), "x1_late_peak");
-    assert!((target / 0.21659917 - 1.0).abs() < 1e-6, "{target}"); // printed to 7 digits
-                                                                   // Both identifications of Sec. 4.4.1 inverted on the exact engine …
     let o = fours(&[
         "solve",
-        "scenes/solves/sec-4.4.1-inverted-subsystem-1.toml",
+        &format!("scenes/solves/sec-4.4.1-inverted-subsystem-{i}.toml"),
         "--out",
         tempfile::tempdir().unwrap().path().to_str().unwrap(),
     ]);
     let out = text(&o);
     assert!(o.status.success(), "{out}");
-    let coulomb = printed(&out, "solved", "plant.coulomb1");
-    let damping = printed(&out, "solved", "plant.damping_ratio1");
-    println!("exact engine: M_fc1 = {coulomb:.6e} N·m, D1 = {damping:.6e}");
-    // … give the bearing friction of Table 4.1 (M_b = 0.008 N·m, one digit) within 5 %, and
-    // more damping than Table 4.2's D1 = 0.023: less Coulomb loss per cycle to make up for.
-    assert!((coulomb / 0.008 - 1.0).abs() < 0.05, "{out}");
-    assert!(damping > 0.023, "{out}");
+    let (ck, dk) = (
+        format!("plant.coulomb{i}"),
+        format!("plant.damping_ratio{i}"),
+    );
+    let coulomb = printed(&out, "solved", &ck);
+    let damping = printed(&out, "solved", &dk);
+    println!("exact engine, subsystem {i}: M_fc = {coulomb:.6e} N·m, D = {damping:.6e}");
     // The rig's shipped bearings are these, to the three digits they are given in (half a
-    // unit in the third digit: 0.07 % of M_fc1, 0.17 % of D1).
+    // unit in the third digit: ≤ 0.07 % of M_fc, ≤ 0.19 % of D).
     let shipped = fours_model::SubsystemFriction::SEC_4_4_1_INVERTED;
-    assert!((shipped.coulomb[0] / coulomb - 1.0).abs() < 7e-4, "{out}");
     assert!(
-        (shipped.damping_ratio[0] / damping - 1.0).abs() < 1.7e-3,
+        (shipped.coulomb[i - 1] / coulomb - 1.0).abs() < 7e-4,
+        "{out}"
+    );
+    assert!(
+        (shipped.damping_ratio[i - 1] / damping - 1.0).abs() < 1.9e-3,
         "{out}"
     );
     // On the rig, both identifications give Table 4.2 back to 1 %.
     let set = [
         "--set".to_string(),
-        format!("plant.coulomb1={coulomb}"),
+        format!("{ck}={coulomb}"),
         "--set".to_string(),
-        format!("plant.damping_ratio1={damping}"),
+        format!("{dk}={damping}"),
     ];
     let set: Vec<&str> = set.iter().map(String::as_str).collect();
     let rig = |scene: &str, extra: &[&str]| {
@@ -541,21 +545,57 @@ fn both_identifications_inverted_hold_on_the_rig_and_give_table_4_1s_bearing() {
         out
     };
     let lines = run_metric(
-        &rig("scenes/rig/sec-4.4.1-identification-spring1.toml", &[]),
+        &rig(
+            &format!("scenes/rig/sec-4.4.1-identification-spring{i}.toml"),
+            &[],
+        ),
         "coulomb_lines",
     );
     let peak = run_metric(
-        &rig(
-            "scenes/rig/table-4.2-free-decay-spring1.toml",
-            &["--set", "run.t_end=6.2"],
-        ),
+        &rig(rig_decay, &["--set", &format!("run.t_end={t_end}")]),
         "x1_late_peak",
     );
     println!(
-        "rig: lines M_fc1 = {lines:.6e} ({:+.3} %), amplitude after one period {peak:.6e} ({:+.4} %)",
-        100.0 * (lines / 0.0087 - 1.0),
+        "rig, subsystem {i}: lines M_fc = {lines:.6e} ({:+.3} %), amplitude after one period {peak:.6e} ({:+.4} %)",
+        100.0 * (lines / fc - 1.0),
         100.0 * (peak / target - 1.0)
     );
-    assert!((lines / 0.0087 - 1.0).abs() < 0.01);
+    assert!((lines / fc - 1.0).abs() < 0.01);
     assert!((peak / target - 1.0).abs() < 0.01);
+    (coulomb, damping)
+}
+
+#[test]
+fn both_identifications_inverted_hold_on_the_rig_and_give_table_4_1s_bearing() {
+    let target = run_metric(
+        &text(&fours(&[
+            "run",
+            "scenes/thesis/table-4.2-free-decay-subsystem-1-one-period.toml",
+        ])),
+        "x1_late_peak",
+    );
+    assert!((target / 0.21659917 - 1.0).abs() < 1e-6, "{target}"); // the solve file's, to 7 digits
+    let (coulomb, damping) = inversion_holds_on_the_rig(
+        1,
+        0.0087,
+        "scenes/rig/table-4.2-free-decay-spring1.toml",
+        "6.2",
+    );
+    // The bearing friction of Table 4.1 (M_b = 0.008 N·m, one digit) within 5 %: in subsystem
+    // 1 only the plate's bearing turns. More damping than Table 4.2's D1 = 0.023: less Coulomb
+    // loss per cycle to make up for.
+    assert!((coulomb / 0.008 - 1.0).abs() < 0.05, "{coulomb}");
+    assert!(damping > 0.023, "{damping}");
+}
+
+/// Subsystem 2 as the thesis modelled its free decay, J2 neglected (the rig's J1/500 scene).
+#[test]
+fn both_identifications_of_subsystem_2_inverted_hold_on_the_rig() {
+    let (_, damping) = inversion_holds_on_the_rig(
+        2,
+        0.0092,
+        "scenes/rig/table-4.2-free-decay-spring2-j2-neglected.toml",
+        "6.1",
+    );
+    assert!(damping > 0.02, "{damping}");
 }
