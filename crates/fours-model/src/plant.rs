@@ -66,6 +66,12 @@ pub struct SubsystemFriction {
 }
 
 impl SubsystemFriction {
+    /// No friction.
+    pub const NONE: Self = SubsystemFriction {
+        coulomb: [0.0; 2],
+        damping_ratio: [0.0; 2],
+    };
+
     /// Table 4.2 as printed: what the thesis's identification (Sec. 4.4.1) returned from the
     /// real rig, and the friction of the thesis's simulations.
     pub const TABLE_4_2: Self = SubsystemFriction {

@@ -316,11 +316,7 @@ pub struct PlantSection {
 impl PlantSection {
     fn friction_set(&self) -> fours_model::SubsystemFriction {
         self.friction
-            .map(FrictionSet::values)
-            .unwrap_or(fours_model::SubsystemFriction {
-                coulomb: [0.0; 2],
-                damping_ratio: [0.0; 2],
-            })
+            .map_or(fours_model::SubsystemFriction::NONE, FrictionSet::values)
     }
 
     /// D1, D2 [-]: the scene's keys, else its friction set's, else 0.
