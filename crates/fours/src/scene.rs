@@ -545,13 +545,17 @@ pub fn load(
     overrides: &[String],
     plugins: &Plugins,
 ) -> Result<LoadedScene, SceneError> {
-    let raw = std::fs::read_to_string(path).map_err(|e| SceneError {
+    parse(path, &read(path)?, overrides, plugins)
+}
+
+/// The text of the scene file `path`, or an error naming it.
+pub fn read(path: &Path) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|e| SceneError {
         file: path.to_path_buf(),
         line: None,
         key: None,
         message: format!("cannot read the scene: {e}"),
-    })?;
-    parse(path, &raw, overrides, plugins)
+    })
 }
 
 /// Overrides and validates the text `raw` of the scene file `path` (as [`load`], without

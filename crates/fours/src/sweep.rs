@@ -309,12 +309,7 @@ impl SceneSet {
     ) -> Result<Self, SceneError> {
         let mut files = vec![];
         for path in paths {
-            let text = std::fs::read_to_string(path).map_err(|e| SceneError {
-                file: path.clone(),
-                line: None,
-                key: None,
-                message: format!("cannot read the scene: {e}"),
-            })?;
+            let text = crate::scene::read(path)?;
             let name = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
