@@ -7,7 +7,7 @@
 //! Run with `cargo bench -p fours-model`. Rates are given by wall time and by the thread's
 //! CPU time (`/proc/thread-self/schedstat`), which stays meaningful on a loaded machine.
 
-use fours_model::decimate::MinMaxDecimator;
+use fours_model::MinMaxDecimator;
 use fours_model::*;
 use ode_solvers::{Dopri5, OutputType, System, Vector3};
 use std::hint::black_box;

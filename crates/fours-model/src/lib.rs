@@ -4,15 +4,17 @@
 //! the rotational rig reads kg as kg·m², m as rad and N as N·m.
 
 pub mod analysis;
-pub mod decimate;
-pub mod disturbance;
-pub mod engine;
-pub mod law;
+mod decimate;
+mod disturbance;
+mod engine;
+mod law;
 mod linear;
-pub mod plant;
-pub mod psss;
-pub mod sampler;
+mod plant;
+mod psss;
+mod sampler;
+pub mod thesis;
 
+pub use decimate::MinMaxDecimator;
 pub use disturbance::{BaseMotion, Disturbance, Harmonic, Step};
 pub use engine::{simulate, EnergyBooks, Engine, ExactEngine, Sample};
 pub use law::{

@@ -24,8 +24,14 @@ impl Sampler {
         }
         positive("omega0", omega0)?;
         Ok(Sampler {
-            ts: TAU / (eta_s * omega0),
+            ts: Self::period(eta_s, omega0),
         })
+    }
+
+    /// The sampling period T_s = 2π / (η_s ω0) [s] (Eq. 2.51), unchecked.
+    #[inline]
+    pub fn period(eta_s: f64, omega0: f64) -> f64 {
+        TAU / (eta_s * omega0)
     }
 
     /// The sampling instant t_n = n T_s [s], computed without accumulation.
