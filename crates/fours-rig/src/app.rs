@@ -3,7 +3,7 @@
 
 use std::sync::Mutex;
 
-use bevy::app::{App, Plugin};
+use bevy::app::{App, Plugin, PluginGroup, PluginGroupBuilder};
 use bevy::ecs::prelude::*;
 use bevy::ecs::schedule::{
     IntoScheduleConfigs, Schedule, ScheduleLabel, SingleThreadedExecutor, SystemSet,
@@ -24,6 +24,8 @@ pub struct RigStep;
 /// The named stages, chained in this order.
 #[derive(SystemSet, Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Stage {
+    /// Advances the clock to the step about to be taken.
+    Clock,
     Sense,
     Control,
     Actuate,
@@ -101,8 +103,8 @@ pub struct RigSample {
     pub u2: f64,
     /// Base angle θ0 [rad] (0 on a fixed base).
     pub theta0: f64,
-    /// Commanded switch bits [s1, s2] in force before t_n.
-    pub s: [u8; 2],
+    /// The commanded switch state in force before t_n (its bits [s1, s2]: `state.bits()`).
+    pub state: SwitchState,
     /// Coil currents i_em1, i_em2 [A] (0 for ideal clutches).
     pub coil_currents: [f64; 2],
     /// Ring position from plate 1 [m] (ideal clutches: 0 or the gap).
@@ -111,22 +113,44 @@ pub struct RigSample {
     pub clutch_capacity: [f64; 2],
     /// Spring torques M_k1, M_k2 [N·m] (Eq. 4.3).
     pub spring_torques: [f64; 2],
+    /// Spring energies V1, V2 [J], the housing contact's included.
+    pub spring_energies: [f64; 2],
     /// Motor torque M_d [N·m] and current [A].
     pub motor_torque: f64,
     pub motor_current: f64,
     pub books: RigBooks,
 }
 
+/// The rig's parameters, for the systems that need them while it runs.
 #[derive(Resource)]
-pub struct Scene(pub RigConfig);
+pub struct Rig(pub RigConfig);
 
 #[derive(Resource)]
 pub struct Physics(pub RigWorld);
 
-/// Step k (t = k dt) and the sampling grid.
+/// The step being taken: k, from t = k dt to (k + 1) dt. [`Stage::Clock`] advances it.
 #[derive(Resource, Default)]
 pub struct Clock {
     pub k: u64,
+    /// The step the next update takes.
+    next: u64,
+}
+
+fn advance_clock(mut clock: ResMut<Clock>) {
+    clock.k = clock.next;
+    clock.next += 1;
+}
+
+/// The clock, and the rig's parameters as the resource [`Rig`].
+pub struct ClockPlugin {
+    pub config: RigConfig,
+}
+impl Plugin for ClockPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(Rig(self.config.clone()))
+            .init_resource::<Clock>()
+            .add_systems(RigStep, advance_clock.in_set(Stage::Clock));
+    }
 }
 
 #[derive(Resource)]
@@ -211,14 +235,15 @@ pub struct Encoders {
 }
 
 /// Where an ideal clutch's ring is drawn on plate 2 [m]: the thesis's working air gap.
-const IDEAL_RING_TRAVEL: f64 = 0.6e-3;
+const IDEAL_RING_TRAVEL: f64 = fours_model::thesis::table_4_1::AIR_GAP;
 
 fn dt(scene: &RigConfig) -> f64 {
     scene.dt()
 }
 
-fn at_sample(clock: &Clock, scene: &RigConfig) -> bool {
-    clock.k.is_multiple_of(scene.steps_per_sample as u64)
+/// Whether step `k` starts (or ends) at a sampling instant.
+fn at_sample(k: u64, rig: &RigConfig) -> bool {
+    k.is_multiple_of(rig.steps_per_sample as u64)
 }
 
 /// Which clutch the state asks for: S = [1, 0] clamps the shaft to the base (clutch 2),
@@ -234,15 +259,15 @@ fn powered(state: SwitchState) -> [bool; 2] {
 // ---------------------------------------------------------------- sense
 
 fn sense(
-    scene: Res<Scene>,
+    rig: Res<Rig>,
     clock: Res<Clock>,
     phys: Res<Physics>,
     applied: Res<Applied>,
     mut enc: Query<&mut Encoders>,
     mut measured: ResMut<Measured>,
 ) {
-    let s = &scene.0;
-    if !at_sample(&clock, s) {
+    let s = &rig.0;
+    if !at_sample(clock.k, s) {
         return;
     }
     let (th1, w1, th2, _) = phys.0.angles();
@@ -280,9 +305,16 @@ fn sense(
     }
 }
 
-pub struct SensePlugin;
+/// The encoders (none: ideal sensors) and the controller's sampling of them.
+pub struct SensePlugin {
+    pub encoders: Option<crate::config::EncoderConfig>,
+}
 impl Plugin for SensePlugin {
     fn build(&self, app: &mut App) {
+        app.world_mut().spawn(Encoders {
+            cfg: self.encoders,
+            plate: VelocityEstimator::default(),
+        });
         app.init_resource::<Measured>()
             .add_systems(RigStep, sense.in_set(Stage::Sense));
     }
@@ -291,14 +323,14 @@ impl Plugin for SensePlugin {
 // ---------------------------------------------------------------- control
 
 fn control(
-    scene: Res<Scene>,
+    rig: Res<Rig>,
     clock: Res<Clock>,
     law: Res<Law>,
     measured: Res<Measured>,
     mut cmd: ResMut<Command>,
     mut out: ResMut<Outbox>,
 ) {
-    if !at_sample(&clock, &scene.0) {
+    if !at_sample(clock.k, &rig.0) {
         return;
     }
     let d = law.0.lock().expect("law").decide(&measured.0);
@@ -312,23 +344,36 @@ fn control(
     cmd.decision = d;
 }
 
-pub struct ControlPlugin;
+/// The switching law, deciding at each sampling instant; S = [1, 0] until its first decision.
+pub struct ControlPlugin {
+    /// Taken by `build`: a law keeps state, so one app has its own.
+    pub law: Mutex<Option<Box<dyn SwitchingLaw>>>,
+}
 impl Plugin for ControlPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(RigStep, control.in_set(Stage::Control));
+        let law = self.law.lock().expect("law").take().expect("a law, once");
+        app.insert_resource(Law(Mutex::new(law)))
+            .insert_resource(Command {
+                decision: Decision {
+                    state: SwitchState::K1,
+                    variable: 0.0,
+                },
+                since: 0.0,
+            })
+            .add_systems(RigStep, control.in_set(Stage::Control));
     }
 }
 
 // ---------------------------------------------------------------- actuate
 
 fn actuate_clutches(
-    scene: Res<Scene>,
+    rig: Res<Rig>,
     cmd: Res<Command>,
     mut q: Query<&mut Clutches>,
     mut act: ResMut<Actuation>,
     mut phys: ResMut<Physics>,
 ) {
-    let h = dt(&scene.0);
+    let h = dt(&rig.0);
     let want = powered(cmd.decision.state);
     for mut c in &mut q {
         let c = &mut *c;
@@ -345,13 +390,13 @@ fn actuate_clutches(
 }
 
 fn actuate_motor(
-    scene: Res<Scene>,
+    rig: Res<Rig>,
     clock: Res<Clock>,
     phys: Res<Physics>,
     mut q: Query<&mut Motor>,
     mut act: ResMut<Actuation>,
 ) {
-    let s = &scene.0;
+    let s = &rig.0;
     let h = s.dt();
     let t0 = clock.k as f64 * h;
     for mut m in &mut q {
@@ -372,17 +417,37 @@ fn actuate_motor(
     }
 }
 
-pub struct ClutchPlugin;
+/// The clutch pair: ideal, or electromagnetic with its ring seated on clutch 2 (S = [1, 0]).
+pub struct ClutchPlugin {
+    pub model: ClutchModel,
+    pub pair: Option<ClutchPair>,
+}
 impl Plugin for ClutchPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(RigStep, actuate_clutches.in_set(Stage::Actuate));
+        app.world_mut().spawn(Clutches {
+            model: self.model.clone(),
+            pair: self.pair.clone(),
+            locked: [false; 2],
+            slipping: [false; 2],
+        });
+        app.init_resource::<Actuation>()
+            .add_systems(RigStep, actuate_clutches.in_set(Stage::Actuate));
     }
 }
 
-pub struct MotorPlugin;
+/// The motor: an ideal torque source, or the DC motor with its current loop.
+pub struct MotorPlugin {
+    pub model: MotorModel,
+}
 impl Plugin for MotorPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(RigStep, actuate_motor.in_set(Stage::Actuate));
+        let motor = match &self.model {
+            MotorModel::Ideal => None,
+            MotorModel::CurrentLoop(c) => Some((c.clone(), DcMotor::default())),
+        };
+        app.world_mut().spawn(Motor(motor));
+        app.init_resource::<Actuation>()
+            .add_systems(RigStep, actuate_motor.in_set(Stage::Actuate));
     }
 }
 
@@ -423,7 +488,7 @@ fn idx(d: Dof) -> usize {
 // a bevy system: one parameter per resource it reads
 #[allow(clippy::too_many_arguments)]
 fn apply_loads(
-    scene: Res<Scene>,
+    rig: Res<Rig>,
     clock: Res<Clock>,
     mut phys: ResMut<Physics>,
     act: Res<Actuation>,
@@ -434,10 +499,10 @@ fn apply_loads(
     mut out: ResMut<Outbox>,
 ) {
     let w = &mut phys.0;
-    let h = scene.0.dt();
+    let h = rig.0.dt();
     let el = std::mem::take(&mut *elements);
     let t = clock.k as f64 * h;
-    if let Some(b) = &scene.0.base {
+    if let Some(b) = &rig.0.base {
         w.drive_base(b.velocity(t + h));
     }
     applied.base_0 = w.base().0;
@@ -507,7 +572,7 @@ fn apply_loads(
     applied.theta1_0 = th1;
     applied.theta2_0 = th2;
     applied.omega1_0 = w1;
-    applied.momentum_0 = scene.0.j1 * w1 + scene.0.j2 * w2;
+    applied.momentum_0 = rig.0.j1 * w1 + rig.0.j2 * w2;
 }
 
 fn step_physics(mut phys: ResMut<Physics>) {
@@ -518,7 +583,7 @@ fn step_physics(mut phys: ResMut<Physics>) {
 // a bevy system: one parameter per resource it reads
 #[allow(clippy::too_many_arguments)]
 fn account(
-    scene: Res<Scene>,
+    rig: Res<Rig>,
     clock: Res<Clock>,
     phys: Res<Physics>,
     act: Res<Actuation>,
@@ -529,7 +594,7 @@ fn account(
     mut books: ResMut<Books>,
     mut out: ResMut<Outbox>,
 ) {
-    let s = &scene.0;
+    let s = &rig.0;
     let h = s.dt();
     let w = &phys.0;
     let t = (clock.k + 1) as f64 * h;
@@ -629,10 +694,33 @@ fn account(
     }
 }
 
-pub struct PhysicsPlugin;
+/// The rapier world of the rig's bodies and joints, at the initial state; `ring_x` places an
+/// electromagnetic clutch's ring [m].
+pub struct PhysicsPlugin {
+    pub config: RigConfig,
+    pub ring_x: Option<f64>,
+}
 impl Plugin for PhysicsPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Applied>()
+        let c = &self.config;
+        let init = c.initial;
+        let (th0, w0) = base_state(c);
+        let mut rig = RigWorld::new(
+            c.j1,
+            c.j2,
+            c.ring_body(),
+            c.dt(),
+            c.solver_iterations,
+            c.base.is_some(),
+        );
+        rig.set_base(th0, w0);
+        rig.set_state(Dof::Shaft, init.x2 - th0, 0.0);
+        rig.set_state(Dof::Plate, init.x1 - init.x2, init.v1 - w0);
+        if let Some(x) = self.ring_x {
+            rig.set_ring(x);
+        }
+        app.insert_resource(Physics(rig))
+            .init_resource::<Applied>()
             .init_resource::<BodyTorques>()
             .add_systems(
                 RigStep,
@@ -643,10 +731,13 @@ impl Plugin for PhysicsPlugin {
     }
 }
 
-pub struct SpringPlugin;
+/// The two spiral springs: 1 on the plate's DoF, 2 on the shaft's.
+pub struct SpringPlugin {
+    pub springs: [SpiralSpringConfig; 2],
+}
 impl Plugin for SpringPlugin {
     fn build(&self, app: &mut App) {
-        let cfg = app.world().resource::<Scene>().0.springs.clone();
+        let cfg = &self.springs;
         app.world_mut().spawn(SpiralSpring {
             index: 1,
             dof: Dof::Plate,
@@ -662,10 +753,13 @@ impl Plugin for SpringPlugin {
     }
 }
 
-pub struct BearingPlugin;
+/// The two bearings' viscous and Coulomb friction.
+pub struct BearingPlugin {
+    pub bearings: [crate::config::BearingConfig; 2],
+}
 impl Plugin for BearingPlugin {
     fn build(&self, app: &mut App) {
-        let b = app.world().resource::<Scene>().0.bearings;
+        let b = self.bearings;
         app.world_mut().spawn(Bearing {
             dof: Dof::Plate,
             viscous: b[0].viscous,
@@ -684,8 +778,8 @@ impl Plugin for BearingPlugin {
 // a bevy system: one parameter per resource it reads
 #[allow(clippy::too_many_arguments)]
 fn record(
-    scene: Res<Scene>,
-    mut clock: ResMut<Clock>,
+    rig: Res<Rig>,
+    clock: Res<Clock>,
     phys: Res<Physics>,
     act: Res<Actuation>,
     cmd: Res<Command>,
@@ -694,12 +788,13 @@ fn record(
     books: Res<Books>,
     mut out: ResMut<Outbox>,
 ) {
-    clock.k += 1;
-    let s = &scene.0;
-    if !at_sample(&clock, s) {
+    // The sample at the step's end.
+    let end = clock.k + 1;
+    let s = &rig.0;
+    if !at_sample(end, s) {
         return;
     }
-    let n = clock.k / s.steps_per_sample as u64;
+    let n = end / s.steps_per_sample as u64;
     let sample = snapshot(
         s,
         n,
@@ -726,9 +821,13 @@ fn snapshot(
 ) -> RigSample {
     let (th1, w1, th2, w2) = w.angles();
     let th0 = w.base().0;
-    let mut mk = [0.0; 2];
+    // The deformations as the summary reports them, u1 = θ1 − θ2 and u2 = θ2 − θ0 (Eq. 4.2).
+    let u = [th1 - th2, th2 - th0];
+    let (mut mk, mut energies) = ([0.0; 2], [0.0; 2]);
     for sp in springs {
-        mk[(sp.index - 1) as usize] = spring::torque(&sp.cfg, w.dof(sp.dof).0);
+        let i = (sp.index - 1) as usize;
+        mk[i] = spring::torque(&sp.cfg, w.dof(sp.dof).0);
+        energies[i] = spring::energy(&sp.cfg, u[i]);
     }
     let (mut currents, mut ring_x) = ([0.0; 2], 0.0);
     for c in clutches {
@@ -753,26 +852,91 @@ fn snapshot(
         omega1: w1,
         theta2: th2,
         omega2: w2,
-        u1: th1 - th2,
-        u2: th2 - th0,
+        u1: u[0],
+        u2: u[1],
         theta0: th0,
-        s: state.bits(),
+        state,
         coil_currents: currents,
         ring_x,
         clutch_capacity: act.capacity,
         spring_torques: mk,
+        spring_energies: energies,
         motor_torque: act.motor_torque,
         motor_current: act.motor_current,
         books,
     }
 }
 
-pub struct RecordPlugin;
+/// The energy books from the initial state, and the samples and events of each step.
+pub struct RecordPlugin {
+    pub config: RigConfig,
+}
 impl Plugin for RecordPlugin {
     fn build(&self, app: &mut App) {
+        let c = &self.config;
+        let init = c.initial;
+        let (th0, w0) = base_state(c);
+        let mut b = RigBooks::default();
+        let kinetic = 0.5 * c.j1 * init.v1 * init.v1 + 0.5 * c.j2 * w0 * w0;
+        let e0 = kinetic
+            + spring::energy(&c.springs[0], init.x1 - init.x2)
+            + spring::energy(&c.springs[1], init.x2 - th0);
+        b.initial = e0;
+        b.kinetic = kinetic;
+        b.springs = e0 - b.kinetic;
         app.init_resource::<Outbox>()
-            .init_resource::<Books>()
+            .insert_resource(Books(b))
             .add_systems(RigStep, record.in_set(Stage::Record));
+    }
+}
+
+/// The base's angle and speed at t = 0 [rad, rad/s] (at rest without a base motion).
+fn base_state(c: &RigConfig) -> (f64, f64) {
+    c.base
+        .as_ref()
+        .map_or((0.0, 0.0), |b| (b.displacement(0.0), b.velocity(0.0)))
+}
+
+/// The standard rig in its stage order: clock, sensors, law, clutches, motor, springs,
+/// bearings, physics, recording. User elements are added beside it (in [`Stage::Actuate`]).
+pub struct RigPlugins {
+    pub config: RigConfig,
+    pub law: Box<dyn SwitchingLaw>,
+}
+
+impl PluginGroup for RigPlugins {
+    fn build(self) -> PluginGroupBuilder {
+        let c = self.config;
+        let pair = match &c.clutch {
+            ClutchModel::Electromagnetic(e) => Some(ClutchPair::seated(e, 1)),
+            ClutchModel::Ideal { .. } => None,
+        };
+        PluginGroupBuilder::start::<Self>()
+            .add(ClockPlugin { config: c.clone() })
+            .add(SensePlugin {
+                encoders: c.encoders,
+            })
+            .add(ControlPlugin {
+                law: Mutex::new(Some(self.law)),
+            })
+            .add(ClutchPlugin {
+                model: c.clutch.clone(),
+                pair: pair.clone(),
+            })
+            .add(MotorPlugin {
+                model: c.motor.clone(),
+            })
+            .add(SpringPlugin {
+                springs: c.springs.clone(),
+            })
+            .add(BearingPlugin {
+                bearings: c.bearings,
+            })
+            .add(PhysicsPlugin {
+                config: c.clone(),
+                ring_x: pair.map(|p| p.x),
+            })
+            .add(RecordPlugin { config: c })
     }
 }
 
@@ -820,33 +984,6 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
 /// the element entities and the plugins in order.
 pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, RigError> {
     validate(&config)?;
-    let init = config.initial;
-    let (th0, w0) = config
-        .base
-        .as_ref()
-        .map_or((0.0, 0.0), |b| (b.displacement(0.0), b.velocity(0.0)));
-    let (j1, j2, ring, dt, iters) = (
-        config.j1,
-        config.j2,
-        config.ring_body(),
-        config.dt(),
-        config.solver_iterations,
-    );
-    let mut rig = RigWorld::new(j1, j2, ring, dt, iters, config.base.is_some());
-    rig.set_base(th0, w0);
-    rig.set_state(Dof::Shaft, init.x2 - th0, 0.0);
-    rig.set_state(Dof::Plate, init.x1 - init.x2, init.v1 - w0);
-    let pair = match &config.clutch {
-        ClutchModel::Electromagnetic(c) => Some(ClutchPair::seated(c, 1)),
-        ClutchModel::Ideal { .. } => None,
-    };
-    if let Some(p) = &pair {
-        rig.set_ring(p.x);
-    }
-    let motor = match &config.motor {
-        MotorModel::Ideal => None,
-        MotorModel::CurrentLoop(c) => Some((c.clone(), DcMotor::default())),
-    };
     let mut app = App::empty();
     let mut schedule = Schedule::new(RigStep);
     schedule.set_executor(SingleThreadedExecutor::new());
@@ -855,6 +992,7 @@ pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, R
     app.configure_sets(
         RigStep,
         (
+            Stage::Clock,
             Stage::Sense,
             Stage::Control,
             Stage::Actuate,
@@ -863,51 +1001,7 @@ pub fn build_app(config: RigConfig, law: Box<dyn SwitchingLaw>) -> Result<App, R
         )
             .chain(),
     );
-    let books = {
-        let mut b = RigBooks::default();
-        let kinetic = 0.5 * config.j1 * init.v1 * init.v1 + 0.5 * config.j2 * w0 * w0;
-        let e0 = kinetic
-            + spring::energy(&config.springs[0], init.x1 - init.x2)
-            + spring::energy(&config.springs[1], init.x2 - th0);
-        b.initial = e0;
-        b.kinetic = kinetic;
-        b.springs = e0 - b.kinetic;
-        b
-    };
-    app.world_mut().spawn(Clutches {
-        model: config.clutch.clone(),
-        pair,
-        locked: [false; 2],
-        slipping: [false; 2],
-    });
-    app.world_mut().spawn(Motor(motor));
-    app.world_mut().spawn(Encoders {
-        cfg: config.encoders,
-        plate: VelocityEstimator::default(),
-    });
-    app.insert_resource(Scene(config))
-        .insert_resource(Physics(rig))
-        .insert_resource(Clock::default())
-        .insert_resource(Law(Mutex::new(law)))
-        .insert_resource(Command {
-            decision: Decision {
-                state: SwitchState::K1,
-                variable: 0.0,
-            },
-            since: 0.0,
-        })
-        .insert_resource(Actuation::default())
-        .insert_resource(Books(books))
-        .add_plugins((
-            SensePlugin,
-            ControlPlugin,
-            ClutchPlugin,
-            MotorPlugin,
-            SpringPlugin,
-            BearingPlugin,
-            PhysicsPlugin,
-            RecordPlugin,
-        ));
+    app.add_plugins(RigPlugins { config, law });
     Ok(app)
 }
 
@@ -948,7 +1042,7 @@ pub fn run_app_while(
     mut on_sample: impl FnMut(&RigSample) -> bool,
     mut on_event: impl FnMut(&RigEvent),
 ) -> Result<RigBooks, RigError> {
-    let config = &app.world().resource::<Scene>().0;
+    let config = &app.world().resource::<Rig>().0;
     let steps = (config.duration / config.dt() * (1.0 + 1e-12)).floor() as u64;
     // The sample at t = 0 (before the first decision is applied).
     {
@@ -979,7 +1073,7 @@ pub fn run_app_while(
 // a bevy system: one parameter per resource it reads
 #[allow(clippy::too_many_arguments)]
 fn initial_sample(
-    scene: Res<Scene>,
+    rig: Res<Rig>,
     phys: Res<Physics>,
     act: Res<Actuation>,
     cmd: Res<Command>,
@@ -989,7 +1083,7 @@ fn initial_sample(
     mut out: ResMut<Outbox>,
 ) {
     let s = snapshot(
-        &scene.0,
+        &rig.0,
         0,
         &phys.0,
         &act,

@@ -1,5 +1,6 @@
 //! The scene of one rig run: every parameter with its thesis source and SI unit.
 
+use fours_model::thesis::{table_4_1, table_4_2};
 use fours_model::{BaseMotion, Disturbance, Plant, Sampler, State, SubsystemFriction};
 
 use crate::elements::clutch::EmClutchConfig;
@@ -150,10 +151,11 @@ impl RigConfig {
     /// [`SubsystemFriction::SEC_4_4_1_INVERTED`], the electromagnetic clutches and the
     /// current-controlled motor, η_s = 100, encoders on.
     pub fn thesis_rig() -> Self {
-        let (j1, j2, k1, k2) = (0.121, 0.008, 0.15, 0.156);
+        let (j1, j2) = (table_4_1::J1, table_4_1::J2);
+        let (k1, k2) = (table_4_2::K1, table_4_2::K2);
         let spring = |k| SpiralSpringConfig {
             k,
-            m_kmax: 0.677,
+            m_kmax: table_4_1::M_KMAX,
             housing: None,
         };
         RigConfig {
@@ -207,7 +209,7 @@ impl RigConfig {
     /// The ideal limit of Table 5.1: J1 = 0.121, kθ = 0.15 both, no friction, J2 → small,
     /// ideal instant clutches, ideal motor and sensors, θ̇1(0) = −1.75 rad/s, η_s = 100.
     pub fn ideal_table_5_1() -> Self {
-        let (j1, k) = (0.121, 0.15);
+        let (j1, k) = (table_4_1::J1, table_4_2::K1);
         let spring = SpiralSpringConfig {
             k,
             m_kmax: f64::INFINITY,

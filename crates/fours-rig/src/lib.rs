@@ -13,7 +13,7 @@ pub mod physics;
 
 pub use app::{
     build_app, run_app_while, run_rig, run_rig_while, BodyTorques, RigBooks, RigError, RigEvent,
-    RigSample, Stage,
+    RigPlugins, RigSample, Stage,
 };
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,

@@ -29,6 +29,7 @@
 //! a reluctance 4δ/(μ0 A_em), eight in parallel on one coil): L(δ) = n N² μ0 A_em / (4δ), which
 //! makes Eq. 4.17 the virtual-work force ½ i² |dL/dδ| — one magnetic model, no free constant.
 
+use fours_model::thesis::table_4_1;
 use std::f64::consts::PI;
 
 /// Vacuum permeability μ0 [H/m].
@@ -102,14 +103,13 @@ pub struct EmClutchConfig {
 impl EmClutchConfig {
     /// The thesis's clutch with the design of the module doc.
     pub fn thesis() -> Self {
-        let gap = 0.6e-3;
-        Self::design(gap, 35.0)
+        Self::design(table_4_1::AIR_GAP, table_4_1::DESIGN_FORCE)
     }
 
     /// N = 500, R = 8 Ω, U_s = 12 V, and A_em chosen for `force` [N] at 1 A and a magnetic gap
     /// of 0.6 mm; working gap `gap` [m].
     pub fn design(gap: f64, force: f64) -> Self {
-        let (n, turns, i, delta) = (8.0, 500.0, 1.0, 0.6e-3);
+        let (n, turns, i, delta) = (8.0, 500.0, 1.0, table_4_1::AIR_GAP);
         let pole_area = 8.0 * delta * delta * force / (n * MU0 * turns * turns * i * i);
         EmClutchConfig {
             magnets: n,
@@ -123,7 +123,7 @@ impl EmClutchConfig {
             residual_gap: 0.1e-3,
             ring_mass: 0.33,
             spring: TriangleSpring::through(0.6e-3, 15.0, 1.0e-3, 45.0, gap / 2.0),
-            clamp_torque: 1.85,
+            clamp_torque: table_4_1::CLAMPING_TORQUE,
             substep: 1.0e-5,
         }
     }

@@ -30,7 +30,7 @@ impl DcMotorConfig {
             resistance: 1.0,
             inductance: 2.0e-4,
             supply: 24.0,
-            m_max: 0.1,
+            m_max: fours_model::thesis::table_4_1::M_DMAX,
             bandwidth: 2.0 * std::f64::consts::PI * 300.0,
             period: 1.0e-4,
         }

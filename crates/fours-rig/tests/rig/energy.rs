@@ -114,11 +114,11 @@ impl bevy::app::Plugin for Shake {
 fn shake(
     s: bevy::prelude::Res<Shake>,
     clock: bevy::prelude::Res<fours_rig::app::Clock>,
-    scene: bevy::prelude::Res<fours_rig::app::Scene>,
+    rig: bevy::prelude::Res<fours_rig::app::Rig>,
     mut torques: bevy::prelude::ResMut<fours_rig::BodyTorques>,
 ) {
     let omega = 3.0 * (0.15f64 / 0.121).sqrt();
-    let m = (omega * clock.k as f64 * scene.0.dt()).sin();
+    let m = (omega * clock.k as f64 * rig.0.dt()).sin();
     torques.plate += s.plate * m;
     torques.shaft += s.shaft * m;
 }

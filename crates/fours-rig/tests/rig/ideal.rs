@@ -86,8 +86,8 @@ fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
     let mut worst = [0.0f64; 3];
     let mut first = None;
     for (i, (e, r)) in exact.iter().zip(&rig).enumerate() {
-        if first.is_none() && (e.3 != r.s) {
-            first = Some((i, e.3, r.s, e.4, r.omega1));
+        if first.is_none() && (e.3 != r.state.bits()) {
+            first = Some((i, e.3, r.state.bits(), e.4, r.omega1));
         }
         worst[0] = worst[0].max((e.0 - r.theta1).abs() / p1);
         worst[1] = worst[1].max((e.1 - r.u1).abs() / pu1);
@@ -101,7 +101,7 @@ fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
         for (i, (e, r)) in exact.iter().zip(&rig).enumerate().take(60) {
             eprintln!(
                 "{i} exact S {:?} v {:.5} u1 {:.5} u2 {:.5} | rig S {:?} v {:.5} u1 {:.5} u2 {:.5}",
-                e.3, e.4, e.1, e.2, r.s, r.omega1, r.u1, r.u2
+                e.3, e.4, e.1, e.2, r.state.bits(), r.omega1, r.u1, r.u2
             );
         }
     }
