@@ -1,108 +1,39 @@
 //! The `fours` simulator: scenes, runs and their outputs. The binary is a thin CLI over this.
+//!
+//! One way through: `input` reads a scene's TOML into typed data, `setup` resolves it into
+//! model objects ([`load`] → [`Setup`]), `run` drives any plant through one loop into its
+//! outputs ([`run()`] → [`Summary`]), `study` runs many (sweeps, merges, solves), and `cli`
+//! parses the command line. Plugins (laws, engines, rig elements, recordings) come from the
+//! registry ([`Plugins`]). ARCHITECTURE.md draws it.
+//!
+//! ```no_run
+//! let plugins = fours::Plugins::builtin();
+//! let scene = fours::load("scenes/thesis/table-2.3-closed-loop.toml".as_ref(), &[], &plugins)?;
+//! let summary = fours::run(&scene, &fours::RunOptions::default())?;
+//! println!("x1_rms = {:?}", summary.metrics.get("x1_rms"));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
-pub mod cli;
-pub mod elements;
-pub mod engines;
-pub mod keys;
-pub mod laws;
-pub mod metrics;
-pub mod plot;
-pub mod rig;
-pub mod runner;
-pub mod scene;
-pub mod solve;
-pub mod sweep;
-pub mod sweep_plot;
+mod cli;
+mod input;
+mod plot;
+mod registry;
+mod run;
+mod setup;
+mod study;
+
+pub use cli::main;
+pub use input::{LoadedScene, Scene, SceneError};
+pub use registry::{
+    check as check_keys, ElementPlugin, EngineContext, EnginePlugin, Key, KeyError, KeyKind,
+    Keys, LawContext, LawPlugin, Laws, Plugins, METRICS,
+};
+pub use run::{
+    print_summary, run, run_csv, Interrupt, Metrics, RunError, RunOptions, Summary, CSV_COLUMNS,
+};
+pub use setup::{load, parse, PlantSetup, Setup};
 
 use std::path::PathBuf;
-use std::sync::Arc;
-
-/// What a binary offers: the laws its scenes may name, the engines and rig elements they may
-/// switch on, and the recordings its runs write. A plugin crate's binary is
-/// `cli::main(Plugins::builtin().with_law(...).with_engine(...).with_element(...).with_recorder(...))`.
-#[derive(Clone)]
-pub struct Plugins {
-    pub laws: laws::Laws,
-    /// Engines besides the exact one, none built in.
-    pub engines: Vec<Arc<dyn engines::EnginePlugin>>,
-    /// Elements beyond the rig's own, none built in.
-    pub elements: Vec<Arc<dyn elements::ElementPlugin>>,
-    pub recorders: Vec<Arc<dyn fours_record::RecorderPlugin>>,
-}
-
-impl Plugins {
-    /// The thesis's laws and the `.rrd` and `.mcap` recordings.
-    pub fn builtin() -> Self {
-        Plugins {
-            laws: laws::Laws::builtin(),
-            engines: vec![],
-            elements: vec![],
-            recorders: fours_record::builtin(),
-        }
-    }
-
-    /// Adds an engine, named by a lumped scene's `[engine] kind`.
-    ///
-    /// # Panics
-    /// If its name is already taken.
-    pub fn with_engine(mut self, engine: impl engines::EnginePlugin + 'static) -> Self {
-        let name = engine.name();
-        register(
-            &mut self.engines,
-            Arc::new(engine),
-            name,
-            |e| e.name(),
-            "an engine",
-        );
-        self
-    }
-
-    pub fn engine(&self, name: &str) -> Option<&Arc<dyn engines::EnginePlugin>> {
-        self.engines.iter().find(|e| e.name() == name)
-    }
-
-    /// Adds a rig element, switched on by a scene's `[elements.NAME]` table.
-    ///
-    /// # Panics
-    /// If its name is already taken.
-    pub fn with_element(mut self, element: impl elements::ElementPlugin + 'static) -> Self {
-        let name = element.name();
-        register(
-            &mut self.elements,
-            Arc::new(element),
-            name,
-            |e| e.name(),
-            "an element",
-        );
-        self
-    }
-
-    pub fn element(&self, name: &str) -> Option<&Arc<dyn elements::ElementPlugin>> {
-        self.elements.iter().find(|e| e.name() == name)
-    }
-
-    /// Adds a law (see [`laws::Laws::with`]).
-    pub fn with_law(mut self, law: impl laws::LawPlugin + 'static) -> Self {
-        self.laws = self.laws.with(law);
-        self
-    }
-
-    /// Adds a recording, written beside the others into the recordings folder.
-    ///
-    /// # Panics
-    /// If its name is already taken.
-    pub fn with_recorder(mut self, recorder: impl fours_record::RecorderPlugin + 'static) -> Self {
-        let name = recorder.name();
-        register(
-            &mut self.recorders,
-            Arc::new(recorder),
-            name,
-            |r| r.name(),
-            "a recorder",
-        );
-        self
-    }
-}
 
 /// The scenes folder: `scenes/` under the current directory, else the one in this checkout.
 pub fn scenes_dir() -> PathBuf {
@@ -119,19 +50,3 @@ pub const GIT_REVISION: &str = env!("FOURS_GIT_REVISION");
 
 /// The scene `cargo run --release` runs when given no arguments.
 pub const DEFAULT_SCENE: &str = "rig/fig-4.20-harmonic.toml";
-
-/// Adds a plugin to its list unless one of that name is there: a name in a scene (or a
-/// recording's file) must mean one plugin.
-pub(crate) fn register<T: ?Sized>(
-    list: &mut Vec<Arc<T>>,
-    plugin: Arc<T>,
-    name: &str,
-    name_of: impl Fn(&T) -> &str,
-    what: &str,
-) {
-    assert!(
-        list.iter().all(|p| name_of(p) != name),
-        "{what} named `{name}` is already registered"
-    );
-    list.push(plugin);
-}

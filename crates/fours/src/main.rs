@@ -1,5 +1,5 @@
 //! `fours`: the command line with the built-in laws and recordings.
 
 fn main() -> std::process::ExitCode {
-    fours::cli::main(fours::Plugins::builtin())
+    fours::main(fours::Plugins::builtin())
 }

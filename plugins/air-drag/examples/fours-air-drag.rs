@@ -4,5 +4,5 @@
 //! cargo run --release -p air-drag --example fours-air-drag -- run scenes/rig/fig-4.20-harmonic.toml --set elements.air_drag.plate=1e-3
 
 fn main() -> std::process::ExitCode {
-    fours::cli::main(fours::Plugins::builtin().with_element(air_drag::AirDragPlugin))
+    fours::main(fours::Plugins::builtin().with_element(air_drag::AirDragPlugin))
 }

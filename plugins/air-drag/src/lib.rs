@@ -5,13 +5,13 @@
 //! model; with it a designer can ask how much of Table 4.2's damping a slow identification
 //! sweep would see. Written against the public API only: a bevy plugin whose system adds its
 //! torques to [`fours_rig::BodyTorques`] in [`fours_rig::Stage::Actuate`] (the energy books
-//! take their work), and a [`fours::elements::ElementPlugin`] for its scene table
+//! take their work), and a [`fours::ElementPlugin`] for its scene table
 //! `[elements.air_drag]`.
 
 use bevy::app::{App, Plugin};
 use bevy::ecs::prelude::*;
-use fours::elements::ElementPlugin;
-use fours::keys::{Key, KeyKind, Keys};
+use fours::ElementPlugin;
+use fours::{Key, KeyKind, Keys};
 use fours_rig::app::{Physics, RigStep};
 use fours_rig::{BodyTorques, Stage};
 

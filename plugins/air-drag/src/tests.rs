@@ -1,5 +1,5 @@
 use super::*;
-use fours::runner::Summary;
+use fours::Summary;
 use fours::Plugins;
 use std::path::{Path, PathBuf};
 
@@ -13,16 +13,16 @@ fn plugins() -> Plugins {
     Plugins::builtin().with_element(AirDragPlugin)
 }
 
-fn load(rel: &str, set: &[&str], plugins: &Plugins) -> Result<fours::scene::LoadedScene, String> {
+fn load(rel: &str, set: &[&str], plugins: &Plugins) -> Result<fours::Setup, String> {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    fours::scene::load(&repo(rel), &set, plugins).map_err(|e| e.to_string())
+    fours::load(&repo(rel), &set, plugins).map_err(|e| e.to_string())
 }
 
 /// Runs a rig scene with the plugin; the summary and the CSV rows (t, x1).
 fn run(rel: &str, set: &[&str]) -> (Summary, Vec<(f64, f64)>) {
     let dir = tempfile::tempdir().unwrap();
     let loaded = load(rel, set, &plugins()).unwrap();
-    let (summary, rows) = fours::runner::run_csv(&loaded, &dir.path().join("run.csv")).unwrap();
+    let (summary, rows) = fours::run_csv(&loaded, &dir.path().join("run.csv")).unwrap();
     (summary, rows.iter().map(|r| (r[0], r[1])).collect())
 }
 
@@ -154,7 +154,7 @@ fn a_scene_names_an_element_only_where_it_is_registered() {
         &plugins(),
     )
     .unwrap();
-    let c = scene.elements[0].1.number("plate").unwrap();
+    let c = scene.input.elements[0].1.number("plate").unwrap();
     let d1 = 2.0 * 0.023 * (0.15f64 * 0.121).sqrt();
     let c_eq = 3.0 * std::f64::consts::PI * d1 / (8.0 * (0.15f64 / 0.121).sqrt() * 0.5);
     assert!((c / c_eq - 1.0).abs() < 5e-4, "{c} vs {c_eq}");

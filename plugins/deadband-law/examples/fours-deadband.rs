@@ -3,5 +3,5 @@
 //! cargo run --release -p deadband-law --example fours-deadband -- run plugins/deadband-law/scenes/fig-4.18-step-deadband.toml
 
 fn main() -> std::process::ExitCode {
-    fours::cli::main(fours::Plugins::builtin().with_law(deadband_law::DeadbandPlugin))
+    fours::main(fours::Plugins::builtin().with_law(deadband_law::DeadbandPlugin))
 }

@@ -8,12 +8,12 @@
 //! S = [1, 0] if ẋ1z ≥ w, [0, 1] if ẋ1z < −w, else the previous S,
 //!
 //! which is Eq. 2.38 for w = 0. It is written as a user would write one, against the public
-//! API only: [`fours_model::SwitchingLaw`] for the law, [`fours::laws::LawPlugin`] for its
-//! scene keys, and `fours::cli::main` for the command line (examples/fours-deadband.rs).
+//! API only: [`fours_model::SwitchingLaw`] for the law, [`fours::LawPlugin`] for its
+//! scene keys, and `fours::main` for the command line (examples/fours-deadband.rs).
 
-use fours::keys::{Key, KeyError, KeyKind, Keys};
-use fours::laws::{LawContext, LawPlugin};
-use fours_model::law::{Decision, Observation};
+use fours::{Key, KeyError, KeyKind, Keys};
+use fours::{LawContext, LawPlugin};
+use fours_model::{Decision, Observation};
 use fours_model::{SwitchState, SwitchingLaw};
 
 /// The velocity law with a deadband of half-width `width` [m/s | rad/s].

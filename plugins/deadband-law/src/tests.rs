@@ -1,6 +1,6 @@
 use super::*;
-use fours::runner::Summary;
-use fours::scene::{self, LoadedScene, SceneError};
+use fours::Summary;
+use fours::{SceneError, Setup};
 use fours::Plugins;
 use std::path::{Path, PathBuf};
 
@@ -14,15 +14,15 @@ fn plugins() -> Plugins {
     Plugins::builtin().with_law(DeadbandPlugin)
 }
 
-fn load(rel: &str, set: &[&str], plugins: &Plugins) -> Result<LoadedScene, SceneError> {
+fn load(rel: &str, set: &[&str], plugins: &Plugins) -> Result<Setup, SceneError> {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    scene::load(&repo(rel), &set, plugins)
+    fours::load(&repo(rel), &set, plugins)
 }
 
 /// Runs a scene into a CSV in `dir`: the summary and the CSV's rows.
 fn run(rel: &str, set: &[&str], dir: &Path, name: &str) -> (Summary, Vec<[f64; 8]>) {
     let loaded = load(rel, set, &plugins()).expect("scene loads");
-    fours::runner::run_csv(&loaded, &dir.join(format!("{name}.csv"))).expect("runs")
+    fours::run_csv(&loaded, &dir.join(format!("{name}.csv"))).expect("runs")
 }
 
 fn obs(v1: f64) -> Observation {

@@ -4,5 +4,5 @@
 //! cargo run --release -p hardening-springs --example fours-hardening -- run plugins/hardening-springs/scenes/table-2.3-hardening.toml
 
 fn main() -> std::process::ExitCode {
-    fours::cli::main(fours::Plugins::builtin().with_engine(hardening_springs::HardeningPlugin))
+    fours::main(fours::Plugins::builtin().with_engine(hardening_springs::HardeningPlugin))
 }

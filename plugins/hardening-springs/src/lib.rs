@@ -11,11 +11,11 @@
 //!   potential energy it loses is booked as the clutch loss, as the exact engine does.
 //!
 //! Written against the public API only: a [`fours_model::Engine`], and a
-//! [`fours::engines::EnginePlugin`] for the scene's `[engine]` table.
+//! [`fours::EnginePlugin`] for the scene's `[engine]` table.
 
-use fours::engines::{EngineContext, EnginePlugin};
-use fours::keys::{Key, KeyError, KeyKind, Keys};
-use fours_model::law::Observation;
+use fours::{EngineContext, EnginePlugin};
+use fours::{Key, KeyError, KeyKind, Keys};
+use fours_model::Observation;
 use fours_model::{Disturbance, EnergyBooks, Engine, ModelError, Sample, State, SwitchState};
 
 /// A hardening spring: F(u) = k u (1 + β u²) [N], V(u) = ½ k u² + ¼ k β u⁴ [J].

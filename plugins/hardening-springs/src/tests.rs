@@ -1,5 +1,5 @@
 use super::*;
-use fours::runner::Summary;
+use fours::Summary;
 use fours::Plugins;
 use std::path::{Path, PathBuf};
 
@@ -16,9 +16,9 @@ fn plugins() -> Plugins {
 /// Runs a scene file with the plugin: the summary and the CSV rows (t, x1).
 fn run(path: &Path, set: &[&str], dir: &Path) -> (Summary, Vec<(f64, f64)>) {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    let loaded = fours::scene::load(path, &set, &plugins()).unwrap();
+    let loaded = fours::load(path, &set, &plugins()).unwrap();
     let csv = dir.join(format!("{}.csv", loaded.name()));
-    let (summary, rows) = fours::runner::run_csv(&loaded, &csv).unwrap();
+    let (summary, rows) = fours::run_csv(&loaded, &csv).unwrap();
     (summary, rows.iter().map(|r| (r[0], r[1])).collect())
 }
 
@@ -161,7 +161,7 @@ fn the_engine_says_what_it_cannot_model() {
     let scene = repo("plugins/hardening-springs/scenes/table-2.3-hardening.toml");
     let load = |set: &[&str], p: &Plugins| {
         let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-        fours::scene::load(&scene, &set, p).map_err(|e| e.to_string())
+        fours::load(&scene, &set, p).map_err(|e| e.to_string())
     };
     let e = load(&[], &Plugins::builtin()).unwrap_err();
     assert!(

@@ -4,5 +4,5 @@
 //! cargo run --release -p signals-csv --example fours-signals-csv -- run scenes/rig/fig-4.20-harmonic.toml
 
 fn main() -> std::process::ExitCode {
-    fours::cli::main(fours::Plugins::builtin().with_recorder(signals_csv::SignalsCsv))
+    fours::main(fours::Plugins::builtin().with_recorder(signals_csv::SignalsCsv))
 }

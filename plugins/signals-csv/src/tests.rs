@@ -1,5 +1,5 @@
 use super::*;
-use fours::runner::RunOptions;
+use fours::RunOptions;
 use fours::Plugins;
 use std::path::Path;
 
@@ -37,7 +37,7 @@ fn every_signal_of_a_run_in_one_csv_on_both_engines() {
             Some("torque/M_d [N·m]"),
         ),
     ] {
-        let loaded = fours::scene::load(&repo(rel), &["run.t_end=20".into()], &plugins).unwrap();
+        let loaded = fours::load(&repo(rel), &["run.t_end=20".into()], &plugins).unwrap();
         let csv = dir.path().join(format!("{}.csv", loaded.name()));
         let opts = RunOptions {
             csv: Some(csv.clone()),
@@ -45,7 +45,7 @@ fn every_signal_of_a_run_in_one_csv_on_both_engines() {
             recorders: plugins.recorders.clone(),
             ..Default::default()
         };
-        let summary = fours::runner::run(&loaded, &opts).unwrap();
+        let summary = fours::run(&loaded, &opts).unwrap();
         let written: Vec<String> = summary
             .recordings
             .iter()

@@ -1,19 +1,13 @@
-//! Scene files: one TOML file per experiment, parsed, overridden with `--set` and validated.
+//! The scene file's sections: one TOML file per experiment, typed, and its checks.
 //!
 //! Every key's unit and allowed range are in its doc comment and checked by
 //! [`Scene::validate`]; an error names the file, the line, the key and the range. The keys
 //! of `[law]`, `[engine]` and `[elements.NAME]` belong to their plugins (`fours laws`,
 //! `fours plugins`).
 
-use crate::elements::ElementPlugin;
-use crate::engines::EnginePlugin;
-use crate::keys::Keys;
-use crate::laws::{LawContext, LawPlugin, PSSS_LAWS};
-use crate::Plugins;
+use crate::registry::{KeyError, Keys, LawContext, Laws, Plugins, PSSS_LAWS};
+use fours_model::thesis::table_4_1;
 use serde::Deserialize;
-use std::fmt;
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 /// A whole scene.
 #[derive(Clone, Debug, Deserialize)]
@@ -208,10 +202,10 @@ pub enum RigMotor {
 }
 
 fn default_clamping() -> f64 {
-    1.85
+    table_4_1::CLAMPING_TORQUE
 }
 fn default_gap() -> f64 {
-    0.6e-3
+    table_4_1::AIR_GAP
 }
 fn yes() -> bool {
     true
@@ -364,7 +358,7 @@ pub struct Sampling {
 /// are rejected. The PSSS's laws psss_open (key t_close) and psss_closed are its plant's.
 #[derive(Clone, Debug, Deserialize)]
 pub struct LawSection {
-    /// A registered law ([`crate::laws::Laws`]) or, for plant kind psss, psss_open /
+    /// A registered law ([`Laws`]) or, for plant kind psss, psss_open /
     /// psss_closed.
     pub kind: String,
     /// Every other key of the table, checked by the law's plugin.
@@ -471,255 +465,12 @@ impl Default for RecordSection {
     }
 }
 
-/// A scene error: where, what, and what is allowed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneError {
-    pub file: PathBuf,
-    /// 1-based line, when the key is in the file.
-    pub line: Option<usize>,
-    /// Dotted key, e.g. `plant.m1`, when one key is at fault.
-    pub key: Option<String>,
-    pub message: String,
-}
-
-impl fmt::Display for SceneError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if let Some(l) = self.line {
-            write!(f, ":{l}")?;
-        }
-        write!(f, ": ")?;
-        if let Some(k) = &self.key {
-            write!(f, "{k}: ")?;
-        }
-        write!(f, "{}", self.message)
-    }
-}
-
-impl std::error::Error for SceneError {}
-
-/// A parsed scene with the text it was parsed from (overrides applied).
-#[derive(Clone, Debug)]
-pub struct LoadedScene {
-    pub path: PathBuf,
-    /// The TOML as run, with every `--set` applied.
-    pub text: String,
-    pub scene: Scene,
-    /// The plugin of `[law] kind` (none for the PSSS's own laws).
-    pub law: Option<Arc<dyn LawPlugin>>,
-    /// The rig elements of `[elements]`, with their keys.
-    pub elements: Vec<(Arc<dyn ElementPlugin>, Keys)>,
-    /// The engine of `[engine]`, with its keys (none: the exact engine).
-    pub engine: Option<(Arc<dyn EnginePlugin>, Keys)>,
-    /// Things that are allowed but probably not meant, to print before running.
-    pub warnings: Vec<String>,
-}
-
-impl LoadedScene {
-    /// The scene's switching law, built fresh (a law keeps state: the PID's integral).
-    ///
-    /// # Panics
-    /// For a PSSS scene, whose laws are its plant's.
-    pub fn switching_law(&self) -> Box<dyn fours_model::SwitchingLaw> {
-        let s = &self.scene;
-        self.law
-            .as_ref()
-            .expect("a 4S or rig scene has a law plugin")
-            .build(&s.law.keys(), &s.law_context())
-            .expect("validated when the scene was loaded")
-    }
-
-    /// The scene's name: its file stem.
-    pub fn name(&self) -> String {
-        self.path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "scene".into())
-    }
-}
-
-/// Reads, overrides (`key=value`, dotted keys, TOML values) and validates a scene, with
-/// `laws` the laws its `[law] kind` may name.
-pub fn load(
-    path: &Path,
-    overrides: &[String],
-    plugins: &Plugins,
-) -> Result<LoadedScene, SceneError> {
-    parse(path, &read(path)?, overrides, plugins)
-}
-
-/// The text of the scene file `path`, or an error naming it.
-pub fn read(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|e| SceneError {
-        file: path.to_path_buf(),
-        line: None,
-        key: None,
-        message: format!("cannot read the scene: {e}"),
-    })
-}
-
-/// Overrides and validates the text `raw` of the scene file `path` (as [`load`], without
-/// reading the file: a sweep reads it once).
-pub fn parse(
-    path: &Path,
-    raw: &str,
-    overrides: &[String],
-    plugins: &Plugins,
-) -> Result<LoadedScene, SceneError> {
-    let err = |line, key: Option<String>, message: String| SceneError {
-        file: path.to_path_buf(),
-        line,
-        key,
-        message,
-    };
-    let text = apply_overrides(raw, overrides).map_err(|(k, m)| err(None, Some(k), m))?;
-    let scene: Scene = toml::from_str(&text).map_err(|e| {
-        let line = e.span().map(|s| line_of_offset(&text, s.start));
-        // A sweep or solve file given where a scene belongs: say which command runs it.
-        let other = ["sweep", "solve"]
-            .into_iter()
-            .find(|t| crate::sweep::has_table(&text, t));
-        let message = match other {
-            Some(t) => format!(
-                "has a [{t}] table: a {t} file, not a scene (run it with `fours {t} {}`)",
-                path.display()
-            ),
-            None => e.message().trim().to_string(),
-        };
-        err(line, None, message)
-    })?;
-    scene.validate(plugins).map_err(|v| {
-        let line = line_of_key(&text, &v.key);
-        let from_set = overrides
-            .iter()
-            .any(|o| o.split('=').next().map(str::trim) == Some(v.key.as_str()));
-        let message = if from_set {
-            format!("{} (set by --set)", v.message)
-        } else {
-            v.message
-        };
-        err(line, Some(v.key), message)
-    })?;
-    let warnings = scene.warnings();
-    let loaded = LoadedScene {
-        path: path.to_path_buf(),
-        text,
-        law: plugins.laws.get(&scene.law.kind).cloned(),
-        elements: scene
-            .elements
-            .iter()
-            .filter_map(|(name, keys)| {
-                let keys = Keys(keys.as_table()?.clone());
-                Some((plugins.element(name)?.clone(), keys))
-            })
-            .collect(),
-        engine: scene
-            .engine
-            .as_ref()
-            .and_then(|e| Some((plugins.engine(&e.kind)?.clone(), Keys(e.keys.clone())))),
-        scene,
-        warnings,
-    };
-    // A plugin engine checks the plant against what it models when it is built.
-    if let Some((plugin, keys)) = &loaded.engine {
-        let model = crate::runner::Model::from_scene(&loaded)
-            .map_err(|e| err(None, None, e.to_string()))?;
-        crate::runner::plugin_engine(plugin.as_ref(), keys, &model)
-            .map_err(|(key, message)| err(line_of_key(&loaded.text, &key), Some(key), message))?;
-    }
-    Ok(loaded)
-}
-
-fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String, (String, String)> {
-    if overrides.is_empty() {
-        return Ok(raw.to_string());
-    }
-    let mut doc: toml_edit::DocumentMut = raw
-        .parse()
-        .map_err(|e: toml_edit::TomlError| (String::new(), e.to_string()))?;
-    for o in overrides {
-        let (key, value) = o.split_once('=').ok_or_else(|| {
-            (
-                o.clone(),
-                "an override is written key=value, e.g. --set sampling.eta_s=500".into(),
-            )
-        })?;
-        let key = key.trim();
-        let value: toml_edit::Value = value
-            .trim()
-            .parse()
-            .unwrap_or_else(|_| toml_edit::Value::from(value.trim()));
-        let parts: Vec<&str> = key.split('.').collect();
-        let mut table = doc.as_table_mut() as &mut dyn toml_edit::TableLike;
-        for p in &parts[..parts.len() - 1] {
-            let entry = table.entry(p).or_insert(toml_edit::table());
-            table = entry
-                .as_table_like_mut()
-                .ok_or_else(|| (key.to_string(), format!("`{p}` is not a table")))?;
-        }
-        let last = parts[parts.len() - 1];
-        match table.get_mut(last) {
-            Some(item) => *item = toml_edit::Item::Value(value.decorated(" ", "")),
-            None => {
-                table.insert(last, toml_edit::Item::Value(value));
-            }
-        }
-    }
-    Ok(doc.to_string())
-}
-
-fn line_of_offset(text: &str, offset: usize) -> usize {
-    text[..offset.min(text.len())].matches('\n').count() + 1
-}
-
-/// The line of a dotted key (`plant.m1`, `disturbance.components.1.eta_d`) in the text.
-fn line_of_key(text: &str, key: &str) -> Option<usize> {
-    enum Node<'a> {
-        Item(&'a toml_edit::Item),
-        Table(&'a dyn toml_edit::TableLike),
-    }
-    let doc = toml_edit::Document::parse(text).ok()?;
-    let mut node = Node::Item(doc.as_item());
-    let mut span = None;
-    for part in key.split('.') {
-        let table = match node {
-            Node::Table(t) => t,
-            Node::Item(item) => match (part.parse::<usize>(), item) {
-                (Ok(i), toml_edit::Item::ArrayOfTables(a)) => {
-                    let t = a.get(i)?;
-                    span = t.span().or(span);
-                    node = Node::Table(t);
-                    continue;
-                }
-                (Ok(i), _) => {
-                    let v = item.as_array()?.get(i)?;
-                    span = v.span().or(span);
-                    node = Node::Table(v.as_inline_table()?);
-                    continue;
-                }
-                _ => item.as_table_like()?,
-            },
-        };
-        let (k, v) = table.get_key_value(part)?;
-        span = k.span().or(span);
-        node = Node::Item(v);
-    }
-    span.map(|s| line_of_offset(text, s.start))
-}
-
-/// One failed check: the dotted key and what is wrong.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Violation {
-    pub key: String,
-    pub message: String,
-}
-
-struct Checker(Vec<Violation>);
+struct Checker(Vec<KeyError>);
 
 impl Checker {
     fn check(&mut self, key: &str, v: f64, ok: bool, allowed: &str) {
         if !(v.is_finite() && ok) {
-            self.0.push(Violation {
+            self.0.push(KeyError {
                 key: key.into(),
                 message: format!("{v} is out of range: allowed {allowed}"),
             });
@@ -735,7 +486,7 @@ impl Checker {
         self.check(key, v, true, "a finite number");
     }
     fn fail(&mut self, key: &str, message: String) {
-        self.0.push(Violation {
+        self.0.push(KeyError {
             key: key.into(),
             message,
         });
@@ -770,7 +521,7 @@ const MAX_SAMPLES: f64 = 1e11;
 impl Scene {
     /// Checks every value against its range and every key against its section's kind;
     /// the first violation is returned.
-    pub fn validate(&self, plugins: &Plugins) -> Result<(), Violation> {
+    pub fn validate(&self, plugins: &Plugins) -> Result<(), KeyError> {
         let laws = &plugins.laws;
         let mut c = Checker(vec![]);
         let p = &self.plant;
@@ -869,7 +620,7 @@ impl Scene {
         self.validate_elements(plugins, &mut c);
         self.validate_engine(plugins, &mut c);
         if c.0.is_empty() {
-            let samples = self.t_end() * eta_s * self.omega0() / std::f64::consts::TAU;
+            let samples = self.t_end() / fours_model::Sampler::period(eta_s, self.omega0());
             if samples > MAX_SAMPLES {
                 c.fail(
                     "run.t_end",
@@ -922,7 +673,7 @@ impl Scene {
             );
         };
         let keys = Keys(e.keys.clone());
-        if let Err(err) = crate::keys::check(&format!("engine {}", e.kind), p.keys(), &keys) {
+        if let Err(err) = crate::registry::check(&format!("engine {}", e.kind), p.keys(), &keys) {
             c.fail(&format!("engine.{}", err.key), err.message);
         }
     }
@@ -949,14 +700,14 @@ impl Scene {
                 return c.fail(&key, "is a table of the element's keys".into());
             };
             let keys = Keys(table.clone());
-            if let Err(err) = crate::keys::check(&format!("element {name}"), e.keys(), &keys) {
+            if let Err(err) = crate::registry::check(&format!("element {name}"), e.keys(), &keys) {
                 return c.fail(&format!("{key}.{}", err.key), err.message);
             }
         }
     }
 
     /// The law's keys through its plugin (the PSSS's laws in [`Scene::validate_psss`]).
-    fn validate_law(&self, laws: &crate::laws::Laws, c: &mut Checker) {
+    fn validate_law(&self, laws: &Laws, c: &mut Checker) {
         if self.law.is_psss() || !c.0.is_empty() {
             return;
         }
@@ -1286,7 +1037,7 @@ impl Scene {
     /// a shaft so light against the plate that the rig's step loses accuracy (fours-rig's
     /// `free_decay_follows_the_formula_up_to_inertia_ratio_500`).
     pub fn warnings(&self) -> Vec<String> {
-        const M_KMAX: f64 = 0.677;
+        const M_KMAX: f64 = table_4_1::M_KMAX;
         const VERIFIED_RATIO: f64 = 500.0;
         if self.plant.kind != PlantKind::Rig {
             return vec![];
@@ -1321,7 +1072,7 @@ impl Scene {
     pub fn k1(&self) -> f64 {
         match (self.plant.k1, self.shock_period()) {
             (Some(k1), _) => k1,
-            (None, Some(t0)) => self.m1() * (std::f64::consts::TAU / t0).powi(2),
+            (None, Some(t0)) => fours_model::thesis::stiffness_for_period(self.m1(), t0),
             (None, None) => f64::NAN,
         }
     }
@@ -1367,8 +1118,8 @@ impl Scene {
     /// from k1 and m1).
     pub fn shock_window_end(&self) -> Option<f64> {
         let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
-        let t0 = std::f64::consts::TAU / self.omega0();
-        let tau = b.tau.or(b.eta_d.map(|e| t0 / e))?;
+        let t0 = fours_model::thesis::natural_period(self.omega0());
+        let tau = b.tau.or(b.eta_d.map(|e| fours_model::thesis::shock_duration(t0, e)))?;
         let n = b
             .residual_period
             .unwrap_or(fours_model::analysis::shock::RESIDUAL_PERIOD);
@@ -1378,7 +1129,7 @@ impl Scene {
     /// Simulated duration [s]: `run.t_end`, or one sampling period past the end of the
     /// window of Eq. 6.10 (so its last instant is sampled).
     pub fn t_end(&self) -> f64 {
-        let ts = std::f64::consts::TAU / (self.sampling.eta_s * self.omega0());
+        let ts = fours_model::Sampler::period(self.sampling.eta_s, self.omega0());
         self.run
             .t_end
             .or_else(|| self.shock_window_end().map(|e| e + ts))
@@ -1411,42 +1162,6 @@ fn check_harmonic(c: &mut Checker, prefix: &str, h: &HarmonicSpec) {
             &format!("{prefix}.eta_d"),
             "give exactly one of eta_d and omega".into(),
         ),
-    }
-}
-
-/// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep files
-/// are described as `[sweep] …`.
-pub fn list(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, SceneError>)> {
-    let mut files = vec![];
-    collect(dir, &mut files);
-    files.sort();
-    files
-        .into_iter()
-        .map(|f| {
-            let text = std::fs::read_to_string(&f).unwrap_or_default();
-            let d = if crate::sweep::SweepFile::is_sweep(&text) {
-                crate::sweep::SweepFile::load(&f).map(|s| format!("[sweep] {}", s.description))
-            } else if crate::solve::SolveFile::is_solve(&text) {
-                crate::solve::SolveFile::load(&f).map(|s| format!("[solve] {}", s.description))
-            } else {
-                load(&f, &[], plugins).map(|s| s.scene.description)
-            };
-            (f, d)
-        })
-        .collect()
-}
-
-fn collect(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            collect(&p, out);
-        } else if p.extension().is_some_and(|x| x == "toml") {
-            out.push(p);
-        }
     }
 }
 

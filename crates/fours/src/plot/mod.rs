@@ -5,10 +5,13 @@
 //! second keeps per time bucket the extremes of each series, so a few million rows cost a
 //! few hundred kB and chattering stays visible as a filled band instead of being aliased away.
 
+use crate::run::CSV_COLUMNS;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::error::Error;
 use std::path::{Path, PathBuf};
+
+pub mod sweep;
 
 /// Time buckets per signal; each keeps its min and max, so at most 2 · BUCKETS points drawn.
 const BUCKETS: usize = 5000;
@@ -17,9 +20,8 @@ const PHASE_BUCKETS: usize = 2500;
 /// Up to this many rows every row is drawn.
 const KEEP_ALL: u64 = 2 * BUCKETS as u64;
 
-/// The columns the figures need, in the order of [`Row`]'s fields.
+/// The columns of [`CSV_COLUMNS`] the figures need, in the order of [`Row`]'s fields.
 const NEEDED: [&str; 6] = ["t", "x1", "v1", "u1", "u2", "s1"];
-const EXPECTED: &str = "t,x1,v1,x2,u1,u2,s1,s2";
 
 const SIGNALS_SIZE: (u32, u32) = (1200, 1000);
 const PHASE_SIZE: (u32, u32) = (900, 800);
@@ -33,7 +35,7 @@ pub enum PlotError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{}{}: not a fours run CSV (columns {EXPECTED}): {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+    #[error("{}{}: not a fours run CSV (columns {}): {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default(), CSV_COLUMNS.join(","))]
     Format {
         path: PathBuf,
         line: Option<u64>,

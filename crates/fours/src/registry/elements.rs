@@ -6,7 +6,7 @@
 //! their torques to [`fours_rig::BodyTorques`], whose work the energy books take
 //! ([`fours_rig::RigBooks::elements`]). plugins/air-drag is one.
 
-use crate::keys::{Key, Keys};
+use super::keys::{Key, Keys};
 use bevy::app::App;
 
 /// A rig element a scene can switch on with an `[elements.NAME]` table of its keys.

@@ -5,7 +5,7 @@
 //! and sampling period (plugins/hardening-springs is one). The runner, the laws, the metrics,
 //! the CSV and the recordings are the same for every engine.
 
-use crate::keys::{Key, KeyError, Keys};
+use super::keys::{Key, KeyError, Keys};
 use fours_model::{BaseMotion, Disturbance, Engine, Plant, State};
 
 /// What an engine is built from: the scene's lumped plant and the rest of its model.

@@ -2,12 +2,12 @@
 //!
 //! The built-in laws are registered the way a user's are: a plugin crate implements
 //! [`LawPlugin`] for its law, adds it with [`crate::Plugins::with_law`] and runs the CLI
-//! through [`crate::cli::main`] (plugins/deadband-law is one). Every engine that samples a law (the
+//! through [`crate::main`] (plugins/deadband-law is one). Every engine that samples a law (the
 //! exact engine, the multibody rig) takes the [`SwitchingLaw`] the plugin builds, so a new law
 //! runs everywhere without touching the rest. The PSSS's two laws are not plugins: they belong
 //! to its plant (Sec. 6.3.1, [`PSSS_LAWS`]).
 
-use crate::keys::{check, Key, KeyError, KeyKind, Keys};
+use super::keys::{check, Key, KeyError, KeyKind, Keys};
 use fours_model::{
     DutyCycle, Fixed, ModelError, Pid, SwitchState, SwitchingLaw, SwitchingSurface,
     VelocityZeroCrossing,
@@ -83,7 +83,7 @@ impl Laws {
             !PSSS_LAWS.contains(&name),
             "a law named `{name}` is already registered"
         );
-        crate::register(&mut self.0, Arc::new(law), name, |l| l.name(), "a law");
+        super::register(&mut self.0, Arc::new(law), name, |l| l.name(), "a law");
         self
     }
 

@@ -8,204 +8,30 @@
 //! Jacobian whose runs go in parallel. Every run is a row of a table written as it goes, so
 //! a solve that fails or is interrupted keeps what it tried.
 
-use crate::metrics::{self, METRICS};
-use crate::runner::INTERRUPTED;
-use crate::scene::SceneError;
-use crate::sweep::{
-    file_error, has_table, load_toml, reported_by, resolve_scenes, SceneSet, SweepError,
-    TableWriter,
-};
-use crate::Plugins;
+use super::sweep::reported_by;
+use super::table::{TableError, TableWriter};
+use super::SceneSet;
+use crate::input::{Free, SceneError, SpecError, Target};
+use crate::registry::{describe, Plugins};
+use crate::run::Interrupt;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 /// Why a solve cannot start; each names the argument at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum SolveError {
-    #[error("--free {spec}: {message}")]
-    Free { spec: String, message: String },
-    #[error("--target {spec}: {message}")]
-    Target { spec: String, message: String },
+    #[error("{0}")]
+    Spec(#[from] SpecError),
     #[error("{0}")]
     Scene(#[from] SceneError),
     #[error("{0}")]
-    Table(#[from] SweepError),
+    Table(#[from] TableError),
     #[error("{0}")]
     Usage(String),
-}
-
-/// A solve file: a calibration or a design question as one command, `fours solve FILE`.
-/// Scene paths are relative to the file.
-#[derive(Clone, Debug, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SolveFile {
-    /// What the solve finds (shown by `fours list`).
-    pub description: String,
-    pub solve: SolveSpec,
-}
-
-/// `[solve]`: the same as the command line's arguments.
-#[derive(Clone, Debug, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SolveSpec {
-    pub scenes: Vec<PathBuf>,
-    #[serde(default)]
-    pub set: Vec<String>,
-    pub free: Vec<String>,
-    pub targets: Vec<String>,
-    pub tol: Option<f64>,
-    pub step: Option<f64>,
-    pub max_runs: Option<usize>,
-}
-
-impl SolveFile {
-    /// Whether a TOML text is a solve file (it has a `[solve]` table).
-    pub fn is_solve(text: &str) -> bool {
-        has_table(text, "solve")
-    }
-
-    /// Reads a solve file; its scene paths come back relative to the current directory, and
-    /// each must exist and every free key and target must parse.
-    pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let mut f: SolveFile = load_toml(path, "solve")?;
-        resolve_scenes(path, &mut f.solve.scenes, "solve.scenes")?;
-        for v in &f.solve.free {
-            Free::parse(v).map_err(|e| file_error(path, Some("solve.free"), e.to_string()))?;
-        }
-        for t in &f.solve.targets {
-            Target::parse(t).map_err(|e| file_error(path, Some("solve.targets"), e.to_string()))?;
-        }
-        let s = &f.solve;
-        let bad = |key: &str, v: String, allowed: &str| {
-            Err(file_error(
-                path,
-                Some(key),
-                format!("{v}: allowed {allowed}"),
-            ))
-        };
-        if let Some(t) = s.tol.filter(|t| t.is_nan() || *t <= 0.0) {
-            return bad("solve.tol", t.to_string(), "> 0");
-        }
-        if let Some(h) = s.step.filter(|h| !(*h > 0.0 && *h < 1.0)) {
-            return bad("solve.step", h.to_string(), "0 < step < 1");
-        }
-        if s.max_runs == Some(0) {
-            return bad("solve.max_runs", "0".into(), ">= 1");
-        }
-        Ok(f)
-    }
-}
-
-/// A free key and the value the search starts from.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Free {
-    /// Dotted scene key, e.g. `plant.coulomb1`.
-    pub key: String,
-    pub guess: f64,
-}
-
-impl Free {
-    /// Parses `key=guess`.
-    pub fn parse(spec: &str) -> Result<Self, SolveError> {
-        let err = |m: &str| SolveError::Free {
-            spec: spec.into(),
-            message: m.into(),
-        };
-        let (key, guess) = spec
-            .split_once('=')
-            .ok_or_else(|| err("write key=guess, e.g. plant.coulomb1=0.0087"))?;
-        let guess: f64 = guess
-            .trim()
-            .parse()
-            .map_err(|_| err("the guess is not a number"))?;
-        if !guess.is_finite() {
-            return Err(err("the guess must be finite"));
-        }
-        Ok(Free {
-            key: key.trim().into(),
-            guess,
-        })
-    }
-
-    /// The key's value per unit of the search's variable: the guess's size, so every key
-    /// moves on the same relative scale.
-    fn scale(&self) -> f64 {
-        if self.guess == 0.0 {
-            1.0
-        } else {
-            self.guess.abs()
-        }
-    }
-}
-
-/// A metric of one scene and the value it should take.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Target {
-    /// The scene's file stem; optional with one scene.
-    pub scene: Option<String>,
-    pub metric: &'static str,
-    pub value: f64,
-}
-
-impl Target {
-    /// Parses `[scene:]metric=value`.
-    pub fn parse(spec: &str) -> Result<Self, SolveError> {
-        let err = |m: String| SolveError::Target {
-            spec: spec.into(),
-            message: m,
-        };
-        let (name, value) = spec
-            .split_once('=')
-            .ok_or_else(|| err("write [scene:]metric=value, e.g. coulomb_lines=0.0087".into()))?;
-        let (scene, metric) = match name.rsplit_once(':') {
-            Some((s, m)) => (Some(s.trim().to_string()), m.trim()),
-            None => (None, name.trim()),
-        };
-        let Some(&(metric, _)) = METRICS.iter().find(|(n, _)| *n == metric) else {
-            return Err(err(format!(
-                "no metric {metric}; the metrics are: {}",
-                METRICS
-                    .iter()
-                    .map(|(n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )));
-        };
-        let value: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| err("the value is not a number".into()))?;
-        if !value.is_finite() {
-            return Err(err("the value must be finite".into()));
-        }
-        Ok(Target {
-            scene,
-            metric,
-            value,
-        })
-    }
-
-    /// The error that counts: relative to the target, absolute for a target of 0.
-    fn error(&self, got: f64) -> f64 {
-        (got - self.value)
-            / if self.value == 0.0 {
-                1.0
-            } else {
-                self.value.abs()
-            }
-    }
-
-    fn label(&self) -> String {
-        match &self.scene {
-            Some(s) => format!("{s}:{}", self.metric),
-            None => self.metric.to_string(),
-        }
-    }
 }
 
 /// How hard to search.
@@ -251,13 +77,11 @@ impl Solve {
         free: Vec<Free>,
         targets: Vec<Target>,
         plugins: &Plugins,
+        interrupt: &Interrupt,
     ) -> Result<Self, SolveError> {
         for (i, f) in free.iter().enumerate() {
             if free[..i].iter().any(|g| g.key == f.key) {
-                return Err(SolveError::Free {
-                    spec: f.key.clone(),
-                    message: "is free twice".into(),
-                });
+                return Err(SpecError::new("--free", &f.key, "is free twice").into());
             }
         }
         if free.is_empty() || targets.is_empty() {
@@ -272,23 +96,22 @@ impl Solve {
                 targets.len()
             )));
         }
-        let set = SceneSet::read(scenes, set, plugins)?;
+        let set = SceneSet::read(scenes, set, plugins, interrupt)?;
         let keys: Vec<&str> = free.iter().map(|f| f.key.as_str()).collect();
         let guesses: Vec<f64> = free.iter().map(|f| f.guess).collect();
         let mut reports = vec![];
         for s in 0..set.len() {
             set.load(s, &[], &[])?;
             match set.load(s, &keys, &guesses) {
-                Ok(l) => reports.push(reported_by(&l.scene)),
+                Ok(l) => reports.push(reported_by(&l.input.scene)),
                 Err(e) => {
                     let f = free
                         .iter()
                         .find(|f| e.key.as_deref() == Some(f.key.as_str()));
-                    return Err(SolveError::Free {
-                        spec: f
-                            .map_or_else(|| keys.join(", "), |f| format!("{}={}", f.key, f.guess)),
-                        message: format!("the scene rejects the guess: {e}"),
-                    });
+                    let spec =
+                        f.map_or_else(|| keys.join(", "), |f| format!("{}={}", f.key, f.guess));
+                    let message = format!("the scene rejects the guess: {e}");
+                    return Err(SpecError::new("--free", &spec, message).into());
                 }
             }
         }
@@ -306,10 +129,8 @@ impl Solve {
         }
         let mut target_scene = vec![];
         for t in &targets {
-            let err = |m: String| SolveError::Target {
-                spec: format!("{}={}", t.label(), t.value),
-                message: m,
-            };
+            let spec = format!("{}={}", t.label(), t.value);
+            let err = |m: String| SolveError::from(SpecError::new("--target", &spec, m));
             let s = match (&t.scene, names.len()) {
                 (None, 1) => 0,
                 (None, _) => {
@@ -326,7 +147,7 @@ impl Solve {
                 return Err(err(format!(
                     "{} does not report it ({})",
                     names[s],
-                    metrics::describe(t.metric).unwrap_or_default()
+                    describe(t.metric).unwrap_or_default()
                 )));
             }
             target_scene.push(s);
@@ -373,13 +194,11 @@ impl Solve {
                     .unwrap_or(f64::NAN)
             })
             .collect();
-        let status = runs
+        let failure = runs
             .iter()
             .enumerate()
-            .find(|(_, (_, st))| st != "ok")
-            .map_or("ok".to_string(), |(s, (_, st))| {
-                format!("{}: {st}", self.scenes.name(s))
-            });
+            .find(|(_, (_, st))| !st.is_ok())
+            .map(|(s, (_, st))| format!("{}: {st}", self.scenes.name(s)));
         let errors: Vec<f64> = self
             .targets
             .iter()
@@ -390,7 +209,7 @@ impl Solve {
             values: values.to_vec(),
             got,
             errors,
-            status,
+            failure,
         }
     }
 
@@ -439,7 +258,7 @@ impl Solve {
         let mut book = problem.book.into_inner();
         book.bar.finish_and_clear();
         // Ctrl-C during the last trial stopped its run without the search asking again.
-        book.interrupted |= INTERRUPTED.load(Ordering::Relaxed);
+        book.interrupted |= self.scenes.interrupt.is_set();
         if let Some(e) = book.failure {
             return Err(e);
         }
@@ -449,7 +268,7 @@ impl Solve {
         let best = book
             .points
             .into_iter()
-            .filter(|p| p.status == "ok" && p.errors.iter().all(|e| e.is_finite()))
+            .filter(|p| p.is_ok() && p.errors.iter().all(|e| e.is_finite()))
             .min_by(|a, b| {
                 let met = |p: &Point| p.max_error() > opts.tol;
                 met(a).cmp(&met(b)).then(a.norm().total_cmp(&b.norm()))
@@ -529,11 +348,20 @@ struct Point {
     values: Vec<f64>,
     got: Vec<f64>,
     errors: Vec<f64>,
-    /// `ok`, or the first scene's status that is not.
-    status: String,
+    /// The first scene's status that is not `ok`, with the scene's name.
+    failure: Option<String>,
 }
 
 impl Point {
+    fn is_ok(&self) -> bool {
+        self.failure.is_none()
+    }
+
+    /// `ok`, or the first scene's status that is not.
+    fn status(&self) -> &str {
+        self.failure.as_deref().unwrap_or("ok")
+    }
+
     fn norm(&self) -> f64 {
         self.errors.iter().map(|e| e * e).sum::<f64>()
     }
@@ -555,7 +383,7 @@ impl Point {
         r.extend(self.values.iter().map(|v| cell(*v)));
         r.extend(self.got.iter().map(|v| cell(*v)));
         r.push(cell(self.max_error()));
-        r.push(self.status.clone());
+        r.push(self.status().to_string());
         r
     }
 }
@@ -601,7 +429,7 @@ impl Problem<'_> {
 
     /// The points at `ps`, run in parallel where not run before, and booked in order.
     fn points(&self, ps: &[DVector<f64>], kind: &str) -> Option<Vec<Point>> {
-        if INTERRUPTED.load(Ordering::Relaxed) {
+        if self.solve.scenes.interrupt.is_set() {
             self.book.borrow_mut().interrupted = true;
             return None;
         }
@@ -643,7 +471,7 @@ impl Problem<'_> {
             let best = book
                 .points
                 .iter()
-                .filter(|q| q.status == "ok")
+                .filter(|q| q.is_ok())
                 .map(Point::max_error)
                 .fold(f64::INFINITY, f64::min);
             let n = book.points.len();
@@ -661,7 +489,7 @@ impl Problem<'_> {
     }
 
     fn residuals_of(p: &Point) -> Option<DVector<f64>> {
-        (p.status == "ok" && p.errors.iter().all(|e| e.is_finite()))
+        (p.is_ok() && p.errors.iter().all(|e| e.is_finite()))
             .then(|| DVector::from_column_slice(&p.errors))
     }
 }
@@ -732,8 +560,8 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
                                 "the runs beside {} = {:e} failed both ways ({}; {})",
                                 self.solve.free[i].key,
                                 self.values(&self.p)[i],
-                                forward[i].status,
-                                back.status
+                                forward[i].status(),
+                                back.status()
                             ));
                             return None;
                         }

@@ -8,20 +8,14 @@
 //! [⌊i·len/N⌋, ⌊(i+1)·len/N⌋) of it. Runs go in chunks: a chunk runs in parallel, its rows
 //! are written in order, so memory holds one chunk, not the grid.
 
-use crate::metrics::{self, Metrics, METRICS};
-use crate::runner::{self, RunOptions, INTERRUPTED};
-use crate::scene::{self, BaseKind, LoadedScene, PlantKind, SceneError};
-use crate::Plugins;
-use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
-use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
-use parquet::file::properties::WriterProperties;
+use super::table::{cell, table_error, TableError, TableWriter};
+use super::{RunStatus, SceneSet};
+use crate::input::{BaseKind, PlantKind, Scene, SceneError, SpecError, Vary};
+use crate::registry::{describe, Plugins, METRICS};
+use crate::run::Interrupt;
+use crate::setup::Setup;
 use rayon::prelude::*;
-use std::fs::File;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
-use std::sync::Arc;
 use std::time::Instant;
 
 /// Runs per chunk: enough to keep every thread busy past the slowest run of the chunk.
@@ -32,347 +26,14 @@ pub const PARQUET_FROM: u64 = 10_000;
 /// Why a sweep or a merge cannot go on; each names what is at fault.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    #[error("--vary {spec}: {message}")]
-    Vary { spec: String, message: String },
+    #[error("{0}")]
+    Spec(#[from] SpecError),
     #[error("--metric {name}: {message}")]
     Metric { name: String, message: String },
-    #[error("--shard {spec}: {message}")]
-    Shard { spec: String, message: String },
     #[error("{0}")]
     Scene(#[from] SceneError),
-    #[error("{}: {message}", path.display())]
-    Table { path: PathBuf, message: String },
-}
-
-fn vary_error(spec: &str, message: impl Into<String>) -> SweepError {
-    SweepError::Vary {
-        spec: spec.into(),
-        message: message.into(),
-    }
-}
-
-/// A sweep file: an experiment of chapter 6 (or a design study) as a whole sweep, so a
-/// figure is one command, `fours sweep FILE`. Scene paths are relative to the file.
-#[derive(Clone, Debug, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SweepFile {
-    /// What the sweep reproduces (shown by `fours list`).
-    pub description: String,
-    pub sweep: SweepSpec,
-}
-
-/// `[sweep]`: the same as the command line's arguments.
-#[derive(Clone, Debug, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SweepSpec {
-    pub scenes: Vec<PathBuf>,
-    #[serde(default)]
-    pub set: Vec<String>,
-    pub vary: Vec<String>,
-    #[serde(default)]
-    pub metrics: Vec<String>,
-}
-
-impl SweepFile {
-    /// Whether a TOML text is a sweep file (it has a `[sweep]` table) rather than a scene.
-    pub fn is_sweep(text: &str) -> bool {
-        has_table(text, "sweep")
-    }
-
-    /// Reads a sweep file; its scene paths come back relative to the current directory,
-    /// and each must exist and every `vary` must parse.
-    pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let mut f: SweepFile = load_toml(path, "sweep")?;
-        resolve_scenes(path, &mut f.sweep.scenes, "sweep.scenes")?;
-        if f.sweep.vary.is_empty() {
-            return Err(file_error(
-                path,
-                Some("sweep.vary"),
-                "give at least one vary",
-            ));
-        }
-        for v in &f.sweep.vary {
-            Vary::parse(v).map_err(|e| file_error(path, Some("sweep.vary"), e.to_string()))?;
-        }
-        Ok(f)
-    }
-}
-
-/// Whether a TOML text has the table `[name]`.
-pub(crate) fn has_table(text: &str, name: &str) -> bool {
-    text.parse::<toml::Table>()
-        .is_ok_and(|t| t.get(name).is_some_and(toml::Value::is_table))
-}
-
-/// An error in a sweep or solve file, at `key`.
-pub(crate) fn file_error(path: &Path, key: Option<&str>, message: impl Into<String>) -> SceneError {
-    SceneError {
-        file: path.to_path_buf(),
-        line: None,
-        key: key.map(str::to_string),
-        message: message.into(),
-    }
-}
-
-/// Reads a TOML file of `what` (sweep, solve) into `T`; a parse error names its line.
-pub(crate) fn load_toml<T: serde::de::DeserializeOwned>(
-    path: &Path,
-    what: &str,
-) -> Result<T, SceneError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| file_error(path, None, format!("cannot read the {what}: {e}")))?;
-    toml::from_str(&text).map_err(|e| SceneError {
-        line: e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
-        ..file_error(path, None, e.message().trim())
-    })
-}
-
-/// Makes a file's scene paths relative to the current directory; each must exist, and there
-/// must be one at least.
-pub(crate) fn resolve_scenes(
-    path: &Path,
-    scenes: &mut [PathBuf],
-    key: &str,
-) -> Result<(), SceneError> {
-    let dir = path.parent().unwrap_or(Path::new(""));
-    if scenes.is_empty() {
-        return Err(file_error(path, Some(key), "give at least one scene"));
-    }
-    for s in scenes {
-        *s = dir.join(&*s);
-        if !s.is_file() {
-            return Err(file_error(
-                path,
-                Some(key),
-                format!("{} is not a file", s.display()),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// One varied key and its values.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Vary {
-    /// Dotted scene key, e.g. `base.eta_d`.
-    pub key: String,
-    pub values: Vec<f64>,
-}
-
-impl Vary {
-    /// Parses `key=start:stop:count[:log]`: `count` values from `start` to `stop`
-    /// (both included), evenly spaced, or evenly on a log scale with `:log`.
-    pub fn parse(spec: &str) -> Result<Self, SweepError> {
-        const FORM: &str = "write key=start:stop:count or key=start:stop:count:log";
-        let (key, range) = spec.split_once('=').ok_or_else(|| vary_error(spec, FORM))?;
-        let key = key.trim();
-        if key.is_empty() || key.split('.').any(str::is_empty) {
-            return Err(vary_error(
-                spec,
-                format!("`{key}` is not a dotted scene key such as sampling.eta_s ({FORM})"),
-            ));
-        }
-        let parts: Vec<&str> = range.split(':').map(str::trim).collect();
-        let log = match parts.get(3) {
-            None => false,
-            Some(&"log") => true,
-            Some(other) => {
-                return Err(vary_error(
-                    spec,
-                    format!("`{other}` is not a spacing: the fourth field is `log` or nothing"),
-                ))
-            }
-        };
-        if !(3..=4).contains(&parts.len()) {
-            return Err(vary_error(spec, FORM));
-        }
-        let number = |name: &str, s: &str| {
-            s.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    vary_error(spec, format!("{key}: {name} `{s}` is not a finite number"))
-                })
-        };
-        let start = number("start", parts[0])?;
-        let stop = number("stop", parts[1])?;
-        let count: u64 = parts[2].parse().map_err(|_| {
-            vary_error(
-                spec,
-                format!("{key}: count `{}` is not a whole number >= 1", parts[2]),
-            )
-        })?;
-        if count < 1 {
-            return Err(vary_error(
-                spec,
-                format!("{key}: count {count} is below 1 (count >= 1)"),
-            ));
-        }
-        if start > stop {
-            return Err(vary_error(
-                spec,
-                format!("{key}: start {start} is after stop {stop} (start <= stop)"),
-            ));
-        }
-        if count == 1 && start != stop {
-            return Err(vary_error(
-                spec,
-                format!("{key}: one value between {start} and {stop} is ambiguous (count 1 needs start = stop)"),
-            ));
-        }
-        if log && start <= 0.0 {
-            return Err(vary_error(
-                spec,
-                format!("{key}: a log range needs 0 < start <= stop, got {start}:{stop}"),
-            ));
-        }
-        let values = (0..count)
-            .map(|i| {
-                if i == 0 {
-                    start
-                } else if i == count - 1 {
-                    stop
-                } else {
-                    let f = i as f64 / (count - 1) as f64;
-                    if log {
-                        start * (stop / start).powf(f)
-                    } else {
-                        start + f * (stop - start)
-                    }
-                }
-            })
-            .collect();
-        Ok(Vary {
-            key: key.to_string(),
-            values,
-        })
-    }
-}
-
-/// `--shard i/N`: the i-th of N contiguous slices of the grid, 0 ≤ i < N.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct Shard {
-    pub index: u64,
-    pub count: u64,
-}
-
-impl Shard {
-    pub fn parse(spec: &str) -> Result<Self, SweepError> {
-        let bad = |m: String| SweepError::Shard {
-            spec: spec.into(),
-            message: m,
-        };
-        let (i, n) = spec
-            .split_once('/')
-            .ok_or_else(|| bad("write i/N, e.g. 0/4 for the first of four".into()))?;
-        let (i, n): (u64, u64) = match (i.trim().parse(), n.trim().parse()) {
-            (Ok(i), Ok(n)) => (i, n),
-            _ => return Err(bad("i and N are whole numbers".into())),
-        };
-        if n < 1 || i >= n {
-            return Err(bad(format!("needs 0 <= i < N and N >= 1, got {i}/{n}")));
-        }
-        Ok(Shard { index: i, count: n })
-    }
-
-    /// The runs of this shard in a grid of `len` runs.
-    pub fn range(&self, len: u64) -> std::ops::Range<u64> {
-        let at = |k: u64| ((len as u128 * k as u128) / self.count as u128) as u64;
-        at(self.index)..at(self.index + 1)
-    }
-}
-
-/// A scene file read once, and its name in the table.
-#[derive(Clone, Debug)]
-struct SceneFile {
-    path: PathBuf,
-    text: String,
-    name: String,
-}
-
-/// Scene files read once, the `--set` overrides of every run and the plugins: what a sweep
-/// and a solve run their points with.
-#[derive(Clone)]
-pub(crate) struct SceneSet {
-    files: Vec<SceneFile>,
-    set: Vec<String>,
-    plugins: Plugins,
-}
-
-impl SceneSet {
-    pub(crate) fn read(
-        paths: &[PathBuf],
-        set: Vec<String>,
-        plugins: &Plugins,
-    ) -> Result<Self, SceneError> {
-        let mut files = vec![];
-        for path in paths {
-            let text = crate::scene::read(path)?;
-            let name = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "scene".into());
-            files.push(SceneFile {
-                path: path.clone(),
-                text,
-                name,
-            });
-        }
-        Ok(SceneSet {
-            files,
-            set,
-            plugins: plugins.clone(),
-        })
-    }
-
-    pub(crate) fn len(&self) -> usize {
-        self.files.len()
-    }
-
-    /// Scene `i`'s file stem.
-    pub(crate) fn name(&self, i: usize) -> &str {
-        &self.files[i].name
-    }
-
-    /// Scene `i` with `keys` set to `values` (after the `--set` overrides).
-    pub(crate) fn load(
-        &self,
-        i: usize,
-        keys: &[&str],
-        values: &[f64],
-    ) -> Result<LoadedScene, SceneError> {
-        let f = &self.files[i];
-        let mut overrides = self.set.clone();
-        overrides.extend(
-            keys.iter()
-                .zip(values)
-                .map(|(k, x)| format!("{k}={}", toml_number(*x))),
-        );
-        scene::parse(&f.path, &f.text, &overrides, &self.plugins)
-    }
-
-    /// Runs scene `i` at `values` of `keys`: its metrics (none when it could not run) and
-    /// status (`ok`, `diverged: …`, `interrupted: …`, `invalid: …`, `failed: …`).
-    pub(crate) fn run(&self, i: usize, keys: &[&str], values: &[f64]) -> (Option<Metrics>, String) {
-        match self.load(i, keys, values) {
-            Err(e) => (None, format!("invalid: {e}")),
-            Ok(loaded) => match runner::run(&loaded, &RunOptions::default()) {
-                Err(e) => (None, format!("failed: {e}")),
-                Ok(s) => {
-                    let status = match &s.diverged {
-                        Some(e) => format!("diverged: {e}"),
-                        None if s.interrupted => {
-                            format!("interrupted: at t = {:.6} s", s.last.t)
-                        }
-                        None => "ok".into(),
-                    };
-                    (Some(s.metrics), status)
-                }
-            },
-        }
-    }
+    #[error("{0}")]
+    Table(#[from] TableError),
 }
 
 /// A sweep: scenes × the grid of the varied keys, and the metrics to tabulate.
@@ -382,27 +43,8 @@ pub struct Sweep {
     pub metrics: Vec<&'static str>,
 }
 
-/// TOML for a value: whole numbers without a point (integer keys accept them, float keys
-/// too), the rest in Rust's shortest round-trip form.
-fn toml_number(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v:?}")
-    }
-}
-
-/// A table cell: the same value always prints the same way, so tables compare byte for byte.
-fn cell(v: f64) -> String {
-    if v.is_finite() && v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v:?}")
-    }
-}
-
 /// The metrics a scene's engine reports (see [`METRICS`]).
-pub fn reported_by(s: &scene::Scene) -> Vec<&'static str> {
+pub fn reported_by(s: &Scene) -> Vec<&'static str> {
     let shock = s.base.as_ref().is_some_and(|b| b.kind == BaseKind::Versine);
     let rig = s.plant.kind == PlantKind::Rig;
     let identification = s.analysis.identification;
@@ -430,14 +72,15 @@ impl Sweep {
         vary: Vec<Vary>,
         metrics: &[String],
         plugins: &Plugins,
+        interrupt: &Interrupt,
     ) -> Result<Self, SweepError> {
         for (i, v) in vary.iter().enumerate() {
             if vary[..i].iter().any(|w| w.key == v.key) {
-                return Err(vary_error(&v.key, format!("{} is varied twice", v.key)));
+                return Err(SpecError::new("--vary", &v.key, format!("{} is varied twice", v.key)).into());
             }
         }
         let mut sweep = Sweep {
-            scenes: SceneSet::read(scenes, set, plugins)?,
+            scenes: SceneSet::read(scenes, set, plugins, interrupt)?,
             vary,
             metrics: vec![],
         };
@@ -463,9 +106,12 @@ impl Sweep {
                         .find(|v| e.key.as_deref() == Some(v.key.as_str()))
                         .or(sweep.vary.first());
                     return Err(match culprit {
-                        Some(v) => {
-                            vary_error(&v.key, format!("the scene rejects this grid point: {e}"))
-                        }
+                        Some(v) => SpecError::new(
+                            "--vary",
+                            &v.key,
+                            format!("the scene rejects this grid point: {e}"),
+                        )
+                        .into(),
                         None => e.into(),
                     });
                 }
@@ -476,7 +122,7 @@ impl Sweep {
             &sweep.vary.iter().map(|v| v.values[0]).collect::<Vec<_>>(),
         )?;
         sweep.metrics = if metrics.is_empty() {
-            reported_by(&first.scene)
+            reported_by(&first.input.scene)
         } else {
             let mut chosen = vec![];
             for m in metrics.iter().flat_map(|m| m.split(',')).map(str::trim) {
@@ -498,13 +144,13 @@ impl Sweep {
                         s,
                         &sweep.vary.iter().map(|v| v.values[0]).collect::<Vec<_>>(),
                     )?;
-                    if !reported_by(&loaded.scene).contains(&name) {
+                    if !reported_by(&loaded.input.scene).contains(&name) {
                         return Err(SweepError::Metric {
                             name: m.into(),
                             message: format!(
                                 "{} does not report it ({})",
-                                loaded.path.display(),
-                                metrics::describe(name).unwrap_or_default()
+                                loaded.input.path.display(),
+                                describe(name).unwrap_or_default()
                             ),
                         });
                     }
@@ -528,10 +174,6 @@ impl Sweep {
                 .product::<u64>()
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// The scene and the varied values of run `i`.
     fn point(&self, i: u64) -> (usize, Vec<f64>) {
         let mut rest = i;
@@ -544,7 +186,7 @@ impl Sweep {
         (rest as usize, values)
     }
 
-    fn load(&self, scene: usize, values: &[f64]) -> Result<LoadedScene, SceneError> {
+    fn load(&self, scene: usize, values: &[f64]) -> Result<Setup, SceneError> {
         self.scenes.load(scene, &self.keys(), values)
     }
 
@@ -592,110 +234,7 @@ pub struct RunRow {
     scene: usize,
     pub values: Vec<f64>,
     pub metrics: Vec<f64>,
-    pub status: String,
-}
-
-/// The CSV table and, optionally, the same rows as Parquet, written chunk by chunk.
-pub struct TableWriter {
-    path: PathBuf,
-    csv: csv::Writer<File>,
-    parquet: Option<(PathBuf, ArrowWriter<File>, Arc<Schema>)>,
-    header: Vec<String>,
-}
-
-fn table_error(path: &Path, e: impl std::fmt::Display) -> SweepError {
-    SweepError::Table {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
-}
-
-impl TableWriter {
-    /// Creates `path` (and `path` with extension `.parquet` when `parquet`).
-    pub fn create(path: &Path, header: &[String], parquet: bool) -> Result<Self, SweepError> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| table_error(dir, e))?;
-        }
-        let file = File::create(path).map_err(|e| table_error(path, e))?;
-        let mut csv = csv::Writer::from_writer(file);
-        csv.write_record(header).map_err(|e| table_error(path, e))?;
-        csv.flush().map_err(|e| table_error(path, e))?;
-        let parquet = if parquet {
-            let p = path.with_extension("parquet");
-            let fields: Vec<Field> = header
-                .iter()
-                .map(|h| match h.as_str() {
-                    "run" => Field::new(h, DataType::UInt64, false),
-                    "scene" | "status" => Field::new(h, DataType::Utf8, false),
-                    _ => Field::new(h, DataType::Float64, false),
-                })
-                .collect();
-            let schema = Arc::new(Schema::new(fields));
-            let props = WriterProperties::builder()
-                .set_compression(Compression::SNAPPY)
-                // Row groups of a bounded size: the writer buffers one in memory.
-                .set_max_row_group_row_count(Some(8192))
-                .build();
-            let file = File::create(&p).map_err(|e| table_error(&p, e))?;
-            let w = ArrowWriter::try_new(file, schema.clone(), Some(props))
-                .map_err(|e| table_error(&p, e))?;
-            Some((p, w, schema))
-        } else {
-            None
-        };
-        Ok(TableWriter {
-            path: path.to_path_buf(),
-            csv,
-            parquet,
-            header: header.to_vec(),
-        })
-    }
-
-    /// Appends records (every cell as text, in header order) and flushes the CSV.
-    pub fn write(&mut self, records: &[Vec<String>]) -> Result<(), SweepError> {
-        for r in records {
-            self.csv
-                .write_record(r)
-                .map_err(|e| table_error(&self.path, e))?;
-        }
-        self.csv.flush().map_err(|e| table_error(&self.path, e))?;
-        if let Some((p, w, schema)) = &mut self.parquet {
-            if records.is_empty() {
-                return Ok(());
-            }
-            let columns: Vec<ArrayRef> = self
-                .header
-                .iter()
-                .enumerate()
-                .map(|(c, h)| -> ArrayRef {
-                    let col = records.iter().map(|r| r[c].as_str());
-                    match h.as_str() {
-                        "run" => Arc::new(UInt64Array::from_iter_values(
-                            col.map(|s| s.parse::<u64>().unwrap_or(u64::MAX)),
-                        )),
-                        "scene" | "status" => Arc::new(StringArray::from_iter_values(col)),
-                        _ => Arc::new(Float64Array::from_iter_values(
-                            col.map(|s| s.parse::<f64>().unwrap_or(f64::NAN)),
-                        )),
-                    }
-                })
-                .collect();
-            let batch =
-                RecordBatch::try_new(schema.clone(), columns).map_err(|e| table_error(p, e))?;
-            w.write(&batch).map_err(|e| table_error(p, e))?;
-        }
-        Ok(())
-    }
-
-    /// Closes both files; the Parquet file gets its footer (it is unreadable without one).
-    pub fn finish(self) -> Result<Vec<PathBuf>, SweepError> {
-        let mut written = vec![self.path.clone()];
-        if let Some((p, w, _)) = self.parquet {
-            w.close().map_err(|e| table_error(&p, e))?;
-            written.push(p);
-        }
-        Ok(written)
-    }
+    pub status: RunStatus,
 }
 
 impl RunRow {
@@ -706,7 +245,7 @@ impl RunRow {
         }
         r.extend(self.values.iter().map(|v| cell(*v)));
         r.extend(self.metrics.iter().map(|v| cell(*v)));
-        r.push(self.status.clone());
+        r.push(self.status.to_string());
         r
     }
 }
@@ -753,7 +292,7 @@ pub fn execute(
     let (mut runs, mut not_ok, mut interrupted) = (0u64, 0u64, false);
     let mut at = range.start;
     while at < range.end {
-        if INTERRUPTED.load(Ordering::Relaxed) {
+        if sweep.scenes.interrupt.is_set() {
             interrupted = true;
             break;
         }
@@ -771,13 +310,13 @@ pub fn execute(
                 .collect()
         });
         runs += rows.len() as u64;
-        not_ok += rows.iter().filter(|r| r.status != "ok").count() as u64;
+        not_ok += rows.iter().filter(|r| !r.status.is_ok()).count() as u64;
         let records: Vec<Vec<String>> = rows.iter().map(|r| r.record(sweep)).collect();
         out.write(&records)?;
         at = end;
     }
     // Ctrl-C during the last chunk stopped its runs too.
-    interrupted |= INTERRUPTED.load(Ordering::Relaxed);
+    interrupted |= sweep.scenes.interrupt.is_set();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -792,7 +331,7 @@ pub fn execute(
 
 /// Joins the tables of a sharded sweep into `out`: same columns, and together the runs
 /// 0, 1, 2, … each exactly once (the shards may come in any order). Streams the rows.
-pub fn merge(shards: &[PathBuf], out: &Path, parquet: bool) -> Result<Vec<PathBuf>, SweepError> {
+pub fn merge(shards: &[PathBuf], out: &Path, parquet: bool) -> Result<Vec<PathBuf>, TableError> {
     let mut readers = vec![];
     let mut header: Option<(PathBuf, Vec<String>)> = None;
     for path in shards {
@@ -862,81 +401,4 @@ pub fn merge(shards: &[PathBuf], out: &Path, parquet: bool) -> Result<Vec<PathBu
         w.write(&batch)?;
     }
     w.finish()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ranges_include_both_ends() {
-        let v = Vary::parse("base.eta_d=0.05:20:5:log").unwrap();
-        assert_eq!(v.values.len(), 5);
-        assert_eq!((v.values[0], v.values[4]), (0.05, 20.0));
-        // Geometric: each step multiplies by (20/0.05)^(1/4).
-        let r = (20.0f64 / 0.05).powf(0.25);
-        for w in v.values.windows(2) {
-            assert!((w[1] / w[0] - r).abs() < 1e-12);
-        }
-        let v = Vary::parse("sampling.eta_s=10:1000:100").unwrap();
-        assert_eq!(v.values[99], 1000.0);
-        assert!((v.values[1] - 20.0).abs() < 1e-12);
-        assert_eq!(Vary::parse("a.b=3:3:1").unwrap().values, vec![3.0]);
-    }
-
-    #[test]
-    fn bad_ranges_name_the_key_and_the_rule() {
-        for (spec, rule) in [
-            (
-                "base.eta_d=2:1:5",
-                "start 2 is after stop 1 (start <= stop)",
-            ),
-            ("base.eta_d=1:2:0", "count 0 is below 1"),
-            (
-                "base.eta_d=0:2:5:log",
-                "a log range needs 0 < start <= stop",
-            ),
-            (
-                "base.eta_d=-1:2:5:log",
-                "a log range needs 0 < start <= stop",
-            ),
-            ("base.eta_d=1:2:x", "count `x` is not a whole number >= 1"),
-            ("base.eta_d=1:2:3:lin", "`lin` is not a spacing"),
-            ("eta_d", "write key=start:stop:count"),
-            ("base.eta_d=a:2:3", "start `a` is not a finite number"),
-        ] {
-            let e = Vary::parse(spec).unwrap_err().to_string();
-            assert!(e.contains(rule), "{spec}: {e}");
-            if !rule.starts_with("write") {
-                assert!(e.contains("base.eta_d"), "{spec}: {e}");
-            }
-        }
-    }
-
-    #[test]
-    fn shards_tile_the_grid() {
-        for len in [0u64, 1, 2, 7, 100, 1001] {
-            for n in 1..=5 {
-                let mut next = 0;
-                for i in 0..n {
-                    let r = Shard { index: i, count: n }.range(len);
-                    assert_eq!(r.start, next);
-                    next = r.end;
-                }
-                assert_eq!(next, len);
-            }
-        }
-        assert!(Shard::parse("3/3").is_err() && Shard::parse("1/0").is_err());
-        assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
-    }
-
-    #[test]
-    fn cells_print_one_way() {
-        assert_eq!(cell(3.0), "3");
-        assert_eq!(cell(0.1), "0.1");
-        assert_eq!(cell(1e-7), "1e-7");
-        assert_eq!(cell(f64::NAN), "NaN");
-        assert_eq!(toml_number(1000.0), "1000");
-        assert_eq!(toml_number(0.05), "0.05");
-    }
 }

@@ -1311,3 +1311,20 @@ fn a_free_decays_energy_residual_is_relative_to_its_initial_energy() {
     eprintln!("free decay, spring 1: energy_residual {r:.3e}");
     assert!(r.abs() < 1e-3, "{m:?}");
 }
+
+/// The rig's stored energy counts the housing contact (issue 14's defect: it was ½ kθ u²):
+/// at the end of Fig. 4.23's largest amplitude both springs are past the housing angle, and
+/// stored_energy is ½ kθ1 u1² + ½ kθ2 u2² + ½ k_c Σ (|u| − u_c)² of the printed u1_end and
+/// u2_end (Eq. 4.3 with the contact). Measured: 5.175925e-2 J against 5.175925e-2 J from the
+/// deformations (the spring terms alone give 5.085208e-2 J); 1e-6 is the printed digits.
+#[test]
+fn the_rigs_stored_energy_includes_the_housing_contact() {
+    let m = run_metrics("scenes/rig/fig-4.23-amplitude-0p1.toml", &[]);
+    let (u1, u2) = (metric(&m, "u1_end"), metric(&m, "u2_end"));
+    let (k1, k2, u_c, k_c) = (0.15, 0.156, 0.5, 0.15);
+    assert!(u1.abs() > u_c && u2.abs() > u_c, "both in contact: {u1}, {u2}");
+    let contact = |u: f64| 0.5 * k_c * (u.abs() - u_c).max(0.0).powi(2);
+    let want = 0.5 * k1 * u1 * u1 + 0.5 * k2 * u2 * u2 + contact(u1) + contact(u2);
+    let got = metric(&m, "stored_energy");
+    assert!((got / want - 1.0).abs() < 1e-6, "stored {got} J, from u {want} J");
+}

@@ -1,0 +1,324 @@
+//! `fours sweep`, `fours merge` and `fours solve`: many runs into one table.
+
+use super::{fail, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_RUN};
+use crate::input::{Free, Shard, SolveFile, SweepFile, Target, Vary};
+use crate::plot;
+use crate::registry::{Plugins, METRICS};
+use crate::study::solve::{Solve, SolveError, SolveOptions};
+use crate::study::sweep::{self, Sweep, SweepError, PARQUET_FROM};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn sweep(
+    scenes: &[PathBuf],
+    vary: &[String],
+    metric: &[String],
+    set: Vec<String>,
+    shard: Option<String>,
+    jobs: Option<usize>,
+    out: &Path,
+    name: Option<String>,
+    parquet: bool,
+    no_plot: bool,
+    plugins: &Plugins,
+) -> ExitCode {
+    if metric.iter().any(|m| m == "help") {
+        for (n, d) in METRICS {
+            println!("{n:<18} {d}");
+        }
+        return ExitCode::SUCCESS;
+    }
+    // A sweep file gives the scenes and the first keys; the command line adds to them.
+    let text = match scenes {
+        [one] => std::fs::read_to_string(one).unwrap_or_default(),
+        _ => String::new(),
+    };
+    let (scenes, vary, metric, set, name) = if SweepFile::is_sweep(&text) {
+        let f = match SweepFile::load(&scenes[0]) {
+            Ok(f) => f,
+            Err(e) => return fail(EXIT_INPUT, &e),
+        };
+        let s = f.sweep;
+        (
+            s.scenes,
+            [s.vary, vary.to_vec()].concat(),
+            [s.metrics, metric.to_vec()].concat(),
+            [s.set, set].concat(),
+            name.or_else(|| {
+                scenes[0]
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+            }),
+        )
+    } else {
+        (scenes.to_vec(), vary.to_vec(), metric.to_vec(), set, name)
+    };
+    if vary.is_empty() {
+        return fail(
+            EXIT_INPUT,
+            &"give at least one --vary key=start:stop:count[:log] (or a sweep file)",
+        );
+    }
+    let (scenes, vary, metric) = (&scenes[..], &vary[..], &metric[..]);
+    let interrupt = interrupt_on_ctrl_c();
+    let prepared = (|| {
+        let vary = vary
+            .iter()
+            .map(|v| Vary::parse(v).map_err(SweepError::from))
+            .collect::<Result<Vec<_>, _>>()?;
+        let shard = shard.as_deref().map(Shard::parse).transpose()?;
+        Ok::<_, SweepError>((Sweep::new(scenes, set, vary, metric, plugins, &interrupt)?, shard))
+    })();
+    let (sweep, shard) = match prepared {
+        Ok(p) => p,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let len = sweep.len();
+    let range = shard.map_or(0..len, |s| s.range(len));
+    let name = name.unwrap_or_else(|| match scenes {
+        [one] => one
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "sweep".into()),
+        _ => "sweep".into(),
+    });
+    let table = out.join(match shard {
+        Some(s) => format!("{name}.shard-{}-of-{}.csv", s.index, s.count),
+        None => format!("{name}.csv"),
+    });
+    let report = match sweep::execute(
+        &sweep,
+        range.clone(),
+        jobs,
+        &table,
+        parquet || len >= PARQUET_FROM,
+        true,
+    ) {
+        Ok(r) => r,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    println!(
+        "sweep      runs {}…{} of {len} ({} keys, {} metrics) on {jobs} threads in {:.3} s ({:.3} ms a run)",
+        range.start,
+        range.end.saturating_sub(1),
+        sweep.vary.len(),
+        sweep.metrics.len(),
+        report.wall_seconds,
+        1e3 * report.wall_seconds / report.runs.max(1) as f64
+    );
+    for f in &report.files {
+        println!("table      {}", f.display());
+    }
+    if report.not_ok > 0 {
+        println!(
+            "status     {} runs did not end ok (see the status column)",
+            report.not_ok
+        );
+    }
+    if report.interrupted {
+        println!(
+            "interrupted after {} runs; the table holds every finished run",
+            report.runs
+        );
+        return ExitCode::from(EXIT_RUN);
+    }
+    if no_plot || shard.is_some() {
+        return ExitCode::SUCCESS;
+    }
+    sweep_figures(&table)
+}
+
+/// `fours solve`'s arguments that a solve file can also give.
+#[derive(clap::Args)]
+pub(super) struct SolveArgs {
+    /// A key to solve for and the value to start from, e.g. plant.coulomb1=0.0087
+    /// (repeatable).
+    #[arg(long = "free", value_name = "KEY=GUESS")]
+    pub free: Vec<String>,
+    /// A metric and its target, e.g. coulomb_lines=0.0087; with several scenes, prefix
+    /// the scene's file stem: table-4.2-free-decay-subsystem-1:x1_rms=0.12 (repeatable;
+    /// at least one per free key, more make it a least-squares fit).
+    #[arg(long = "target", value_name = "[SCENE:]METRIC=VALUE")]
+    pub target: Vec<String>,
+    /// Override a key in every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// A target is met at this relative error (absolute for a target of 0) [default: 1e-6].
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// The Jacobian's difference step, relative to each key's value (at least this share of
+    /// 1 % of its guess); larger for a metric that moves in steps, like the rig's lock_delay
+    /// [default: 1e-4].
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Stop after this many runs [default: 200].
+    #[arg(long)]
+    pub max_runs: Option<usize>,
+    /// Threads (default: every core).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+pub(super) fn solve(
+    scenes: &[PathBuf],
+    args: SolveArgs,
+    out: &Path,
+    name: Option<String>,
+    plugins: &Plugins,
+) -> ExitCode {
+    // A solve file gives the scenes, keys and targets; the command line adds to them.
+    let text = match scenes {
+        [one] => std::fs::read_to_string(one).unwrap_or_default(),
+        _ => String::new(),
+    };
+    let name = name.unwrap_or_else(|| {
+        scenes[0]
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "solve".into())
+    });
+    let scenes_arg0 = scenes[0].clone();
+    let (scenes, free, target, set, file) = if SolveFile::is_solve(&text) {
+        let f = match SolveFile::load(&scenes[0]) {
+            Ok(f) => f.solve,
+            Err(e) => return fail(EXIT_INPUT, &e),
+        };
+        (
+            f.scenes.clone(),
+            [f.free.clone(), args.free].concat(),
+            [f.targets.clone(), args.target].concat(),
+            [f.set.clone(), args.set].concat(),
+            Some(f),
+        )
+    } else {
+        (scenes.to_vec(), args.free, args.target, args.set, None)
+    };
+    let defaults = SolveOptions::default();
+    let opts = SolveOptions {
+        tol: args
+            .tol
+            .or(file.as_ref().and_then(|f| f.tol))
+            .unwrap_or(defaults.tol),
+        step: args
+            .step
+            .or(file.as_ref().and_then(|f| f.step))
+            .unwrap_or(defaults.step),
+        max_runs: args
+            .max_runs
+            .or(file.as_ref().and_then(|f| f.max_runs))
+            .unwrap_or(defaults.max_runs),
+        jobs: args.jobs.unwrap_or(defaults.jobs).max(1),
+    };
+    if !(opts.tol > 0.0 && opts.step > 0.0 && opts.step < 1.0 && opts.max_runs > 0) {
+        return fail(
+            EXIT_INPUT,
+            &format!(
+                "--tol {}, --step {}, --max-runs {}: allowed tol > 0, 0 < step < 1, max-runs >= 1",
+                opts.tol, opts.step, opts.max_runs
+            ),
+        );
+    }
+    if let (Some(_), true) = (&file, free.is_empty() || target.is_empty()) {
+        return fail(
+            EXIT_INPUT,
+            &format!(
+                "{}: solve.free and solve.targets (with --free and --target) give no {}",
+                scenes_arg0.display(),
+                if free.is_empty() {
+                    "free key"
+                } else {
+                    "target"
+                }
+            ),
+        );
+    }
+    let interrupt = interrupt_on_ctrl_c();
+    let prepared = (|| {
+        let free = free
+            .iter()
+            .map(|f| Free::parse(f).map_err(SolveError::from))
+            .collect::<Result<Vec<_>, _>>()?;
+        let target = target
+            .iter()
+            .map(|t| Target::parse(t).map_err(SolveError::from))
+            .collect::<Result<Vec<_>, _>>()?;
+        Solve::new(&scenes, set, free, target, plugins, &interrupt)
+    })();
+    let problem = match prepared {
+        Ok(p) => p,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    let table = out.join(format!("{name}.csv"));
+    let s = match problem.run(&opts, &table) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_RUN, &e),
+    };
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    println!(
+        "solve      {}, {}: {} after {} in {:.3} s",
+        count(problem.free.len(), "key"),
+        count(problem.targets.len(), "target"),
+        s.termination,
+        count(s.runs, "run"),
+        s.wall_seconds
+    );
+    for (f, v) in problem.free.iter().zip(&s.values) {
+        let head = if s.met { "solved" } else { "best" };
+        println!("{head:<10} {} = {v:.6e} (guess {})", f.key, f.guess);
+    }
+    for ((t, g), e) in problem.targets.iter().zip(&s.got).zip(&s.errors) {
+        let label = match &t.scene {
+            Some(sc) => format!("{sc}:{}", t.metric),
+            None => t.metric.to_string(),
+        };
+        println!(
+            "target     {label} = {g:.6e} (target {}, error {e:+.2e}{})",
+            t.value,
+            if e.abs() <= opts.tol { "" } else { ", not met" }
+        );
+    }
+    println!(
+        "set        {}",
+        problem
+            .free
+            .iter()
+            .zip(&s.values)
+            .map(|(f, v)| format!("--set {}={v:?}", f.key))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!("table      {}", table.display());
+    if s.interrupted {
+        println!("interrupted; the table holds every finished run");
+        ExitCode::from(EXIT_RUN)
+    } else if s.met {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "error: the targets are not all met to {} (the best point found is above)",
+            opts.tol
+        );
+        ExitCode::from(EXIT_RUN)
+    }
+}
+
+/// Draws a sweep table's figures and lists them.
+pub(super) fn sweep_figures(table: &Path) -> ExitCode {
+    match plot::sweep::plot_table(table, &folder_of(table)) {
+        Ok(files) if files.is_empty() => {
+            println!("figures    none (figures are drawn for one or two varied keys)");
+            ExitCode::SUCCESS
+        }
+        Ok(files) => {
+            for f in files {
+                println!("figure     {}", f.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(EXIT_INPUT, &e),
+    }
+}

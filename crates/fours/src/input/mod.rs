@@ -1,0 +1,152 @@
+//! Input: a scene's TOML (and the sweep and solve files around scenes) into typed data, and
+//! nothing else. Overrides (`--set`) are applied to the text, every value is checked against
+//! its range, and an error names the file, the line, the key and what is allowed. It builds
+//! no model object: that is [`crate::setup`].
+
+mod files;
+mod scene;
+mod specs;
+mod text;
+
+pub use files::{SolveFile, SweepFile};
+pub(crate) use files::has_table;
+pub use scene::*;
+pub use specs::{Free, Shard, SpecError, Target, Vary};
+pub(crate) use text::line_of_key;
+
+use crate::registry::{ElementPlugin, EnginePlugin, Keys, LawPlugin, Plugins};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use text::{apply_overrides, line_of_offset};
+
+/// A scene error: where, what, and what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub file: PathBuf,
+    /// 1-based line, when the key is in the file.
+    pub line: Option<usize>,
+    /// Dotted key, e.g. `plant.m1`, when one key is at fault.
+    pub key: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(k) = &self.key {
+            write!(f, "{k}: ")?;
+        }
+        write!(f, "{}", self.message)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// A parsed scene with the text it was parsed from (overrides applied).
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    pub path: PathBuf,
+    /// The TOML as run, with every `--set` applied.
+    pub text: String,
+    pub scene: Scene,
+    /// The plugin of `[law] kind` (none for the PSSS's own laws).
+    pub law: Option<Arc<dyn LawPlugin>>,
+    /// The rig elements of `[elements]`, with their keys.
+    pub elements: Vec<(Arc<dyn ElementPlugin>, Keys)>,
+    /// The engine of `[engine]`, with its keys (none: the exact engine).
+    pub engine: Option<(Arc<dyn EnginePlugin>, Keys)>,
+    /// Things that are allowed but probably not meant, to print before running.
+    pub warnings: Vec<String>,
+}
+
+impl LoadedScene {
+    /// The scene's name: its file stem.
+    pub fn name(&self) -> String {
+        self.path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    }
+}
+
+/// The text of the scene file `path`, or an error naming it.
+pub fn read(path: &Path) -> Result<String, SceneError> {
+    std::fs::read_to_string(path).map_err(|e| SceneError {
+        file: path.to_path_buf(),
+        line: None,
+        key: None,
+        message: format!("cannot read the scene: {e}"),
+    })
+}
+
+/// Overrides and validates the text `raw` of the scene file `path` (a sweep reads each file
+/// once).
+pub fn parse(
+    path: &Path,
+    raw: &str,
+    overrides: &[String],
+    plugins: &Plugins,
+) -> Result<LoadedScene, SceneError> {
+    let err = |line, key: Option<String>, message: String| SceneError {
+        file: path.to_path_buf(),
+        line,
+        key,
+        message,
+    };
+    let text = apply_overrides(raw, overrides).map_err(|(k, m)| err(None, Some(k), m))?;
+    let scene: Scene = toml::from_str(&text).map_err(|e| {
+        let line = e.span().map(|s| line_of_offset(&text, s.start));
+        // A sweep or solve file given where a scene belongs: say which command runs it.
+        let other = ["sweep", "solve"]
+            .into_iter()
+            .find(|t| has_table(&text, t));
+        let message = match other {
+            Some(t) => format!(
+                "has a [{t}] table: a {t} file, not a scene (run it with `fours {t} {}`)",
+                path.display()
+            ),
+            None => e.message().trim().to_string(),
+        };
+        err(line, None, message)
+    })?;
+    scene.validate(plugins).map_err(|v| {
+        let line = line_of_key(&text, &v.key);
+        let from_set = overrides
+            .iter()
+            .any(|o| o.split('=').next().map(str::trim) == Some(v.key.as_str()));
+        let message = if from_set {
+            format!("{} (set by --set)", v.message)
+        } else {
+            v.message
+        };
+        err(line, Some(v.key), message)
+    })?;
+    let warnings = scene.warnings();
+    Ok(LoadedScene {
+        path: path.to_path_buf(),
+        text,
+        law: plugins.laws.get(&scene.law.kind).cloned(),
+        elements: scene
+            .elements
+            .iter()
+            .filter_map(|(name, keys)| {
+                let keys = Keys(keys.as_table()?.clone());
+                Some((plugins.element(name)?.clone(), keys))
+            })
+            .collect(),
+        engine: scene
+            .engine
+            .as_ref()
+            .and_then(|e| Some((plugins.engine(&e.kind)?.clone(), Keys(e.keys.clone())))),
+        scene,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests;

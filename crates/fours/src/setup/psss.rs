@@ -1,0 +1,61 @@
+//! The Parallel Stiffness Switch System of a scene (Fig. 2.2, Sec. 6.3.1).
+
+use super::{base_of, Shock};
+use crate::input::Scene;
+use fours_model::{BaseMotion, ModelError, Psss, PsssLaw, PsssState, Sampler};
+
+/// The model objects a `plant.kind = "psss"` scene describes.
+#[derive(Clone, Debug)]
+pub struct PsssModel {
+    pub psss: Psss,
+    pub law: PsssLaw,
+    pub sampler: Sampler,
+    /// (x1, ẋ1, y) at t = 0, y from `initial.x2`.
+    pub initial: PsssState,
+    /// Whole sampling periods to run.
+    pub samples: u64,
+    /// The base motion (at rest without a `[base]`).
+    pub base: BaseMotion,
+    pub shock: Option<Shock>,
+}
+
+impl PsssModel {
+    pub fn from_scene(scene: &Scene) -> Result<Self, ModelError> {
+        let p = &scene.plant;
+        let psss = Psss {
+            m1: scene.m1(),
+            k: scene.k1(),
+            kappa: p.kappa.unwrap_or(f64::NAN),
+            delta_d: p.delta_d.unwrap_or(f64::NAN),
+        };
+        psss.validate()?;
+        let sampler = Sampler::from_eta_s(scene.sampling.eta_s, psss.omega0())?;
+        let (base, shock) = base_of(scene, psss.omega0());
+        let law = match scene.law.kind.as_str() {
+            "psss_closed" => PsssLaw::ClosedLoop,
+            _ => PsssLaw::OpenLoop {
+                t_close: scene
+                    .psss_t_close()
+                    .or(shock.map(|s| s.tau))
+                    .unwrap_or(f64::NAN),
+            },
+        };
+        Ok(PsssModel {
+            psss,
+            law,
+            sampler,
+            initial: PsssState {
+                x1: scene.initial.x1,
+                v1: scene.initial.v1,
+                y: scene.initial.x2,
+            },
+            samples: sampler.periods_in(scene.t_end()),
+            base: base.unwrap_or(BaseMotion {
+                offset: 0.0,
+                harmonics: vec![],
+                t_off: f64::INFINITY,
+            }),
+            shock,
+        })
+    }
+}

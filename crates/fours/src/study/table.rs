@@ -1,0 +1,131 @@
+//! A study's table: a CSV (and optionally its Parquet twin) written chunk by chunk, every
+//! cell printed one way so tables compare byte for byte.
+
+use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::properties::WriterProperties;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A table that cannot be written, and why.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct TableError {
+    pub path: PathBuf,
+    pub message: String,
+}
+
+/// A table cell: the same value always prints the same way, so tables compare byte for byte.
+pub fn cell(v: f64) -> String {
+    if v.is_finite() && v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// The CSV table and, optionally, the same rows as Parquet, written chunk by chunk.
+pub struct TableWriter {
+    path: PathBuf,
+    csv: csv::Writer<File>,
+    parquet: Option<(PathBuf, ArrowWriter<File>, Arc<Schema>)>,
+    header: Vec<String>,
+}
+
+pub(crate) fn table_error(path: &Path, e: impl std::fmt::Display) -> TableError {
+    TableError {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+impl TableWriter {
+    /// Creates `path` (and `path` with extension `.parquet` when `parquet`).
+    pub fn create(path: &Path, header: &[String], parquet: bool) -> Result<Self, TableError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| table_error(dir, e))?;
+        }
+        let file = File::create(path).map_err(|e| table_error(path, e))?;
+        let mut csv = csv::Writer::from_writer(file);
+        csv.write_record(header).map_err(|e| table_error(path, e))?;
+        csv.flush().map_err(|e| table_error(path, e))?;
+        let parquet = if parquet {
+            let p = path.with_extension("parquet");
+            let fields: Vec<Field> = header
+                .iter()
+                .map(|h| match h.as_str() {
+                    "run" => Field::new(h, DataType::UInt64, false),
+                    "scene" | "status" => Field::new(h, DataType::Utf8, false),
+                    _ => Field::new(h, DataType::Float64, false),
+                })
+                .collect();
+            let schema = Arc::new(Schema::new(fields));
+            let props = WriterProperties::builder()
+                .set_compression(Compression::SNAPPY)
+                // Row groups of a bounded size: the writer buffers one in memory.
+                .set_max_row_group_row_count(Some(8192))
+                .build();
+            let file = File::create(&p).map_err(|e| table_error(&p, e))?;
+            let w = ArrowWriter::try_new(file, schema.clone(), Some(props))
+                .map_err(|e| table_error(&p, e))?;
+            Some((p, w, schema))
+        } else {
+            None
+        };
+        Ok(TableWriter {
+            path: path.to_path_buf(),
+            csv,
+            parquet,
+            header: header.to_vec(),
+        })
+    }
+
+    /// Appends records (every cell as text, in header order) and flushes the CSV.
+    pub fn write(&mut self, records: &[Vec<String>]) -> Result<(), TableError> {
+        for r in records {
+            self.csv
+                .write_record(r)
+                .map_err(|e| table_error(&self.path, e))?;
+        }
+        self.csv.flush().map_err(|e| table_error(&self.path, e))?;
+        if let Some((p, w, schema)) = &mut self.parquet {
+            if records.is_empty() {
+                return Ok(());
+            }
+            let columns: Vec<ArrayRef> = self
+                .header
+                .iter()
+                .enumerate()
+                .map(|(c, h)| -> ArrayRef {
+                    let col = records.iter().map(|r| r[c].as_str());
+                    match h.as_str() {
+                        "run" => Arc::new(UInt64Array::from_iter_values(
+                            col.map(|s| s.parse::<u64>().unwrap_or(u64::MAX)),
+                        )),
+                        "scene" | "status" => Arc::new(StringArray::from_iter_values(col)),
+                        _ => Arc::new(Float64Array::from_iter_values(
+                            col.map(|s| s.parse::<f64>().unwrap_or(f64::NAN)),
+                        )),
+                    }
+                })
+                .collect();
+            let batch =
+                RecordBatch::try_new(schema.clone(), columns).map_err(|e| table_error(p, e))?;
+            w.write(&batch).map_err(|e| table_error(p, e))?;
+        }
+        Ok(())
+    }
+
+    /// Closes both files; the Parquet file gets its footer (it is unreadable without one).
+    pub fn finish(self) -> Result<Vec<PathBuf>, TableError> {
+        let mut written = vec![self.path.clone()];
+        if let Some((p, w, _)) = self.parquet {
+            w.close().map_err(|e| table_error(&p, e))?;
+            written.push(p);
+        }
+        Ok(written)
+    }
+}
