@@ -15,6 +15,7 @@ cases=(
   "engine+recordings|run scenes/thesis/fig-3.7-extended.toml --out $out/rec"
   "rig|run scenes/rig/fig-4.20-harmonic.toml --no-record"
   "sweep|sweep scenes/sweeps/fig-6.6-shock-response-spectra.toml --out $out/sw --no-plot --jobs 1"
+  "sweep-machinery|sweep scenes/thesis/table-2.3-closed-loop.toml --set run.t_end=0.0063 --vary initial.x1=0:1:20000 --out $out/sm --no-plot --jobs 1"
 )
 median() { sort -g | awk '{v[NR]=$1} END {print (NR%2 ? v[(NR+1)/2] : (v[NR/2]+v[NR/2+1])/2)}'; }
 printf '%-20s %10s %10s %8s\n' case before_s after_s ratio

@@ -2,6 +2,25 @@
 //!
 //! Equation, table and figure numbers refer to the thesis (TU Ilmenau, 2018). Units are SI;
 //! the rotational rig reads kg as kg·m², m as rad and N as N·m.
+//!
+//! Table 2.3's closed loop (m1 = 1 kg, k = 1 N/m, F = sin(10 t) N, η_s = 1000, the velocity
+//! law) for 100 s on the exact engine:
+//!
+//! ```
+//! use fours_model::{simulate, Disturbance, ExactEngine, Plant, Sampler, State};
+//! use fours_model::VelocityZeroCrossing;
+//! let plant = Plant::ideal(1.0, 1.0);
+//! let sampler = Sampler::from_eta_s(1000.0, plant.omega0())?;
+//! let forcing = Disturbance::harmonic(1.0, 10.0);
+//! let mut engine = ExactEngine::new(plant, forcing, sampler.ts, State::default(), true)?;
+//! let mut peak = 0.0f64;
+//! simulate(&mut engine, &mut VelocityZeroCrossing, sampler.periods_in(100.0), |s, _| {
+//!     peak = peak.max(s.state.x1.abs());
+//!     true
+//! })?;
+//! assert!((peak - 0.12577).abs() < 1e-5, "max |x1| of Table 2.3's scene: {peak}");
+//! # Ok::<(), fours_model::ModelError>(())
+//! ```
 
 pub mod analysis;
 mod decimate;

@@ -165,25 +165,36 @@ pub struct Event {
     pub text: String,
 }
 
+/// What went wrong underneath an error, kept as its source.
+pub type Cause = Box<dyn std::error::Error + Send + Sync>;
+
+/// A recording that cannot be opened or written, with the error underneath.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("{path}: {message}")]
-    Open { path: PathBuf, message: String },
-    #[error("{path}: {message}")]
-    Write { path: PathBuf, message: String },
+    #[error("{}: {source}", path.display())]
+    Open { path: PathBuf, source: Cause },
+    #[error("{}: {source}", path.display())]
+    Write { path: PathBuf, source: Cause },
 }
 
 impl RecordError {
-    pub(crate) fn open(path: &Path, e: impl std::fmt::Display) -> Self {
+    pub fn open(path: &Path, e: impl Into<Cause>) -> Self {
         RecordError::Open {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source: e.into(),
         }
     }
-    pub(crate) fn write(path: &Path, e: impl std::fmt::Display) -> Self {
+    pub fn write(path: &Path, e: impl Into<Cause>) -> Self {
         RecordError::Write {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            source: e.into(),
+        }
+    }
+
+    /// The file at fault.
+    pub fn path(&self) -> &Path {
+        match self {
+            RecordError::Open { path, .. } | RecordError::Write { path, .. } => path,
         }
     }
 }

@@ -1,18 +1,36 @@
 //! Reading recordings back, for tests and for `fours plot`.
 
+use crate::Cause;
 use rerun::log::{Chunk, LogMsg};
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// A recording that cannot be read, with the error underneath.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct ReadError {
+    pub path: PathBuf,
+    pub source: Cause,
+}
+
+impl ReadError {
+    fn new(path: &Path, e: impl Into<Cause>) -> Self {
+        ReadError {
+            path: path.to_path_buf(),
+            source: e.into(),
+        }
+    }
+}
 
 /// Calls `f` on every message of an MCAP file, in file order.
 fn for_each_message(
     path: &Path,
-    mut f: impl FnMut(&mcap::Message) -> Result<(), String>,
-) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let bytes = std::fs::read(path).map_err(|e| err(&e))?;
-    for m in mcap::MessageStream::new(&bytes).map_err(|e| err(&e))? {
-        f(&m.map_err(|e| err(&e))?).map_err(|e| err(&e))?;
+    mut f: impl FnMut(&mcap::Message) -> Result<(), Cause>,
+) -> Result<(), ReadError> {
+    let err = |e: Cause| ReadError::new(path, e);
+    let bytes = std::fs::read(path).map_err(|e| err(e.into()))?;
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| err(e.into()))? {
+        f(&m.map_err(|e| err(e.into()))?).map_err(err)?;
     }
     Ok(())
 }
@@ -20,22 +38,22 @@ fn for_each_message(
 /// Calls `f` on every chunk of an `.rrd` file (with whether it belongs to the blueprint),
 /// decoded with Rerun's own decoder. Reading stops at the first undecodable message (a killed
 /// run's unflushed tail); that error is returned.
-fn for_each_chunk(path: &Path, mut f: impl FnMut(bool, &Chunk)) -> Option<String> {
+fn for_each_chunk(path: &Path, mut f: impl FnMut(bool, &Chunk)) -> Option<ReadError> {
     let file = match std::fs::File::open(path) {
         Ok(file) => file,
-        Err(e) => return Some(format!("{}: {e}", path.display())),
+        Err(e) => return Some(ReadError::new(path, e)),
     };
     for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
         let msg = match msg {
             Ok(m) => m,
-            Err(e) => return Some(e.to_string()),
+            Err(e) => return Some(ReadError::new(path, e)),
         };
         let LogMsg::ArrowMsg(store, arrow) = msg else {
             continue;
         };
         match Chunk::from_arrow_msg(&arrow) {
             Ok(chunk) => f(store.is_blueprint(), &chunk),
-            Err(e) => return Some(e.to_string()),
+            Err(e) => return Some(ReadError::new(path, e)),
         }
     }
     None
@@ -52,12 +70,12 @@ pub type SignalMessage = (String, u64, serde_json::Map<String, serde_json::Value
 
 /// Every message of every `/signals/<group>` channel of an MCAP file, in file order: the
 /// group's name, the log time [ns] and the decoded JSON object.
-pub fn mcap_signals(path: &Path) -> Result<Vec<SignalMessage>, String> {
+pub fn mcap_signals(path: &Path) -> Result<Vec<SignalMessage>, ReadError> {
     let mut out = vec![];
     for_each_message(path, |m| {
         if let Some(group) = m.channel.topic.strip_prefix("/signals/") {
             if let serde_json::Value::Object(o) =
-                serde_json::from_slice(&m.data).map_err(|e| e.to_string())?
+                serde_json::from_slice(&m.data)?
             {
                 out.push((group.to_string(), m.log_time, o));
             }
@@ -68,7 +86,7 @@ pub fn mcap_signals(path: &Path) -> Result<Vec<SignalMessage>, String> {
 }
 
 /// Message counts per topic of an MCAP file.
-pub fn mcap_topics(path: &Path) -> Result<BTreeMap<String, usize>, String> {
+pub fn mcap_topics(path: &Path) -> Result<BTreeMap<String, usize>, ReadError> {
     let mut out = BTreeMap::new();
     for_each_message(path, |m| {
         *out.entry(m.channel.topic.clone()).or_insert(0) += 1;
@@ -79,13 +97,13 @@ pub fn mcap_topics(path: &Path) -> Result<BTreeMap<String, usize>, String> {
 
 /// The bodies drawn by the `/scene` channel of an MCAP file: entity id and the number of
 /// triangles of its mesh (0 for a box).
-pub fn mcap_scene_bodies(path: &Path) -> Result<Vec<(String, usize)>, String> {
+pub fn mcap_scene_bodies(path: &Path) -> Result<Vec<(String, usize)>, ReadError> {
     use foxglove::Decode;
     let mut out = vec![];
     for_each_message(path, |m| {
         if m.channel.topic == "/scene" {
             let update =
-                foxglove::schemas::SceneUpdate::decode(&m.data[..]).map_err(|e| e.to_string())?;
+                foxglove::schemas::SceneUpdate::decode(&m.data[..])?;
             for e in update.entities {
                 out.push((
                     e.id.clone(),
@@ -99,15 +117,13 @@ pub fn mcap_scene_bodies(path: &Path) -> Result<Vec<(String, usize)>, String> {
 }
 
 /// The texts of the `/events` log entries of an MCAP file, in order.
-pub fn mcap_events(path: &Path) -> Result<Vec<String>, String> {
+pub fn mcap_events(path: &Path) -> Result<Vec<String>, ReadError> {
     use foxglove::Decode;
     let mut out = vec![];
     for_each_message(path, |m| {
         if m.channel.topic == "/events" {
             out.push(
-                foxglove::schemas::Log::decode(&m.data[..])
-                    .map_err(|e| e.to_string())?
-                    .message,
+                foxglove::schemas::Log::decode(&m.data[..])?.message,
             );
         }
         Ok(())
@@ -117,7 +133,7 @@ pub fn mcap_events(path: &Path) -> Result<Vec<String>, String> {
 
 /// The scalar samples of one entity of an `.rrd` file as (sample index, value), with the first
 /// decoding error if there was one (what came before it is kept).
-pub fn rrd_scalars(path: &Path, entity: &str) -> (Vec<(i64, f64)>, Option<String>) {
+pub fn rrd_scalars(path: &Path, entity: &str) -> (Vec<(i64, f64)>, Option<ReadError>) {
     let component = rerun::Scalars::descriptor_scalars().component;
     let sample = rerun::time::TimelineName::from_static_str(crate::rerun_out::SAMPLE);
     let mut out = vec![];
@@ -144,7 +160,7 @@ pub fn rrd_scalars(path: &Path, entity: &str) -> (Vec<(i64, f64)>, Option<String
 
 /// (sample index, simulation time [s]) of every row of the `signals/displacement/x1` entity of
 /// an `.rrd` file, with the first decoding error if there was one.
-pub fn rrd_times(path: &Path) -> (Vec<(i64, f64)>, Option<String>) {
+pub fn rrd_times(path: &Path) -> (Vec<(i64, f64)>, Option<ReadError>) {
     let sample = rerun::time::TimelineName::from_static_str(crate::rerun_out::SAMPLE);
     let sim = rerun::time::TimelineName::from_static_str(crate::rerun_out::SIM_TIME);
     let mut out = vec![];
@@ -166,7 +182,7 @@ pub fn rrd_times(path: &Path) -> (Vec<(i64, f64)>, Option<String>) {
 
 /// The views of the blueprint of an `.rrd` file (its `view/<id>` entities, one per view of
 /// the layout).
-pub fn rrd_blueprint_views(path: &Path) -> Result<Vec<String>, String> {
+pub fn rrd_blueprint_views(path: &Path) -> Result<Vec<String>, ReadError> {
     let mut views = BTreeSet::new();
     let err = for_each_chunk(path, |blueprint, chunk| {
         let entity = chunk.entity_path().to_string();
@@ -179,7 +195,7 @@ pub fn rrd_blueprint_views(path: &Path) -> Result<Vec<String>, String> {
 }
 
 /// The entity paths of the recording (not the blueprint) of an `.rrd` file.
-pub fn rrd_entities(path: &Path) -> Result<BTreeSet<String>, String> {
+pub fn rrd_entities(path: &Path) -> Result<BTreeSet<String>, ReadError> {
     let mut out = BTreeSet::new();
     let err = for_each_chunk(path, |blueprint, chunk| {
         if !blueprint {

@@ -3,7 +3,21 @@
 //! disturbances of `fours-model`.
 //!
 //! Entry point: [`run_rig`] with a [`RigConfig`] (presets [`RigConfig::thesis_rig`] and
-//! [`RigConfig::ideal_table_5_1`]) and any `fours_model::SwitchingLaw`.
+//! [`RigConfig::ideal_table_5_1`]) and any `fours_model::SwitchingLaw`; or [`build_app`] to
+//! add element plugins of one's own to the standard rig ([`RigPlugins`]) first.
+//!
+//! ```no_run
+//! use fours_model::{Disturbance, VelocityZeroCrossing};
+//! let mut rig = fours_rig::RigConfig::thesis_rig();
+//! rig.disturbance = Disturbance::harmonic(0.1, 5.0 * (0.15f64 / 0.121).sqrt());
+//! rig.duration = 20.0;
+//! let mut stored = 0.0;
+//! let books = fours_rig::run_rig(rig, Box::new(VelocityZeroCrossing), |s| {
+//!     stored = s.spring_energies[0] + s.spring_energies[1];
+//! }, |_event| {})?;
+//! println!("stored {stored} J of the motor's {} J", books.motor_work);
+//! # Ok::<(), fours_rig::RigError>(())
+//! ```
 
 pub mod app;
 pub mod config;

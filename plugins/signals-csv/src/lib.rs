@@ -22,10 +22,7 @@ impl RecorderPlugin for SignalsCsv {
     }
     fn create(&self, t: &Target) -> Result<Box<dyn Recorder>, RecordError> {
         let path = t.file("signals.csv");
-        let open = |e: std::io::Error| RecordError::Open {
-            path: path.clone(),
-            message: e.to_string(),
-        };
+        let open = |e: std::io::Error| RecordError::open(&path, e);
         let mut out = BufWriter::new(File::create(&path).map_err(open)?);
         let header: Vec<String> = ["n".to_string(), "t [s]".to_string()]
             .into_iter()
@@ -49,10 +46,7 @@ struct SignalsRecorder {
 
 impl SignalsRecorder {
     fn fail(&self, e: std::io::Error) -> RecordError {
-        RecordError::Write {
-            path: self.path.clone(),
-            message: e.to_string(),
-        }
+        RecordError::write(&self.path, e)
     }
 }
 

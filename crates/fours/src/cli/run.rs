@@ -77,9 +77,9 @@ pub(super) fn run(
                 None => ExitCode::SUCCESS,
             }
         }
-        Err(RunError::Output { path, message }) => fail(
+        Err(RunError::Output { path, source }) => fail(
             EXIT_INPUT,
-            &format!("cannot write {}: {message}", path.display()),
+            &format!("cannot write {}: {source}", path.display()),
         ),
         Err(e @ RunError::Rig(_)) => fail(EXIT_RUN, &format!("{}: {e}", path.display())),
         Err(e) => fail(EXIT_INPUT, &format!("{}: {e}", path.display())),

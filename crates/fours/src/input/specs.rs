@@ -1,7 +1,7 @@
 //! The options that name keys and values of many runs (`--vary`, `--shard`, `--free`,
 //! `--target`), as the command line and the sweep and solve files write them.
 
-use crate::registry::METRICS;
+use crate::registry::{metric_named, metric_names};
 
 /// An option's text that does not parse, and why: shown as `--vary SPEC: why`.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -213,14 +213,10 @@ impl Target {
             Some((s, m)) => (Some(s.trim().to_string()), m.trim()),
             None => (None, name.trim()),
         };
-        let Some(&(metric, _)) = METRICS.iter().find(|(n, _)| *n == metric) else {
+        let Some(metric) = metric_named(metric) else {
             return Err(err(format!(
                 "no metric {metric}; the metrics are: {}",
-                METRICS
-                    .iter()
-                    .map(|(n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                metric_names()
             )));
         };
         let value: f64 = value

@@ -4,27 +4,8 @@
 use crate::registry::Plugins;
 use std::path::Path;
 
-const GOOD: &str = r#"description = "a small scene"
-
-[plant]
-kind = "ideal"
-m1 = 1.0
-k1 = 1.0
-
-[sampling]
-eta_s = 1000
-
-[law]
-kind = "velocity"
-
-[disturbance]
-kind = "harmonic"
-amplitude = 1.0
-eta_d = 10
-
-[run]
-t_end = 2.0
-"#;
+/// The CLI tests' small valid scene: Table 2.3's plant for 2 s.
+const GOOD: &str = include_str!("../../tests/suite/small-scene.toml");
 
 fn shipped(rel: &str) -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(rel);

@@ -330,7 +330,7 @@ fn rrd_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
     {
         let (values, err) = fours_record::read::rrd_scalars(path, &format!("signals/{entity}"));
         if let (Some(e), true) = (err, values.is_empty()) {
-            return Err(format(e));
+            return Err(format(e.source.to_string()));
         }
         for (n, v) in values {
             rows.entry(n).or_insert([f64::NAN; 6])[k + 1] = v;
@@ -356,7 +356,7 @@ fn mcap_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
         line: None,
         message,
     };
-    let messages = fours_record::read::mcap_signals(path).map_err(format)?;
+    let messages = fours_record::read::mcap_signals(path).map_err(|e| format(e.to_string()))?;
     let mut rows: std::collections::BTreeMap<u64, Row> = Default::default();
     let num = |m: &serde_json::Map<String, serde_json::Value>, k: &str| {
         m.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN)

@@ -75,6 +75,16 @@ pub const METRICS: &[(&str, &str)] = &[
     ),
 ];
 
+/// The metric of that name, as the catalogue spells it.
+pub fn metric_named(name: &str) -> Option<&'static str> {
+    METRICS.iter().find(|(n, _)| *n == name).map(|(n, _)| *n)
+}
+
+/// Every metric's name, comma-separated, for an error that names an unknown one.
+pub fn metric_names() -> String {
+    METRICS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+}
+
 /// The doc line of a metric, if it exists.
 pub fn describe(name: &str) -> Option<&'static str> {
     METRICS.iter().find(|(n, _)| *n == name).map(|(_, d)| *d)

@@ -11,10 +11,17 @@ use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::{simulate, Engine, ExactEngine, Sample, SwitchState};
 use fours_record::{Body, Pose, Spring, View};
 
-/// One kept sample: the state, the law's decision at it, the active stiffness and the
-/// moving averages of the powers over T0.
+/// One sample offered to the decimator: the state and the law's decision at it.
 #[derive(Clone, Copy)]
 struct Row {
+    s: Sample,
+    state: SwitchState,
+    decision: f64,
+}
+
+/// A kept row as recorded: with the active stiffness and the moving averages of the powers
+/// over T0, computed only for the rows kept.
+struct Recorded {
     s: Sample,
     state: SwitchState,
     decision: f64,
@@ -23,7 +30,7 @@ struct Row {
     mean: MeanPowers,
 }
 
-const SIGNALS: &[SignalDef<Row>] = &[
+const SIGNALS: &[SignalDef<Recorded>] = &[
     sig("displacement", "x1", Unit::Length, |r| r.s.state.x1),
     sig("displacement", "x2", Unit::Length, |r| r.s.state.x2),
     sig("displacement", "u1", Unit::Length, |r| r.s.u1),
@@ -57,7 +64,7 @@ const SIGNALS: &[SignalDef<Row>] = &[
     sig("displacement", "x0", Unit::Length, |r| r.s.x0),
 ];
 
-fn table() -> SignalTable<Row> {
+fn table() -> SignalTable<Recorded> {
     SignalTable {
         signals: SIGNALS,
         bodies: vec![
@@ -139,12 +146,14 @@ fn drive(
             resultant: nan,
         });
         if out.records() {
-            let r = Row {
+            let rec = Recorded {
+                s: r.s,
+                state: r.state,
+                decision: r.decision,
                 k_active: plant.subsystem(r.state).stiffness,
                 mean,
-                ..*r
             };
-            values(SIGNALS, &r, &mut buf);
+            values(SIGNALS, &rec, &mut buf);
         }
         let bodies = [s.state.x2, s.state.x1, s.x0].map(|x| Pose {
             translation: [x, 0.0, 0.0],
@@ -166,8 +175,6 @@ fn drive(
                 s: *s,
                 state: dec.state,
                 decision: dec.variable,
-                k_active: 0.0,
-                mean: MeanPowers::default(),
             };
             d.keep(s.state.x1, &row, &mut keep);
         }

@@ -19,7 +19,7 @@ pub use summary::print_summary;
 use crate::registry::KeyError;
 use crate::setup::{PlantSetup, Setup};
 use fours_model::{ModelError, Sample};
-use fours_record::{RecordError, RecorderPlugin};
+use fours_record::{Cause, RecordError, RecorderPlugin};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -76,8 +76,9 @@ impl Default for RunOptions {
 pub enum RunError {
     #[error("{0}")]
     Model(#[from] ModelError),
-    #[error("{}: {message}", path.display())]
-    Output { path: PathBuf, message: String },
+    /// An output that cannot be written, with the error underneath.
+    #[error("{}: {source}", path.display())]
+    Output { path: PathBuf, source: Cause },
     #[error("the rig: {0}")]
     Rig(#[from] fours_rig::RigError),
     /// A plugin rejected its keys.
@@ -85,11 +86,20 @@ pub enum RunError {
     Plugin(KeyError),
 }
 
+impl RunError {
+    pub(crate) fn output(path: &Path, e: impl Into<Cause>) -> Self {
+        RunError::Output {
+            path: path.to_path_buf(),
+            source: e.into(),
+        }
+    }
+}
+
 impl From<RecordError> for RunError {
     fn from(e: RecordError) -> Self {
         match e {
-            RecordError::Open { path, message } | RecordError::Write { path, message } => {
-                RunError::Output { path, message }
+            RecordError::Open { path, source } | RecordError::Write { path, source } => {
+                RunError::Output { path, source }
             }
         }
     }
@@ -132,10 +142,7 @@ pub fn run_csv(setup: &Setup, csv: &Path) -> Result<(Summary, Vec<[f64; 8]>), Ru
         ..Default::default()
     };
     let summary = run(setup, &opts)?;
-    let bad = |message: String| RunError::Output {
-        path: csv.to_path_buf(),
-        message,
-    };
+    let bad = |message: String| RunError::output(csv, message);
     let text = std::fs::read_to_string(csv).map_err(|e| bad(e.to_string()))?;
     let rows = text
         .lines()

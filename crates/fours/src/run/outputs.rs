@@ -5,7 +5,7 @@ use super::signals::CSV_COLUMNS;
 use super::{RunError, RunOptions};
 use crate::setup::Setup;
 use fours_model::SwitchState;
-use fours_record::{Event, Frame, Layout, Level, Pose, Recorders, RunInfo, Target};
+use fours_record::{Cause, Event, Frame, Layout, Level, Pose, Recorders, RunInfo, Target};
 use std::path::PathBuf;
 
 /// Switch events logged one by one; past this a run logs that it stopped logging them.
@@ -27,16 +27,13 @@ impl Outputs {
         let csv = match &opts.csv {
             None => None,
             Some(path) => {
-                let out = |e: &dyn std::fmt::Display| RunError::Output {
-                    path: path.clone(),
-                    message: e.to_string(),
-                };
+                let out = |e: Cause| RunError::output(path, e);
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                    std::fs::create_dir_all(dir).map_err(|e| out(&e))?;
+                    std::fs::create_dir_all(dir).map_err(|e| out(e.into()))?;
                 }
-                let file = std::fs::File::create(path).map_err(|e| out(&e))?;
+                let file = std::fs::File::create(path).map_err(|e| out(e.into()))?;
                 let mut w = csv::Writer::from_writer(file);
-                w.write_record(CSV_COLUMNS).map_err(|e| out(&e))?;
+                w.write_record(CSV_COLUMNS).map_err(|e| out(e.into()))?;
                 Some((path.clone(), w))
             }
         };
@@ -104,10 +101,7 @@ impl Outputs {
                     .map(String::as_str)
                     .chain([s1.as_str(), s2.as_str()]),
             ) {
-                self.error = Some(RunError::Output {
-                    path: path.clone(),
-                    message: e.to_string(),
-                });
+                self.error = Some(RunError::output(path, e));
             }
         }
         if let Some(rec) = &mut self.recorders {
@@ -157,10 +151,7 @@ impl Outputs {
             return Err(e);
         }
         if let Some((path, mut w)) = self.csv {
-            w.flush().map_err(|e| RunError::Output {
-                path,
-                message: e.to_string(),
-            })?;
+            w.flush().map_err(|e| RunError::output(&path, e))?;
         }
         match self.recorders {
             Some(r) => Ok(r.finish()?),

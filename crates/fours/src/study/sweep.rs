@@ -11,7 +11,7 @@
 use super::table::{cell, table_error, TableError, TableWriter};
 use super::{RunStatus, SceneSet};
 use crate::input::{BaseKind, PlantKind, Scene, SceneError, SpecError, Vary};
-use crate::registry::{describe, Plugins, METRICS};
+use crate::registry::{describe, metric_named, metric_names, Plugins, METRICS};
 use crate::run::Interrupt;
 use crate::setup::Setup;
 use rayon::prelude::*;
@@ -126,17 +126,10 @@ impl Sweep {
         } else {
             let mut chosen = vec![];
             for m in metrics.iter().flat_map(|m| m.split(',')).map(str::trim) {
-                let Some(&(name, _)) = METRICS.iter().find(|(n, _)| *n == m) else {
+                let Some(name) = metric_named(m) else {
                     return Err(SweepError::Metric {
                         name: m.into(),
-                        message: format!(
-                            "no such metric; the metrics are: {}",
-                            METRICS
-                                .iter()
-                                .map(|(n, _)| *n)
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
+                        message: format!("no such metric; the metrics are: {}", metric_names()),
                     });
                 };
                 for s in 0..sweep.scenes.len() {

@@ -12,27 +12,8 @@ fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-const GOOD: &str = r#"description = "a small scene"
-
-[plant]
-kind = "ideal"
-m1 = 1.0
-k1 = 1.0
-
-[sampling]
-eta_s = 1000
-
-[law]
-kind = "velocity"
-
-[disturbance]
-kind = "harmonic"
-amplitude = 1.0
-eta_d = 10
-
-[run]
-t_end = 2.0
-"#;
+/// A small valid scene (Table 2.3's plant for 2 s), shared with the library's validation tests.
+const GOOD: &str = include_str!("small-scene.toml");
 
 fn scene_file(dir: &Path, text: &str) -> PathBuf {
     let p = dir.join("scene.toml");

@@ -76,7 +76,7 @@ fn mcap_and_rrd_agree_with_the_csv() {
         );
     }
     let (values, err) = fours_record::read::rrd_scalars(&rrd, "signals/displacement/x1");
-    assert_eq!(err, None);
+    assert!(err.is_none(), "{err:?}");
     assert_eq!(values.len(), rows.len());
     let ts = std::f64::consts::TAU / 1000.0;
     for ((n, v), (t, x1)) in values.iter().zip(&rows) {
@@ -237,7 +237,7 @@ fn ctrl_c_finishes_both_files() {
         "the MCAP was closed with its summary"
     );
     let (values, err) = fours_record::read::rrd_scalars(&rrd, "signals/displacement/x1");
-    assert_eq!(err, None);
+    assert!(err.is_none(), "{err:?}");
     assert!(!values.is_empty());
 }
 
