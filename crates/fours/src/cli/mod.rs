@@ -157,6 +157,13 @@ pub(crate) const EXIT_RUN: u8 = 1;
 /// Parses the command line and runs it with `plugins`: the laws scenes may name, the
 /// recordings runs write.
 pub fn main(plugins: Plugins) -> ExitCode {
+    // A closed pipe (`fours list | head -1`) ends the program as it ends other Unix tools,
+    // by SIGPIPE, not by a panic in println!.
+    #[cfg(unix)]
+    // SAFETY: set once at start, before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let command = cli.command.unwrap_or_else(|| Command::Run {
         scene: crate::scenes_dir().join(crate::DEFAULT_SCENE),
@@ -181,7 +188,8 @@ pub fn main(plugins: Plugins) -> ExitCode {
             &set,
             csv,
             plot,
-            (!no_record).then_some(out),
+            out,
+            !no_record,
             viewer,
             &plugins,
         ),
@@ -256,6 +264,17 @@ pub(crate) fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
 /// The folder a file is in (empty, i.e. the current one, for a bare file name).
 pub(crate) fn folder_of(file: &Path) -> PathBuf {
     file.parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// `--name NAME` names a file in the output folder: a file name, not a path.
+fn file_name(name: &str) -> Result<(), String> {
+    let mut parts = Path::new(name).components();
+    match (parts.next(), parts.next()) {
+        (Some(std::path::Component::Normal(_)), None) => Ok(()),
+        _ => Err(format!(
+            "--name {name}: a file name is needed, not a path (no `/`, `.` or `..`)"
+        )),
+    }
 }
 
 /// The interrupt that Ctrl-C triggers: the one handler of the program, installed by the

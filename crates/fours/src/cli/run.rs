@@ -25,10 +25,18 @@ pub(super) fn run(
     set: &[String],
     csv: Option<PathBuf>,
     with_plot: bool,
-    record_dir: Option<PathBuf>,
+    out: PathBuf,
+    record: bool,
     viewer: Option<String>,
     plugins: &Plugins,
 ) -> ExitCode {
+    if viewer.is_some() && !record {
+        return fail(
+            EXIT_INPUT,
+            &"--viewer streams the run's recording: it cannot go with --no-record",
+        );
+    }
+    let record_dir = record.then(|| out.clone());
     let setup = match setup::load(path, set, plugins) {
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),
@@ -37,14 +45,9 @@ pub(super) fn run(
     for w in &loaded.warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
-    // --plot needs a CSV: without --csv it goes beside the recordings (recordings/ by default).
+    // --plot needs a CSV: without --csv it goes into the --out folder (recordings/ by default).
     let csv = match csv {
-        None if with_plot => Some(
-            record_dir
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("recordings"))
-                .join(format!("{}.csv", loaded.name())),
-        ),
+        None if with_plot => Some(out.join(format!("{}.csv", loaded.name()))),
         csv => csv,
     };
     let opts = RunOptions {

@@ -1,6 +1,6 @@
 //! `fours sweep`, `fours merge` and `fours solve`: many runs into one table.
 
-use super::{fail, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_RUN};
+use super::{fail, file_name, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_RUN};
 use crate::input::{Free, Shard, SolveFile, SweepFile, Target, Vary};
 use crate::plot;
 use crate::registry::{Plugins, METRICS};
@@ -55,6 +55,13 @@ pub(super) fn sweep(
         (scenes.to_vec(), vary.to_vec(), metric.to_vec(), set, name)
     };
     if vary.is_empty() {
+        // A file that is no sweep file says what is wrong with it as a scene (it may not
+        // exist, or not parse) before the sweep asks for keys to vary.
+        if let [one] = &scenes[..] {
+            if let Err(e) = crate::setup::load(one, &set, plugins) {
+                return fail(EXIT_INPUT, &e);
+            }
+        }
         return fail(
             EXIT_INPUT,
             &"give at least one --vary key=start:stop:count[:log] (or a sweep file)",
@@ -86,6 +93,9 @@ pub(super) fn sweep(
             .unwrap_or_else(|| "sweep".into()),
         _ => "sweep".into(),
     });
+    if let Err(e) = file_name(&name) {
+        return fail(EXIT_INPUT, &e);
+    }
     let table = out.join(match shard {
         Some(s) => format!("{name}.shard-{}-of-{}.csv", s.index, s.count),
         None => format!("{name}.csv"),
@@ -181,6 +191,9 @@ pub(super) fn solve(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "solve".into())
     });
+    if let Err(e) = file_name(&name) {
+        return fail(EXIT_INPUT, &e);
+    }
     let scenes_arg0 = scenes[0].clone();
     let (scenes, free, target, set, file) = if SolveFile::is_solve(&text) {
         let f = match SolveFile::load(&scenes[0]) {

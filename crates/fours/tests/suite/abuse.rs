@@ -1,0 +1,103 @@
+//! The CLI under a hostile but fair user (issue 15): each case as the user meets it, with the
+//! exact command, its exit code and what it leaves on disk.
+
+use super::common::{fours, text};
+use std::process::{Command, Stdio};
+
+/// `fours list | head -1`: the reader closes the pipe before the list is written. Before, the
+/// CLI panicked in println! ("failed printing to stdout: Broken pipe", exit 101); now the
+/// closed pipe ends it by SIGPIPE (or, if it wrote everything first, with success), as it
+/// ends `ls` or `cat`.
+#[test]
+fn a_closed_pipe_ends_the_listing_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    for command in ["list", "laws", "plugins"] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fours"))
+            .arg(command)
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!err.contains("panicked"), "{command}: {err}");
+        assert!(
+            o.status.success() || o.status.signal() == Some(13),
+            "{command}: {:?} {err}",
+            o.status
+        );
+    }
+}
+
+/// `--name` names a file in `--out`: `../../escape` and `/abs/x` are refused (exit 2) and
+/// nothing is written outside the folder.
+#[test]
+fn a_sweep_or_solve_name_is_a_file_name_not_a_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a/b");
+    for name in ["../../escape", "/tmp/fours-abs-name", ".", "x/y"] {
+        let o = fours(&[
+            "sweep",
+            "scenes/thesis/table-2.3-closed-loop.toml",
+            "--vary",
+            "initial.x1=0:1:2",
+            "--set",
+            "run.t_end=1",
+            "--out",
+            out.to_str().unwrap(),
+            "--name",
+            name,
+            "--no-plot",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", text(&o));
+        assert!(text(&o).contains("--name") && text(&o).contains("a file name"), "{}", text(&o));
+        let o = fours(&[
+            "solve",
+            "scenes/solves/table-4.2-regression-subsystem-1.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--name",
+            name,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "solve {name}: {}", text(&o));
+    }
+    assert!(!dir.path().join("escape.csv").exists());
+    assert!(!std::path::Path::new("/tmp/fours-abs-name.csv").exists());
+    assert!(!out.exists(), "nothing written");
+}
+
+/// `fours run … --no-record --plot --out DIR` writes the CSV and the figures into DIR (they
+/// went to ./recordings before); `--viewer` with `--no-record` is refused, not ignored.
+#[test]
+fn plot_without_recordings_writes_into_the_out_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let scene = "scenes/thesis/table-2.3-closed-loop.toml";
+    let o = fours(&["run", scene, "--set", "run.t_end=5", "--no-record", "--plot", "--out", d]);
+    assert!(o.status.success(), "{}", text(&o));
+    for f in ["table-2.3-closed-loop.csv", "table-2.3-closed-loop-signals.png"] {
+        assert!(dir.path().join(f).is_file(), "{f} in {d}: {}", text(&o));
+    }
+    assert!(!dir.path().join("table-2.3-closed-loop.rrd").exists(), "no recording");
+    let o = fours(&["run", scene, "--no-record", "--viewer", "--out", d]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--viewer") && text(&o).contains("--no-record"), "{}", text(&o));
+}
+
+/// A broken or missing sweep file names itself (and the line) instead of asking for --vary.
+#[test]
+fn a_broken_sweep_file_is_diagnosed() {
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("s.toml");
+    std::fs::write(&broken, "[sweep]\nvary = [").unwrap();
+    let o = fours(&["sweep", broken.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = text(&o);
+    assert!(err.contains(&format!("{}:2", broken.display())), "file and line: {err}");
+    assert!(!err.contains("give at least one --vary"), "{err}");
+    let o = fours(&["sweep", "/nonexistent.toml"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("/nonexistent.toml") && text(&o).contains("cannot read"), "{}", text(&o));
+}
