@@ -153,6 +153,8 @@ enum Command {
 pub(crate) const EXIT_INPUT: u8 = 2;
 /// The run itself failed (diverged).
 pub(crate) const EXIT_RUN: u8 = 1;
+/// Stopped by Ctrl-C (SIGINT, 128 + 2); the outputs hold everything up to there.
+pub(crate) const EXIT_INTERRUPTED: u8 = 130;
 
 /// Parses the command line and runs it with `plugins`: the laws scenes may name, the
 /// recordings runs write.

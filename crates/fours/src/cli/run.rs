@@ -1,6 +1,6 @@
 //! `fours run` and `fours plot`.
 
-use super::{fail, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_RUN};
+use super::{fail, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_RUN};
 use crate::registry::Plugins;
 use crate::run::{self, RunError, RunOptions};
 use crate::{plot, setup};
@@ -77,6 +77,7 @@ pub(super) fn run(
                         path.display()
                     ),
                 ),
+                None if summary.interrupted => ExitCode::from(EXIT_INTERRUPTED),
                 None => ExitCode::SUCCESS,
             }
         }

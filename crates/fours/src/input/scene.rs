@@ -629,6 +629,16 @@ impl Scene {
                         self.t_end()
                     ),
                 );
+            } else if samples < 1.0 {
+                let ts = fours_model::Sampler::period(eta_s, self.omega0());
+                c.fail(
+                    "run.t_end",
+                    format!(
+                        "{} s is shorter than one sampling period T_s = 2π/(η_s ω0) = {ts:e} s (ω0 = √(k1/m1) = {:e} rad/s): the run would not take one step",
+                        self.t_end(),
+                        self.omega0()
+                    ),
+                );
             }
         }
         c.0.into_iter().next().map_or(Ok(()), Err)

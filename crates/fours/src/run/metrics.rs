@@ -85,7 +85,8 @@ impl<S: Copy + PartialEq> Collector<S> {
         for (name, v) in [
             ("x1_max", self.whole.peak()),
             ("x1_rms", self.rms.value()),
-            ("x1_late_peak", self.late.peak()),
+            // A run that stopped before its last tenth has no late peak: NaN, not inf.
+            ("x1_late_peak", finite_or_nan(self.late.peak())),
             ("u1_end", last.u1),
             ("u2_end", last.u2),
             ("stored_energy", last.spring1 + last.spring2),
@@ -114,6 +115,15 @@ impl<S: Copy + PartialEq> Collector<S> {
             m.set("x_r_peak", c.residual_peak_ratio());
         }
         m
+    }
+}
+
+/// `v` if finite, else NaN: the peak of a window no sample reached.
+fn finite_or_nan(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        f64::NAN
     }
 }
 

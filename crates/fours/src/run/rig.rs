@@ -7,7 +7,7 @@ use super::outputs::Outputs;
 use super::signals::{sig, values, SignalDef, SignalTable, Unit};
 use super::{identification, shock_criteria, RunError, RunOptions, Summary};
 use crate::setup::Setup;
-use fours_model::{EnergyBooks, Sample, State, SwitchState};
+use fours_model::{EnergyBooks, ModelError, Sample, State, SwitchState};
 use fours_record::{Body, Level, Mesh, Pose, View};
 use fours_rig::{MotorModel, RigConfig, RigEvent, RigSample};
 use std::cell::RefCell;
@@ -242,6 +242,7 @@ pub(super) fn run(
     let counts = RefCell::new(Counts::default());
     let queued: RefCell<Vec<QueuedEvent>> = Default::default();
     let mut last: Option<RigSample> = None;
+    let mut diverged: Option<ModelError> = None;
     let ts = setup.sampler.ts;
     let result = fours_rig::build_app(config.clone(), setup.switching_law()).and_then(|mut app| {
         for (element, keys) in &setup.input.elements {
@@ -256,6 +257,15 @@ pub(super) fn run(
                         Some(state) => d.out.switch(n, t, state),
                         None => d.out.event(n, t, level, text),
                     }
+                }
+                if !(s.theta1.is_finite() && s.omega1.is_finite() && s.theta2.is_finite()) {
+                    diverged.get_or_insert(ModelError::Diverged {
+                        t: s.t,
+                        x1: s.theta1,
+                        v1: s.omega1,
+                        x2: s.theta2,
+                    });
+                    return false;
                 }
                 saturation.push(&mut d.out, s);
                 d.collector.push(s.t, s.theta1, s.state);
@@ -297,9 +307,10 @@ pub(super) fn run(
         ));
     }
     let books = result.as_ref().ok().copied();
-    let ending = match result {
-        Ok(_) => Ending::Completed,
-        Err(e) => Ending::Failed(e.to_string(), RunError::Rig(e)),
+    let ending = match (result, diverged) {
+        (Ok(_), Some(e)) => Ending::Diverged(e),
+        (Ok(_), None) => Ending::Completed,
+        (Err(e), _) => Ending::Failed(e.to_string(), RunError::Rig(e)),
     };
     d.finish(keep, last, ending, notes, |m| {
         add_rig(m, c.locks, c.delay_sum, c.slips, c.overloads, books.as_ref())

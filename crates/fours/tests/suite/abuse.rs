@@ -101,3 +101,37 @@ fn a_broken_sweep_file_is_diagnosed() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("/nonexistent.toml") && text(&o).contains("cannot read"), "{}", text(&o));
 }
+
+/// A scene that would run no sampling period is refused, not run as "0 samples to t = 0"
+/// (exit 0 before): `--set plant.k1=1e-300` makes T_s = 2π/(η_s ω0) ≈ 6e147 s.
+#[test]
+fn a_run_shorter_than_one_sampling_period_is_refused() {
+    let o = fours(&["run", "scenes/thesis/table-2.3-closed-loop.toml", "--set", "plant.k1=1e-300"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    for want in ["run.t_end", "shorter than one sampling period", "ω0 = √(k1/m1) = 1e-150"] {
+        assert!(text(&o).contains(want), "{want} in {}", text(&o));
+    }
+}
+
+/// The rig stops at its first non-finite sample and says so (exit 1), as the exact engine
+/// does; before, `plant.k2=1e300` wrote NaN rows from the second on and exited 0.
+#[test]
+fn a_diverging_rig_run_stops_and_says_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("x.csv");
+    let o = fours(&[
+        "run",
+        "scenes/rig/fig-4.20-harmonic.toml",
+        "--set",
+        "run.t_end=10",
+        "--set",
+        "plant.k2=1e300",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("diverged at t = "), "{}", text(&o));
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    let finite = rows.lines().skip(1).all(|l| !l.contains("NaN") && !l.contains("inf"));
+    assert!(finite, "the CSV holds the finite samples only:\n{rows}");
+}

@@ -227,9 +227,10 @@ fn ctrl_c_finishes_both_files() {
         .status()
         .unwrap()
         .success());
-    assert!(
-        child.wait().unwrap().success(),
-        "an interrupted run ends normally"
+    assert_eq!(
+        child.wait().unwrap().code(),
+        Some(130),
+        "an interrupted run exits 130 (128 + SIGINT) once its outputs are closed"
     );
     let bytes = std::fs::read(&mcap).unwrap();
     assert!(

@@ -449,19 +449,21 @@ fn ctrl_c_stops_the_search_and_keeps_the_table() {
 
 #[test]
 fn a_missing_metric_is_never_met_and_max_runs_bounds_the_runs() {
-    // 1 ms of the rig has no lock yet, so lock_delay is NaN: no run reports the target,
-    // which must not pass for met.
+    // The first 10 s of Sec. 4.4.1's sweep (171 s, three cycles) move the plate one way
+    // only, so it has no regression lines of Eq. 4.31: coulomb_lines is missing in every run,
+    // which must not pass for met. (This was a 1 ms rig run with no lock yet; a run shorter
+    // than one sampling period is refused now.)
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().to_str().unwrap();
     let o = fours(&[
         "solve",
-        "scenes/rig/fig-4.20-harmonic.toml",
+        "scenes/thesis/sec-4.4.1-identification-subsystem-1.toml",
         "--set",
-        "run.t_end=0.001",
+        "run.t_end=10",
         "--free",
-        "rig.air_gap=0.6e-3",
+        "plant.coulomb1=0.0087",
         "--target",
-        "lock_delay=0.021",
+        "coulomb_lines=0.0087",
         "--out",
         out_dir,
     ]);
