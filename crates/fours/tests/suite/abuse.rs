@@ -135,3 +135,29 @@ fn a_diverging_rig_run_stops_and_says_where() {
     let finite = rows.lines().skip(1).all(|l| !l.contains("NaN") && !l.contains("inf"));
     assert!(finite, "the CSV holds the finite samples only:\n{rows}");
 }
+
+/// Ctrl-C on `fours run`: the summary of what ran, exit 130, and no metric is inf (the late
+/// peak of a run stopped before its last tenth is NaN; it printed `inf` and exited 0 before).
+#[test]
+fn ctrl_c_on_a_run_exits_130_with_finite_or_nan_metrics() {
+    let child = Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args(["run", "scenes/thesis/fig-3.7-extended.toml", "--no-record"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("interrupted at t = "), "{out}");
+    let metrics = out.lines().find(|l| l.starts_with("metrics")).unwrap();
+    assert!(!metrics.contains("inf"), "{metrics}");
+    assert!(metrics.contains("x1_late_peak = NaN"), "{metrics}");
+}
