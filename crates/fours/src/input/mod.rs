@@ -148,5 +148,3 @@ pub fn parse(
     })
 }
 
-#[cfg(test)]
-mod tests;

@@ -4,6 +4,8 @@
 mod lumped;
 mod psss;
 mod rig;
+#[cfg(test)]
+mod tests;
 
 pub use lumped::Lumped;
 pub use psss::PsssModel;

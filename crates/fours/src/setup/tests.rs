@@ -1,5 +1,6 @@
-//! The validation rules against scene text: each error names the line, the key and what is
-//! allowed. The CLI's tests keep the end-to-end checks (exit codes, files left, messages).
+//! The validation rules against scene text, through the whole load (input and setup): each
+//! error names the line, the key and what is allowed. The CLI's tests keep the end-to-end
+//! checks (exit codes, files left, messages).
 
 use crate::registry::Plugins;
 use std::path::Path;
