@@ -155,6 +155,8 @@ pub(crate) const EXIT_INPUT: u8 = 2;
 pub(crate) const EXIT_RUN: u8 = 1;
 /// Stopped by Ctrl-C (SIGINT, 128 + 2); the outputs hold everything up to there.
 pub(crate) const EXIT_INTERRUPTED: u8 = 130;
+/// A sweep ran, but some of its points were invalid, diverged or failed (their status says).
+pub(crate) const EXIT_NOT_OK: u8 = 3;
 
 /// Parses the command line and runs it with `plugins`: the laws scenes may name, the
 /// recordings runs write.

@@ -1,6 +1,9 @@
 //! `fours sweep`, `fours merge` and `fours solve`: many runs into one table.
 
-use super::{fail, file_name, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_RUN};
+use super::{
+    fail, file_name, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_NOT_OK,
+    EXIT_RUN,
+};
 use crate::input::{Free, Shard, SolveFile, SweepFile, Target, Vary};
 use crate::plot;
 use crate::registry::{Plugins, METRICS};
@@ -131,15 +134,21 @@ pub(super) fn sweep(
     }
     if report.interrupted {
         println!(
-            "interrupted after {} runs; the table holds every finished run",
+            "interrupted after {} runs; the table holds every run that started",
             report.runs
         );
-        return ExitCode::from(EXIT_RUN);
+        return ExitCode::from(EXIT_INTERRUPTED);
     }
-    if no_plot || shard.is_some() {
-        return ExitCode::SUCCESS;
+    let figures = if no_plot || shard.is_some() {
+        ExitCode::SUCCESS
+    } else {
+        sweep_figures(&table)
+    };
+    if report.not_ok > 0 && figures == ExitCode::SUCCESS {
+        ExitCode::from(EXIT_NOT_OK)
+    } else {
+        figures
     }
-    sweep_figures(&table)
 }
 
 /// `fours solve`'s arguments that a solve file can also give.

@@ -201,8 +201,12 @@ impl Sweep {
     }
 
     /// Runs run `i`: its varied values, metrics (NaN where the run could not give one) and
-    /// status (`ok`, `diverged: …`, `invalid: …`, `failed: …`).
-    pub fn run(&self, i: u64) -> RunRow {
+    /// status (`ok`, `diverged: …`, `invalid: …`, `failed: …`, `interrupted: …`); none if
+    /// the sweep was interrupted before it started (a run that never started is no row).
+    pub fn run(&self, i: u64) -> Option<RunRow> {
+        if self.scenes.interrupt.is_set() {
+            return None;
+        }
         let (scene, values) = self.point(i);
         let (metrics, status) = self.scenes.run(scene, &self.keys(), &values);
         let metrics = self
@@ -210,13 +214,13 @@ impl Sweep {
             .iter()
             .map(|m| metrics.as_ref().and_then(|s| s.get(m)).unwrap_or(f64::NAN))
             .collect();
-        RunRow {
+        Some(RunRow {
             run: i,
             scene,
             values,
             metrics,
             status,
-        }
+        })
     }
 }
 
@@ -293,7 +297,7 @@ pub fn execute(
         let rows: Vec<RunRow> = pool.install(|| {
             (at..end)
                 .into_par_iter()
-                .map(|i| {
+                .filter_map(|i| {
                     let r = sweep.run(i);
                     if let Some(b) = &bar {
                         b.inc(1);

@@ -161,3 +161,28 @@ fn ctrl_c_on_a_run_exits_130_with_finite_or_nan_metrics() {
     assert!(!metrics.contains("inf"), "{metrics}");
     assert!(metrics.contains("x1_late_peak = NaN"), "{metrics}");
 }
+
+/// A sweep whose grid holds invalid points runs the rest and exits 3 with their count (it
+/// exited 0): D_k1 = 0.025 and 0.075 put Table 2.2's switching instants off the sampling grid.
+#[test]
+fn a_sweep_with_invalid_points_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = fours(&[
+        "sweep",
+        "scenes/thesis/table-2.2-open-loop-d0.1.toml",
+        "--vary",
+        "law.d_k1=0:0.1:5",
+        "--set",
+        "run.t_end=1",
+        "--metric",
+        "x1_rms",
+        "--no-plot",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    assert!(text(&o).contains("2 runs did not end ok"), "{}", text(&o));
+    let table = std::fs::read_to_string(dir.path().join("table-2.2-open-loop-d0.1.csv")).unwrap();
+    assert_eq!(table.lines().count(), 6, "every point is a row: {table}");
+    assert_eq!(table.matches(",invalid: ").count(), 2, "{table}");
+}

@@ -481,10 +481,11 @@ fn ctrl_c_marks_the_runs_it_stopped() {
         .unwrap()
         .success());
     let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(130), "exit 130 for an interrupt");
+    // The run under way says where it stopped; the run that never started is no row
+    // (issue 15: it was written as `interrupted: at t = 0`).
     let table = rows(&dir.path().join("fig-3.7-extended.csv"));
-    assert_eq!(table.len(), 2);
-    for r in &table {
-        assert!(r[3].starts_with("interrupted: at t = "), "{r:?}");
-    }
+    assert_eq!(table.len(), 1, "{table:?}");
+    assert!(table[0][3].starts_with("interrupted: at t = "), "{:?}", table[0]);
+    assert!(!table[0][3].starts_with("interrupted: at t = 0.000000 s"), "{:?}", table[0]);
 }
