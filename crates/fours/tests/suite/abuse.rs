@@ -1,7 +1,7 @@
 //! The CLI under a hostile but fair user (issue 15): each case as the user meets it, with the
 //! exact command, its exit code and what it leaves on disk.
 
-use super::common::{fours, text};
+use super::common::{ctrl_c, fours, text};
 use std::process::{Command, Stdio};
 
 /// `fours list | head -1`: the reader closes the pipe before the list is written. Before, the
@@ -148,11 +148,7 @@ fn ctrl_c_on_a_run_exits_130_with_finite_or_nan_metrics() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    assert!(Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success());
+    ctrl_c(&child);
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", text(&o));
     let out = String::from_utf8_lossy(&o.stdout);

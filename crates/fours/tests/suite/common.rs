@@ -27,3 +27,12 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// Ctrl-C, as a terminal sends it: SIGINT to `child`.
+pub fn ctrl_c(child: &std::process::Child) {
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+}

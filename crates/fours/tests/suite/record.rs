@@ -221,12 +221,7 @@ fn a_killed_run_leaves_readable_recordings() {
 fn ctrl_c_finishes_both_files() {
     let dir = tempfile::tempdir().unwrap();
     let (mut child, rrd, mcap) = start_long_run(dir.path());
-    let pid = child.id().to_string();
-    assert!(Command::new("kill")
-        .args(["-INT", &pid])
-        .status()
-        .unwrap()
-        .success());
+    super::common::ctrl_c(&child);
     assert_eq!(
         child.wait().unwrap().code(),
         Some(130),

@@ -475,11 +475,7 @@ fn ctrl_c_marks_the_runs_it_stopped() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(1000));
-    assert!(std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success());
+    super::common::ctrl_c(&child);
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "exit 130 for an interrupt");
     // The run under way says where it stopped; the run that never started is no row
