@@ -74,9 +74,7 @@ pub fn mcap_signals(path: &Path) -> Result<Vec<SignalMessage>, ReadError> {
     let mut out = vec![];
     for_each_message(path, |m| {
         if let Some(group) = m.channel.topic.strip_prefix("/signals/") {
-            if let serde_json::Value::Object(o) =
-                serde_json::from_slice(&m.data)?
-            {
+            if let serde_json::Value::Object(o) = serde_json::from_slice(&m.data)? {
                 out.push((group.to_string(), m.log_time, o));
             }
         }
@@ -102,8 +100,7 @@ pub fn mcap_scene_bodies(path: &Path) -> Result<Vec<(String, usize)>, ReadError>
     let mut out = vec![];
     for_each_message(path, |m| {
         if m.channel.topic == "/scene" {
-            let update =
-                foxglove::schemas::SceneUpdate::decode(&m.data[..])?;
+            let update = foxglove::schemas::SceneUpdate::decode(&m.data[..])?;
             for e in update.entities {
                 out.push((
                     e.id.clone(),
@@ -122,9 +119,7 @@ pub fn mcap_events(path: &Path) -> Result<Vec<String>, ReadError> {
     let mut out = vec![];
     for_each_message(path, |m| {
         if m.channel.topic == "/events" {
-            out.push(
-                foxglove::schemas::Log::decode(&m.data[..])?.message,
-            );
+            out.push(foxglove::schemas::Log::decode(&m.data[..])?.message);
         }
         Ok(())
     })?;

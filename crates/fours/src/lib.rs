@@ -25,8 +25,8 @@ mod study;
 pub use cli::main;
 pub use input::{LoadedScene, Scene, SceneError};
 pub use registry::{
-    check as check_keys, ElementPlugin, EngineContext, EnginePlugin, Key, KeyError, KeyKind,
-    Keys, LawContext, LawPlugin, Laws, Plugins, METRICS,
+    check as check_keys, ElementPlugin, EngineContext, EnginePlugin, Key, KeyError, KeyKind, Keys,
+    LawContext, LawPlugin, Laws, Plugins, METRICS,
 };
 pub use run::{
     print_summary, run, run_csv, Interrupt, Metrics, RunError, RunOptions, Summary, CSV_COLUMNS,

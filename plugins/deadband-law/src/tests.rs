@@ -1,7 +1,7 @@
 use super::*;
+use fours::Plugins;
 use fours::Summary;
 use fours::{SceneError, Setup};
-use fours::Plugins;
 use std::path::{Path, PathBuf};
 
 fn repo(rel: &str) -> PathBuf {

@@ -1,6 +1,6 @@
 use super::*;
-use fours::Summary;
 use fours::Plugins;
+use fours::Summary;
 use std::path::{Path, PathBuf};
 
 fn repo(rel: &str) -> PathBuf {

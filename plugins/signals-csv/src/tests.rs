@@ -1,6 +1,6 @@
 use super::*;
-use fours::RunOptions;
 use fours::Plugins;
+use fours::RunOptions;
 use std::path::Path;
 
 fn repo(rel: &str) -> PathBuf {

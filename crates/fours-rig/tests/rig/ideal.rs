@@ -101,7 +101,14 @@ fn compare(law: impl Fn() -> Box<dyn SwitchingLaw>, label: &str) {
         for (i, (e, r)) in exact.iter().zip(&rig).enumerate().take(60) {
             eprintln!(
                 "{i} exact S {:?} v {:.5} u1 {:.5} u2 {:.5} | rig S {:?} v {:.5} u1 {:.5} u2 {:.5}",
-                e.3, e.4, e.1, e.2, r.state.bits(), r.omega1, r.u1, r.u2
+                e.3,
+                e.4,
+                e.1,
+                e.2,
+                r.state.bits(),
+                r.omega1,
+                r.u1,
+                r.u2
             );
         }
     }

@@ -54,7 +54,10 @@ pub(super) fn laws(plugins: &Plugins) -> ExitCode {
         "{:<12} PSSS open loop: k - dk until t_close, then k (plant kind psss)",
         "psss_open"
     );
-    println!("  {:<10} optional  when the switch closes [s], >= 0 (default: tau of the versine base)", "t_close");
+    println!(
+        "  {:<10} optional  when the switch closes [s], >= 0 (default: tau of the versine base)",
+        "t_close"
+    );
     println!(
         "{:<12} PSSS closed loop, Eq. 2.4 on z = x1 - x0 (plant kind psss)",
         "psss_closed"
@@ -91,7 +94,6 @@ fn print_keys(keys: &[Key]) {
         println!("  {:<10} {need:<9} {}", k.name, k.doc);
     }
 }
-
 
 /// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep files
 /// are described as `[sweep] …`.

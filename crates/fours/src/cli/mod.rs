@@ -187,16 +187,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
             out,
             no_record,
             viewer,
-        } => run::run(
-            &scene,
-            &set,
-            csv,
-            plot,
-            out,
-            !no_record,
-            viewer,
-            &plugins,
-        ),
+        } => run::run(&scene, &set, csv, plot, out, !no_record, viewer, &plugins),
         Command::Plot {
             csv,
             out,

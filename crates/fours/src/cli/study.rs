@@ -78,7 +78,10 @@ pub(super) fn sweep(
             .map(|v| Vary::parse(v).map_err(SweepError::from))
             .collect::<Result<Vec<_>, _>>()?;
         let shard = shard.as_deref().map(Shard::parse).transpose()?;
-        Ok::<_, SweepError>((Sweep::new(scenes, set, vary, metric, plugins, &interrupt)?, shard))
+        Ok::<_, SweepError>((
+            Sweep::new(scenes, set, vary, metric, plugins, &interrupt)?,
+            shard,
+        ))
     })();
     let (sweep, shard) = match prepared {
         Ok(p) => p,

@@ -8,8 +8,8 @@ mod scene;
 mod specs;
 mod text;
 
-pub use files::{SolveFile, SweepFile};
 pub(crate) use files::has_table;
+pub use files::{SolveFile, SweepFile};
 pub use scene::*;
 pub use specs::{Free, Shard, SpecError, Target, Vary};
 pub(crate) use text::line_of_key;
@@ -102,9 +102,7 @@ pub fn parse(
     let scene: Scene = toml::from_str(&text).map_err(|e| {
         let line = e.span().map(|s| line_of_offset(&text, s.start));
         // A sweep or solve file given where a scene belongs: say which command runs it.
-        let other = ["sweep", "solve"]
-            .into_iter()
-            .find(|t| has_table(&text, t));
+        let other = ["sweep", "solve"].into_iter().find(|t| has_table(&text, t));
         let message = match other {
             Some(t) => format!(
                 "has a [{t}] table: a {t} file, not a scene (run it with `fours {t} {}`)",
@@ -147,4 +145,3 @@ pub fn parse(
         warnings,
     })
 }
-

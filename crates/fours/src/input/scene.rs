@@ -1129,7 +1129,9 @@ impl Scene {
     pub fn shock_window_end(&self) -> Option<f64> {
         let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
         let t0 = fours_model::thesis::natural_period(self.omega0());
-        let tau = b.tau.or(b.eta_d.map(|e| fours_model::thesis::shock_duration(t0, e)))?;
+        let tau = b
+            .tau
+            .or(b.eta_d.map(|e| fours_model::thesis::shock_duration(t0, e)))?;
         let n = b
             .residual_period
             .unwrap_or(fours_model::analysis::shock::RESIDUAL_PERIOD);

@@ -39,7 +39,9 @@ impl Vary {
     /// (both included), evenly spaced, or evenly on a log scale with `:log`.
     pub fn parse(spec: &str) -> Result<Self, SpecError> {
         const FORM: &str = "write key=start:stop:count or key=start:stop:count:log";
-        let (key, range) = spec.split_once('=').ok_or_else(|| SpecError::vary(spec, FORM))?;
+        let (key, range) = spec
+            .split_once('=')
+            .ok_or_else(|| SpecError::vary(spec, FORM))?;
         let key = key.trim();
         if key.is_empty() || key.split('.').any(str::is_empty) {
             return Err(SpecError::vary(

@@ -6,8 +6,8 @@
 //! [`HEAT_BINS`]² cells a map), so memory grows with the grid's edges, not with its size.
 //! Key columns are those with a dot in their name (scene keys such as `base.eta_d`).
 
-use crate::registry as metrics;
 use super::{register_font, tick_format, write_error, PlotError, FONT};
+use crate::registry as metrics;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::cmp::Ordering;

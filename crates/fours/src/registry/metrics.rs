@@ -82,7 +82,11 @@ pub fn metric_named(name: &str) -> Option<&'static str> {
 
 /// Every metric's name, comma-separated, for an error that names an unknown one.
 pub fn metric_names() -> String {
-    METRICS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+    METRICS
+        .iter()
+        .map(|(n, _)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The doc line of a metric, if it exists.

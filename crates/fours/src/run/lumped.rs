@@ -36,8 +36,12 @@ const SIGNALS: &[SignalDef<Recorded>] = &[
     sig("displacement", "u1", Unit::Length, |r| r.s.u1),
     sig("displacement", "u2", Unit::Length, |r| r.s.u2),
     sig("velocity", "v1", Unit::Velocity, |r| r.s.state.v1),
-    sig("switch", "s1", Unit::Fixed("-"), |r| r.state.bits()[0] as f64),
-    sig("switch", "s2", Unit::Fixed("-"), |r| r.state.bits()[1] as f64),
+    sig("switch", "s1", Unit::Fixed("-"), |r| {
+        r.state.bits()[0] as f64
+    }),
+    sig("switch", "s2", Unit::Fixed("-"), |r| {
+        r.state.bits()[1] as f64
+    }),
     sig("switch", "decision", Unit::Fixed("-"), |r| r.decision),
     sig("force", "disturbance", Unit::Force, |r| r.s.force),
     // F_p = k (x1 − x0) − F_k (Eq. 2.17, 6.1)
@@ -45,7 +49,9 @@ const SIGNALS: &[SignalDef<Recorded>] = &[
         r.k_active * (r.s.state.x1 - r.s.x0) - r.s.spring_force
     }),
     sig("force", "spring", Unit::Force, |r| r.s.spring_force),
-    sig("force", "resultant", Unit::Force, |r| r.s.force - r.s.spring_force),
+    sig("force", "resultant", Unit::Force, |r| {
+        r.s.force - r.s.spring_force
+    }),
     sig("energy", "kinetic", Unit::Fixed("J"), |r| r.s.kinetic),
     sig("energy", "spring1", Unit::Fixed("J"), |r| r.s.spring1),
     sig("energy", "spring2", Unit::Fixed("J"), |r| r.s.spring2),
@@ -56,11 +62,19 @@ const SIGNALS: &[SignalDef<Recorded>] = &[
         r.s.books.viscous + r.s.books.coulomb + r.s.books.clutch
     }),
     sig("power", "P_k", Unit::Fixed("W"), |r| r.s.power_springs()),
-    sig("power", "P_F", Unit::Fixed("W"), |r| r.s.power_disturbance()),
-    sig("power", "P_res", Unit::Fixed("W"), |r| r.s.power_resultant()),
+    sig("power", "P_F", Unit::Fixed("W"), |r| {
+        r.s.power_disturbance()
+    }),
+    sig("power", "P_res", Unit::Fixed("W"), |r| {
+        r.s.power_resultant()
+    }),
     sig("power_mean", "P_k", Unit::Fixed("W"), |r| r.mean.springs),
-    sig("power_mean", "P_F", Unit::Fixed("W"), |r| r.mean.disturbance),
-    sig("power_mean", "P_res", Unit::Fixed("W"), |r| r.mean.resultant),
+    sig("power_mean", "P_F", Unit::Fixed("W"), |r| {
+        r.mean.disturbance
+    }),
+    sig("power_mean", "P_res", Unit::Fixed("W"), |r| {
+        r.mean.resultant
+    }),
     sig("displacement", "x0", Unit::Length, |r| r.s.x0),
 ];
 

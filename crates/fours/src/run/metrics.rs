@@ -1,11 +1,11 @@
 //! The named figures a run ends with: printed by `fours run`, one column each in a
 //! `fours sweep` table. Every engine fills in the ones that mean something for it.
 
+use crate::registry::{describe, METRICS};
 use fours_model::analysis::identification::Sweep;
 use fours_model::analysis::metrics::{Rms, SwitchCounter, WindowExtremes};
 use fours_model::analysis::shock::ShockCriteria;
 use fours_model::{Sample, SwitchState};
-use crate::registry::{describe, METRICS};
 
 /// One value per metric name, in the order of [`METRICS`].
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -22,7 +22,11 @@ pub(crate) struct Outputs {
 
 impl Outputs {
     /// Opens every output before the run starts, so an unwritable path fails first.
-    pub(crate) fn open(setup: &Setup, opts: &RunOptions, layout: &Layout) -> Result<Self, RunError> {
+    pub(crate) fn open(
+        setup: &Setup,
+        opts: &RunOptions,
+        layout: &Layout,
+    ) -> Result<Self, RunError> {
         let loaded = &setup.input;
         let csv = match &opts.csv {
             None => None,

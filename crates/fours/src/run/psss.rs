@@ -20,9 +20,15 @@ const SIGNALS: &[SignalDef<PsssSample>] = &[
     sig("stiffness", "k_eff", Unit::Fixed("N/m"), |s| s.k_eff),
     sig("force", "spring", Unit::Fixed("N"), |s| s.spring_force),
     sig("energy", "kinetic", Unit::Fixed("J"), |s| s.kinetic),
-    sig("energy", "spring_fixed", Unit::Fixed("J"), |s| s.spring_fixed),
-    sig("energy", "spring_switched", Unit::Fixed("J"), |s| s.spring_switched),
-    sig("energy", "work_base", Unit::Fixed("J"), |s| s.books.work_base),
+    sig("energy", "spring_fixed", Unit::Fixed("J"), |s| {
+        s.spring_fixed
+    }),
+    sig("energy", "spring_switched", Unit::Fixed("J"), |s| {
+        s.spring_switched
+    }),
+    sig("energy", "work_base", Unit::Fixed("J"), |s| {
+        s.books.work_base
+    }),
     sig("energy", "dissipated", Unit::Fixed("J"), |s| s.books.damper),
 ];
 

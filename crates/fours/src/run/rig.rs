@@ -27,8 +27,12 @@ const SIGNALS: &[SignalDef<RigSample>] = &[
     sig("displacement", "u2", RAD, |s| s.u2),
     sig("velocity", "v1", RAD_S, |s| s.omega1),
     sig("velocity", "v2", RAD_S, |s| s.omega2),
-    sig("switch", "s1", Unit::Fixed("-"), |s| s.state.bits()[0] as f64),
-    sig("switch", "s2", Unit::Fixed("-"), |s| s.state.bits()[1] as f64),
+    sig("switch", "s1", Unit::Fixed("-"), |s| {
+        s.state.bits()[0] as f64
+    }),
+    sig("switch", "s2", Unit::Fixed("-"), |s| {
+        s.state.bits()[1] as f64
+    }),
     sig("clutch", "i_em1", Unit::Fixed("A"), |s| s.coil_currents[0]),
     sig("clutch", "i_em2", Unit::Fixed("A"), |s| s.coil_currents[1]),
     sig("clutch", "ring_x", Unit::Fixed("m"), |s| s.ring_x),
@@ -165,15 +169,13 @@ impl Counts {
                 let text = format!("clutch {clutch} slips: |M_k1| + |M_k2| = {torque:.4} N·m above its clamping torque {capacity:.4} N·m (Eq. 4.15)");
                 (t, Level::Warning, text, None)
             }
-            RigEvent::SlipEnd { t, clutch } => (
-                t,
-                Level::Info,
-                format!("clutch {clutch} holds again"),
-                None,
-            ),
+            RigEvent::SlipEnd { t, clutch } => {
+                (t, Level::Info, format!("clutch {clutch} holds again"), None)
+            }
             RigEvent::SpringOverload { t, spring, torque } => {
                 self.overloads += 1;
-                let text = format!("spring {spring} torque {torque:.4} N·m above M_kmax (Eq. 4.23)");
+                let text =
+                    format!("spring {spring} torque {torque:.4} N·m above M_kmax (Eq. 4.23)");
                 (t, Level::Warning, text, None)
             }
         }
@@ -204,7 +206,10 @@ impl Saturation {
                     ),
                 )
             } else {
-                (Level::Info, "the motor is back within its limit".to_string())
+                (
+                    Level::Info,
+                    "the motor is back within its limit".to_string(),
+                )
             };
             out.event(s.n, s.t, level, text);
         }
@@ -313,6 +318,13 @@ pub(super) fn run(
         (Err(e), _) => Ending::Failed(e.to_string(), RunError::Rig(e)),
     };
     d.finish(keep, last, ending, notes, |m| {
-        add_rig(m, c.locks, c.delay_sum, c.slips, c.overloads, books.as_ref())
+        add_rig(
+            m,
+            c.locks,
+            c.delay_sum,
+            c.slips,
+            c.overloads,
+            books.as_ref(),
+        )
     })
 }

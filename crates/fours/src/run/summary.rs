@@ -5,11 +5,7 @@ use crate::setup::Setup;
 use std::io::Write;
 
 /// Writes the human summary of a run.
-pub fn print_summary(
-    out: &mut impl Write,
-    setup: &Setup,
-    s: &Summary,
-) -> std::io::Result<()> {
+pub fn print_summary(out: &mut impl Write, setup: &Setup, s: &Summary) -> std::io::Result<()> {
     let loaded = &setup.input;
     let p = &loaded.scene.plant;
     let (len, vel) = if p.rotational {

@@ -9,7 +9,9 @@ use std::path::Path;
 const GOOD: &str = include_str!("../../tests/suite/small-scene.toml");
 
 fn shipped(rel: &str) -> String {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes").join(rel);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(rel);
     std::fs::read_to_string(path).expect("a shipped scene")
 }
 
@@ -35,7 +37,10 @@ fn rejects(text: &str, set: &[&str], expect: &[&str]) {
 
 #[test]
 fn the_good_scene_is_accepted_and_overrides_apply() {
-    let set = ["sampling.eta_s=500".to_string(), "law.kind=\"surface\"".into()];
+    let set = [
+        "sampling.eta_s=500".to_string(),
+        "law.kind=\"surface\"".into(),
+    ];
     let s = crate::setup::parse(Path::new("s.toml"), GOOD, &set, &Plugins::builtin()).unwrap();
     assert_eq!(s.input.scene.sampling.eta_s, 500.0);
     assert_eq!(s.input.scene.law.kind, "surface");
@@ -60,20 +65,36 @@ fn syntax_and_types_name_the_line() {
 
 #[test]
 fn ranges_name_the_line_the_key_and_the_range() {
-    rejects(&GOOD.replace("m1 = 1.0", "m1 = -1.0"), &[], &[":5:", "plant.m1", "> 0"]);
-    rejects(&GOOD.replace("k1 = 1.0", "k1 = 0.0"), &[], &[":6:", "plant.k1", "> 0"]);
+    rejects(
+        &GOOD.replace("m1 = 1.0", "m1 = -1.0"),
+        &[],
+        &[":5:", "plant.m1", "> 0"],
+    );
+    rejects(
+        &GOOD.replace("k1 = 1.0", "k1 = 0.0"),
+        &[],
+        &[":6:", "plant.k1", "> 0"],
+    );
     rejects(
         GOOD,
         &["sampling.eta_s=1.5"],
         &[":9:", "sampling.eta_s", "2 <= eta_s", "(set by --set)"],
     );
-    rejects(&GOOD.replace("t_end = 2.0", "t_end = 0.0"), &[], &[":20:", "run.t_end"]);
+    rejects(
+        &GOOD.replace("t_end = 2.0", "t_end = 0.0"),
+        &[],
+        &[":20:", "run.t_end"],
+    );
     rejects(
         &GOOD.replace("amplitude = 1.0", "amplitude = nan"),
         &[],
         &[":16:", "disturbance.amplitude", "finite"],
     );
-    rejects(&GOOD.replace("m1 = 1.0", "m1 = inf"), &[], &["plant.m1", "finite"]);
+    rejects(
+        &GOOD.replace("m1 = 1.0", "m1 = inf"),
+        &[],
+        &["plant.m1", "finite"],
+    );
 }
 
 #[test]
@@ -81,7 +102,14 @@ fn plugin_names_and_keys_are_checked_by_their_plugins() {
     rejects(
         &GOOD.replace("kind = \"velocity\"", "kind = \"bangbang\""),
         &[],
-        &["law.kind", "velocity", "surface", "pid", "duty_cycle", "fixed"],
+        &[
+            "law.kind",
+            "velocity",
+            "surface",
+            "pid",
+            "duty_cycle",
+            "fixed",
+        ],
     );
     rejects(
         &GOOD.replace("kind = \"velocity\"", "kind = \"surface\"\nkp = 1"),
@@ -89,15 +117,25 @@ fn plugin_names_and_keys_are_checked_by_their_plugins() {
         &["law.kp", "is not a key of law surface (its keys: lambda)"],
     );
     rejects(
-        &GOOD.replace("kind = \"velocity\"", "kind = \"duty_cycle\"\neta_sw = 300\nd_k1 = 0.5"),
+        &GOOD.replace(
+            "kind = \"velocity\"",
+            "kind = \"duty_cycle\"\neta_sw = 300\nd_k1 = 0.5",
+        ),
         &[],
         &["law.eta_sw", "whole number"],
     );
-    rejects(GOOD, &["elements.fan.c=1"], &["elements.fan", "elements are for plant kind rig"]);
+    rejects(
+        GOOD,
+        &["elements.fan.c=1"],
+        &["elements.fan", "elements are for plant kind rig"],
+    );
     rejects(
         GOOD,
         &["engine.kind=\"rk4\""],
-        &["engine.kind", "unknown engine `rk4`: the engines are none besides the exact one"],
+        &[
+            "engine.kind",
+            "unknown engine `rk4`: the engines are none besides the exact one",
+        ],
     );
 }
 
@@ -108,19 +146,38 @@ fn rig_keys_name_the_key_and_the_range() {
         ("rig.air_gap=0", ["rig.air_gap", "0 < air_gap"]),
         ("plant.m2=0", ["plant.m2", "> 0"]),
         ("rig.clamping_torque=0", ["rig.clamping_torque", "> 0"]),
-        ("rig.steps_per_sample=0", ["rig.steps_per_sample", "1 <= steps_per_sample"]),
-        ("rig.solver_iterations=0", ["rig.solver_iterations", "1 <= solver_iterations"]),
-        ("rig.housing_angle=0.5", ["rig.housing_angle", "together with rig.housing_stiffness"]),
+        (
+            "rig.steps_per_sample=0",
+            ["rig.steps_per_sample", "1 <= steps_per_sample"],
+        ),
+        (
+            "rig.solver_iterations=0",
+            ["rig.solver_iterations", "1 <= solver_iterations"],
+        ),
+        (
+            "rig.housing_angle=0.5",
+            ["rig.housing_angle", "together with rig.housing_stiffness"],
+        ),
         (
             "rig.ring_inner_radius=0.08",
-            ["rig.ring_inner_radius", "0 <= ring_inner_radius < ring_outer_radius"],
+            [
+                "rig.ring_inner_radius",
+                "0 <= ring_inner_radius < ring_outer_radius",
+            ],
         ),
         // 0.33 kg at 0.05…0.3 m: 1.53e-2 kg·m², more than the whole J2 = 0.008.
-        ("rig.ring_outer_radius=0.3", ["rig.ring_outer_radius", "below J2 = 8.0000e-3"]),
+        (
+            "rig.ring_outer_radius=0.3",
+            ["rig.ring_outer_radius", "below J2 = 8.0000e-3"],
+        ),
     ] {
         rejects(&text, &[set], &expect);
     }
-    rejects(&text, &["rig.clutch=\"magic\""], &["electromagnetic", "ideal"]);
+    rejects(
+        &text,
+        &["rig.clutch=\"magic\""],
+        &["electromagnetic", "ideal"],
+    );
     rejects(&text, &["rig.motor=\"magic\""], &["current_loop", "ideal"]);
     rejects(
         &GOOD.replace("[run]", "[rig]\nclutch = \"ideal\"\n\n[run]"),
@@ -133,11 +190,27 @@ fn rig_keys_name_the_key_and_the_range() {
 fn base_keys_follow_eq_6_7() {
     let text = shipped("thesis/fig-6.5-eta4-4s-sis.toml");
     rejects(&text, &["base.amplitude=0"], &["base.amplitude", "> 0"]);
-    rejects(&text, &["base.omega=3"], &["base.omega", "not a key of base kind Versine"]);
-    rejects(&text, &["plant.m2=0.1"], &["plant.m2", "massless connection point"]);
+    rejects(
+        &text,
+        &["base.omega=3"],
+        &["base.omega", "not a key of base kind Versine"],
+    );
+    rejects(
+        &text,
+        &["plant.m2=0.1"],
+        &["plant.m2", "massless connection point"],
+    );
     // With both τ and η_d the stiffness follows from them (Eq. 6.7), so k1 must go.
-    rejects(&text, &["base.eta_d=4"], &["plant.k1", "derived from base.tau and base.eta_d"]);
-    rejects(&text, &["initial.gamma=-0.5"], &["initial.gamma", "either initial.x2 or initial.gamma"]);
+    rejects(
+        &text,
+        &["base.eta_d=4"],
+        &["plant.k1", "derived from base.tau and base.eta_d"],
+    );
+    rejects(
+        &text,
+        &["initial.gamma=-0.5"],
+        &["initial.gamma", "either initial.x2 or initial.gamma"],
+    );
 }
 
 #[test]
@@ -151,7 +224,11 @@ fn a_spectrum_scene_derives_k1_and_its_end_from_eq_6_7() {
     let (m1, tau) = (scene.m1(), scene.base.as_ref().unwrap().tau.unwrap());
     let t0 = 4.0 * tau;
     let k1 = m1 * (std::f64::consts::TAU / t0).powi(2);
-    assert!((scene.k1() - k1).abs() <= 1e-15 * k1, "{} vs {k1}", scene.k1());
+    assert!(
+        (scene.k1() - k1).abs() <= 1e-15 * k1,
+        "{} vs {k1}",
+        scene.k1()
+    );
     assert!((s.t0() - t0).abs() <= 1e-12 * t0);
     assert_eq!(s.shock.map(|sh| sh.tau), Some(tau));
 }

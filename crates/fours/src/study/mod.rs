@@ -20,7 +20,9 @@ pub enum RunStatus {
     /// The state diverged (the model's message).
     Diverged(String),
     /// Ctrl-C stopped the run at time `t` [s].
-    Interrupted { t: f64 },
+    Interrupted {
+        t: f64,
+    },
     /// The point's scene is invalid (the scene error).
     Invalid(String),
     /// The run failed (the run's error).
@@ -120,7 +122,12 @@ impl SceneSet {
 
     /// Runs scene `i` at `values` of `keys`: its metrics (none when it could not run) and
     /// status.
-    pub(crate) fn run(&self, i: usize, keys: &[&str], values: &[f64]) -> (Option<Metrics>, RunStatus) {
+    pub(crate) fn run(
+        &self,
+        i: usize,
+        keys: &[&str],
+        values: &[f64],
+    ) -> (Option<Metrics>, RunStatus) {
         let opts = RunOptions {
             interrupt: self.interrupt.clone(),
             ..RunOptions::default()

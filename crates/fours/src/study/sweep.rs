@@ -76,7 +76,9 @@ impl Sweep {
     ) -> Result<Self, SweepError> {
         for (i, v) in vary.iter().enumerate() {
             if vary[..i].iter().any(|w| w.key == v.key) {
-                return Err(SpecError::new("--vary", &v.key, format!("{} is varied twice", v.key)).into());
+                return Err(
+                    SpecError::new("--vary", &v.key, format!("{} is varied twice", v.key)).into(),
+                );
             }
         }
         let mut sweep = Sweep {

@@ -52,7 +52,11 @@ fn a_sweep_or_solve_name_is_a_file_name_not_a_path() {
             "--no-plot",
         ]);
         assert_eq!(o.status.code(), Some(2), "{name}: {}", text(&o));
-        assert!(text(&o).contains("--name") && text(&o).contains("a file name"), "{}", text(&o));
+        assert!(
+            text(&o).contains("--name") && text(&o).contains("a file name"),
+            "{}",
+            text(&o)
+        );
         let o = fours(&[
             "solve",
             "scenes/solves/table-4.2-regression-subsystem-1.toml",
@@ -75,15 +79,34 @@ fn plot_without_recordings_writes_into_the_out_folder() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path().to_str().unwrap();
     let scene = "scenes/thesis/table-2.3-closed-loop.toml";
-    let o = fours(&["run", scene, "--set", "run.t_end=5", "--no-record", "--plot", "--out", d]);
+    let o = fours(&[
+        "run",
+        scene,
+        "--set",
+        "run.t_end=5",
+        "--no-record",
+        "--plot",
+        "--out",
+        d,
+    ]);
     assert!(o.status.success(), "{}", text(&o));
-    for f in ["table-2.3-closed-loop.csv", "table-2.3-closed-loop-signals.png"] {
+    for f in [
+        "table-2.3-closed-loop.csv",
+        "table-2.3-closed-loop-signals.png",
+    ] {
         assert!(dir.path().join(f).is_file(), "{f} in {d}: {}", text(&o));
     }
-    assert!(!dir.path().join("table-2.3-closed-loop.rrd").exists(), "no recording");
+    assert!(
+        !dir.path().join("table-2.3-closed-loop.rrd").exists(),
+        "no recording"
+    );
     let o = fours(&["run", scene, "--no-record", "--viewer", "--out", d]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("--viewer") && text(&o).contains("--no-record"), "{}", text(&o));
+    assert!(
+        text(&o).contains("--viewer") && text(&o).contains("--no-record"),
+        "{}",
+        text(&o)
+    );
 }
 
 /// A broken or missing sweep file names itself (and the line) instead of asking for --vary.
@@ -95,20 +118,36 @@ fn a_broken_sweep_file_is_diagnosed() {
     let o = fours(&["sweep", broken.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let err = text(&o);
-    assert!(err.contains(&format!("{}:2", broken.display())), "file and line: {err}");
+    assert!(
+        err.contains(&format!("{}:2", broken.display())),
+        "file and line: {err}"
+    );
     assert!(!err.contains("give at least one --vary"), "{err}");
     let o = fours(&["sweep", "/nonexistent.toml"]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("/nonexistent.toml") && text(&o).contains("cannot read"), "{}", text(&o));
+    assert!(
+        text(&o).contains("/nonexistent.toml") && text(&o).contains("cannot read"),
+        "{}",
+        text(&o)
+    );
 }
 
 /// A scene that would run no sampling period is refused, not run as "0 samples to t = 0"
 /// (exit 0 before): `--set plant.k1=1e-300` makes T_s = 2π/(η_s ω0) ≈ 6e147 s.
 #[test]
 fn a_run_shorter_than_one_sampling_period_is_refused() {
-    let o = fours(&["run", "scenes/thesis/table-2.3-closed-loop.toml", "--set", "plant.k1=1e-300"]);
+    let o = fours(&[
+        "run",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--set",
+        "plant.k1=1e-300",
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    for want in ["run.t_end", "shorter than one sampling period", "ω0 = √(k1/m1) = 1e-150"] {
+    for want in [
+        "run.t_end",
+        "shorter than one sampling period",
+        "ω0 = √(k1/m1) = 1e-150",
+    ] {
         assert!(text(&o).contains(want), "{want} in {}", text(&o));
     }
 }
@@ -132,7 +171,10 @@ fn a_diverging_rig_run_stops_and_says_where() {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("diverged at t = "), "{}", text(&o));
     let rows = std::fs::read_to_string(&csv).unwrap();
-    let finite = rows.lines().skip(1).all(|l| !l.contains("NaN") && !l.contains("inf"));
+    let finite = rows
+        .lines()
+        .skip(1)
+        .all(|l| !l.contains("NaN") && !l.contains("inf"));
     assert!(finite, "the CSV holds the finite samples only:\n{rows}");
 }
 

@@ -1303,9 +1303,15 @@ fn the_rigs_stored_energy_includes_the_housing_contact() {
     let m = run_metrics("scenes/rig/fig-4.23-amplitude-0p1.toml", &[]);
     let (u1, u2) = (metric(&m, "u1_end"), metric(&m, "u2_end"));
     let (k1, k2, u_c, k_c) = (0.15, 0.156, 0.5, 0.15);
-    assert!(u1.abs() > u_c && u2.abs() > u_c, "both in contact: {u1}, {u2}");
+    assert!(
+        u1.abs() > u_c && u2.abs() > u_c,
+        "both in contact: {u1}, {u2}"
+    );
     let contact = |u: f64| 0.5 * k_c * (u.abs() - u_c).max(0.0).powi(2);
     let want = 0.5 * k1 * u1 * u1 + 0.5 * k2 * u2 * u2 + contact(u1) + contact(u2);
     let got = metric(&m, "stored_energy");
-    assert!((got / want - 1.0).abs() < 1e-6, "stored {got} J, from u {want} J");
+    assert!(
+        (got / want - 1.0).abs() < 1e-6,
+        "stored {got} J, from u {want} J"
+    );
 }

@@ -482,6 +482,14 @@ fn ctrl_c_marks_the_runs_it_stopped() {
     // (issue 15: it was written as `interrupted: at t = 0`).
     let table = rows(&dir.path().join("fig-3.7-extended.csv"));
     assert_eq!(table.len(), 1, "{table:?}");
-    assert!(table[0][3].starts_with("interrupted: at t = "), "{:?}", table[0]);
-    assert!(!table[0][3].starts_with("interrupted: at t = 0.000000 s"), "{:?}", table[0]);
+    assert!(
+        table[0][3].starts_with("interrupted: at t = "),
+        "{:?}",
+        table[0]
+    );
+    assert!(
+        !table[0][3].starts_with("interrupted: at t = 0.000000 s"),
+        "{:?}",
+        table[0]
+    );
 }
