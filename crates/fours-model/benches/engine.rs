@@ -236,6 +236,7 @@ fn dopri_trajectory(samples: u64, tol: f64) -> (Trajectory, f64) {
             x1: y[0],
             v1: y[1],
             x2: y[2],
+            ..Observation::default()
         };
         let held = Held(law.decide(&obs).state);
         let mut stepper = Dopri5::new(held, t0, t1, ts, y, tol, tol);

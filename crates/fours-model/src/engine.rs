@@ -12,7 +12,7 @@
 //! position reported is absolute, x1 = u1 + u2 + x0, x2 = u2 + x0.
 
 use crate::disturbance::{BaseMotion, Disturbance};
-use crate::law::{Decision, Observation, SwitchingLaw};
+use crate::law::{Decision, Observation, ScheduledSwitch, SwitchingLaw};
 use crate::linear::{self, p_index, Augmented, Exo, Propagator, ONE, STEP, U, V};
 use crate::plant::{positive, Oscillator, Plant, State, SwitchState};
 use crate::ModelError;
@@ -270,7 +270,10 @@ struct Core<W: Augmented> {
     base_off: f64,
     /// The constant part of x0 now (c0 while the base motion is on, else 0).
     base_offset: f64,
-    /// min(step_on, base_off): the next breakpoint, where a period is split.
+    /// A law's switch inside the current period: its instant (∞: none) and state.
+    switch_at: f64,
+    switch_state: SwitchState,
+    /// min(step_on, base_off, switch_at): the next breakpoint, where a period is split.
     next_break: f64,
     /// Whether there is a base motion (else x0 = ẋ0 = 0 without reading w).
     has_base: bool,
@@ -329,6 +332,8 @@ impl<W: Augmented> Core<W> {
             step_on,
             base_off,
             base_offset,
+            switch_at: f64::INFINITY,
+            switch_state: SwitchState::K1,
             next_break: step_on.min(base_off),
             has_base: false,
         };
@@ -399,6 +404,8 @@ impl<W: Augmented> Core<W> {
             x1: s.x1,
             v1: s.v1,
             x2: s.x2,
+            x0: self.base_displacement(),
+            v0: self.base_velocity(),
         }
     }
 
@@ -477,7 +484,13 @@ impl<W: Augmented> Core<W> {
             }
             self.w_mut()[U] += before;
         }
-        self.next_break = self.step_on.min(self.base_off);
+        if self.switch_at <= t {
+            self.switch_at = f64::INFINITY;
+            if self.switch_state != self.active {
+                self.switch_to(self.switch_state);
+            }
+        }
+        self.next_break = self.step_on.min(self.base_off).min(self.switch_at);
     }
 
     /// Applies the law's command at a sampling instant: the clutch events of Sec. 4.2.
@@ -609,6 +622,26 @@ impl<W: Augmented> Core<W> {
             v1: s.v1,
             x2: s.x2,
         }
+    }
+
+    /// [`Engine::step_scheduled`]: the switch joins the period's breakpoints.
+    fn step_scheduled(
+        &mut self,
+        command: SwitchState,
+        switch: ScheduledSwitch,
+    ) -> Result<(), ModelError> {
+        if switch.t > self.t && switch.t <= self.t + self.ts {
+            self.switch_at = switch.t;
+            self.switch_state = switch.state;
+            self.next_break = self.next_break.min(switch.t);
+        }
+        let r = self.step(command);
+        // A switch after t_{n+1} (by rounding of t_n + T_s) is the law's to decide again.
+        if self.switch_at.is_finite() {
+            self.switch_at = f64::INFINITY;
+            self.next_break = self.step_on.min(self.base_off);
+        }
+        r
     }
 
     /// One period with friction or with breakpoints inside it (the step switching on, the
@@ -783,6 +816,13 @@ where
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
         Core::step(self, command)
     }
+    fn step_scheduled(
+        &mut self,
+        command: SwitchState,
+        switch: ScheduledSwitch,
+    ) -> Result<(), ModelError> {
+        Core::step_scheduled(self, command, switch)
+    }
 }
 
 /// The first t in (0, total] where `hit(t)` holds, scanning in steps of at most `h` and
@@ -854,6 +894,27 @@ pub trait Engine: Send {
     fn sample(&self) -> Sample;
     /// Applies the law's command and advances one sampling period to t_{n+1}.
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError>;
+    /// Like [`Engine::step`], switching to `switch.state` at `switch.t` if it falls inside the
+    /// period (at t_{n+1}: at that sample; later: not at all). An engine that switches only at
+    /// sampling instants keeps this default, which refuses.
+    fn step_scheduled(
+        &mut self,
+        command: SwitchState,
+        switch: ScheduledSwitch,
+    ) -> Result<(), ModelError> {
+        let _ = (command, switch);
+        Err(ModelError::Unsupported(
+            "switch inside a sampling period (a law that schedules its switches, such as psss_open)",
+        ))
+    }
+    /// [`Engine::step`] or [`Engine::step_scheduled`], as the decision asks.
+    #[inline]
+    fn apply(&mut self, decision: &Decision) -> Result<(), ModelError> {
+        match decision.scheduled {
+            None => self.step(decision.state),
+            Some(switch) => self.step_scheduled(decision.state, switch),
+        }
+    }
     /// [`simulate`]'s loop, compiled per engine and observer; an engine may run it faster.
     fn run(
         &mut self,
@@ -869,7 +930,7 @@ pub trait Engine: Send {
             if !on_sample(&self.sample(), &decision) || k == samples {
                 break;
             }
-            self.step(decision.state)?;
+            self.apply(&decision)?;
         }
         Ok(())
     }
@@ -886,6 +947,13 @@ impl Engine for Box<dyn Engine> {
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
         (**self).step(command)
     }
+    fn step_scheduled(
+        &mut self,
+        command: SwitchState,
+        switch: ScheduledSwitch,
+    ) -> Result<(), ModelError> {
+        (**self).step_scheduled(command, switch)
+    }
 }
 
 impl Engine for ExactEngine {
@@ -897,6 +965,13 @@ impl Engine for ExactEngine {
     }
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
         ExactEngine::step(self, command)
+    }
+    fn step_scheduled(
+        &mut self,
+        command: SwitchState,
+        switch: ScheduledSwitch,
+    ) -> Result<(), ModelError> {
+        with_core!(&mut self.0, c => c.step_scheduled(command, switch))
     }
     /// The core's loop, dispatched on its storage once.
     fn run(
@@ -940,10 +1015,7 @@ mod tests {
                 1 => SwitchState::Both,
                 _ => SwitchState::K2,
             };
-            Decision {
-                state,
-                variable: 0.0,
-            }
+            Decision::held(state, 0.0)
         }
     }
 
@@ -1198,6 +1270,84 @@ mod tests {
             close("x2", s.n, s.state.x2, x0);
             close("u1", s.n, s.u1, x1 - x0);
         }
+    }
+
+    #[test]
+    fn a_scheduled_switch_acts_inside_its_period() {
+        // Undamped, k1 = k2 = 1, m1 = 1, from x1 = 0.3, x2 = 0.1 at rest: spring 2 alone
+        // (S = [0, 1], u1 = 0.2 held) until t_c = 1.3 s, inside the third period of 0.5 s,
+        // then spring 1 alone with x2 held at u2(t_c). Closed form: u2 = 0.1 cos t before
+        // t_c; after it u1 = 0.2 cos(t − t_c) − 0.1 sin t_c sin(t − t_c), x1 = u1 + x2.
+        let tc = 1.3;
+        let e = ExactEngine::new(
+            Plant::ideal(1.0, 1.0),
+            Disturbance::none(),
+            0.5,
+            State {
+                x1: 0.3,
+                v1: 0.0,
+                x2: 0.1,
+            },
+            false,
+        )
+        .unwrap();
+        let run = record(e, &mut crate::law::PsssOpenLoop { t_close: tc }, 8);
+        for (s, d) in &run {
+            let t = s.t;
+            let (x1, x2) = if t < tc {
+                (0.2 + 0.1 * t.cos(), 0.1 * t.cos())
+            } else {
+                let x2 = 0.1 * tc.cos();
+                let u1 = 0.2 * (t - tc).cos() - 0.1 * tc.sin() * (t - tc).sin();
+                (u1 + x2, x2)
+            };
+            close("x1", s.n, s.state.x1, x1);
+            close("x2", s.n, s.state.x2, x2);
+            let want = if t < tc {
+                SwitchState::K2
+            } else {
+                SwitchState::K1
+            };
+            assert_eq!(d.state, want, "n = {}", s.n);
+        }
+        // Switched at the next sample instead (t = 1.5 s), x1 at t = 4 s would differ by
+        // 1e-2: the split is what the closed form sees.
+        let late = {
+            let x2 = 0.1 * 1.5f64.cos();
+            0.2 * 2.5f64.cos() - 0.1 * 1.5f64.sin() * 2.5f64.sin() + x2
+        };
+        assert!((run[8].0.state.x1 - late).abs() > 1e-2);
+    }
+
+    #[test]
+    fn an_engine_without_scheduled_switches_refuses_them() {
+        struct Plain(ExactEngine);
+        impl Engine for Plain {
+            fn observe(&self) -> Observation {
+                self.0.observe()
+            }
+            fn sample(&self) -> Sample {
+                self.0.sample()
+            }
+            fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
+                self.0.step(command)
+            }
+        }
+        let e = ExactEngine::new(
+            Plant::ideal(1.0, 1.0),
+            Disturbance::none(),
+            0.5,
+            State::default(),
+            false,
+        )
+        .unwrap();
+        let r = simulate(
+            &mut Plain(e),
+            &mut crate::law::PsssOpenLoop { t_close: 1.3 },
+            8,
+            |_, _| true,
+        );
+        assert!(matches!(r, Err(ModelError::Unsupported(_))), "{r:?}");
     }
 
     #[test]

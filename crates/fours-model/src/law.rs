@@ -15,8 +15,13 @@ pub struct Observation {
     pub x1: f64,
     /// Payload velocity ẋ1(t_n) [m/s], absolute.
     pub v1: f64,
-    /// Connection-point displacement x2(t_n) [m], absolute (x2 = u2 + x0).
+    /// Connection-point displacement x2(t_n) [m], absolute (x2 = u2 + x0); the PSSS's
+    /// deformation y of its switched spring.
     pub x2: f64,
+    /// Base displacement x0(t_n) [m] (0 without base motion).
+    pub x0: f64,
+    /// Base velocity ẋ0(t_n) [m/s].
+    pub v0: f64,
 }
 
 /// A law's output for one sampling period.
@@ -26,6 +31,29 @@ pub struct Decision {
     pub state: SwitchState,
     /// The law's decision variable (ẋ1z, s_z, f(x1)_z, or the duty-cycle phase).
     pub variable: f64,
+    /// A switch the law fixes in advance (an open-loop schedule) inside the coming period:
+    /// the engine splits the period there. A time outside (t_n, t_n + T_s) is ignored; the
+    /// law decides again at t_n + T_s.
+    pub scheduled: Option<ScheduledSwitch>,
+}
+
+impl Decision {
+    /// `state` held over the whole period (zero-order hold, Eq. 2.39).
+    pub fn held(state: SwitchState, variable: f64) -> Self {
+        Decision {
+            state,
+            variable,
+            scheduled: None,
+        }
+    }
+}
+
+/// From `t` on, the switch state is `state`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ScheduledSwitch {
+    /// The switching instant [s].
+    pub t: f64,
+    pub state: SwitchState,
 }
 
 /// A switching law, written once and used by every engine.
@@ -46,10 +74,7 @@ impl SwitchingLaw for VelocityZeroCrossing {
         "velocity"
     }
     fn decide(&mut self, obs: &Observation) -> Decision {
-        Decision {
-            state: by_sign(obs.v1),
-            variable: obs.v1,
-        }
+        Decision::held(by_sign(obs.v1), obs.v1)
     }
 }
 
@@ -75,10 +100,7 @@ impl SwitchingLaw for SwitchingSurface {
     }
     fn decide(&mut self, obs: &Observation) -> Decision {
         let s = obs.v1 + self.lambda * obs.x1;
-        Decision {
-            state: by_sign(s),
-            variable: s,
-        }
+        Decision::held(by_sign(s), s)
     }
 }
 
@@ -131,7 +153,7 @@ impl SwitchingLaw for Pid {
         } else {
             SwitchState::K2
         };
-        Decision { state, variable: f }
+        Decision::held(state, f)
     }
 }
 
@@ -194,10 +216,7 @@ impl SwitchingLaw for DutyCycle {
         } else {
             SwitchState::K2
         };
-        Decision {
-            state,
-            variable: phase as f64 / self.samples_per_period as f64,
-        }
+        Decision::held(state, phase as f64 / self.samples_per_period as f64)
     }
 }
 
@@ -210,9 +229,63 @@ impl SwitchingLaw for Fixed {
         "fixed"
     }
     fn decide(&mut self, _obs: &Observation) -> Decision {
-        Decision {
-            state: self.0,
-            variable: 0.0,
+        Decision::held(self.0, 0.0)
+    }
+}
+
+/// The PSSS's open loop of [19] (Sec. 6.3.1): S = [0, 1] (its switch s open, k − Δk) for
+/// t < `t_close`, S = [1, 0] (s closed, k) from then on, switching exactly at `t_close`,
+/// inside a sampling period if need be. Chapter 6 closes it at the end of the shock, t_close = τ.
+#[derive(Clone, Debug)]
+pub struct PsssOpenLoop {
+    /// The switching instant [s], ≥ 0.
+    pub t_close: f64,
+}
+
+impl SwitchingLaw for PsssOpenLoop {
+    fn name(&self) -> &'static str {
+        "psss_open"
+    }
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        if self.t_close <= obs.t {
+            return Decision::held(SwitchState::K1, 1.0);
         }
+        Decision {
+            state: SwitchState::K2,
+            variable: 0.0,
+            scheduled: Some(ScheduledSwitch {
+                t: self.t_close,
+                state: SwitchState::K1,
+            }),
+        }
+    }
+}
+
+/// The closed loop of Eq. 2.4: S = [1, 0] (the PSSS's s closed, k_eff = k) if z ż > 0, else
+/// [0, 1] (k − Δk), on the relative z = x1 − x0 sampled at t_n: Eq. 2.4 comes from dU/dt of
+/// the springs, whose deformation under base motion is x1 − x0 (the thesis does not say
+/// which x1 it means in chapter 6). The decision variable is z ż.
+#[derive(Clone, Debug, Default)]
+pub struct PsssClosedLoop;
+
+impl PsssClosedLoop {
+    /// Eq. 2.4: whether the stiff state follows a sample of z and ż.
+    pub fn stiff(z: f64, z_dot: f64) -> bool {
+        z * z_dot > 0.0
+    }
+}
+
+impl SwitchingLaw for PsssClosedLoop {
+    fn name(&self) -> &'static str {
+        "psss_closed"
+    }
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        let (z, z_dot) = (obs.x1 - obs.x0, obs.v1 - obs.v0);
+        let state = if Self::stiff(z, z_dot) {
+            SwitchState::K1
+        } else {
+            SwitchState::K2
+        };
+        Decision::held(state, z * z_dot)
     }
 }

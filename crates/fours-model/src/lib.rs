@@ -37,11 +37,11 @@ pub use decimate::MinMaxDecimator;
 pub use disturbance::{BaseMotion, Disturbance, Harmonic, Step};
 pub use engine::{simulate, EnergyBooks, Engine, ExactEngine, Sample};
 pub use law::{
-    Decision, DutyCycle, Fixed, Observation, Pid, SwitchingLaw, SwitchingSurface,
-    VelocityZeroCrossing,
+    Decision, DutyCycle, Fixed, Observation, Pid, PsssClosedLoop, PsssOpenLoop, ScheduledSwitch,
+    SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
 pub use plant::{Oscillator, Plant, State, SubsystemFriction, SwitchState};
-pub use psss::{Psss, PsssBooks, PsssEngine, PsssLaw, PsssSample, PsssState};
+pub use psss::{Psss, PsssEngine, PsssState};
 pub use sampler::Sampler;
 
 /// What can go wrong in the model.
@@ -57,4 +57,7 @@ pub enum ModelError {
     /// The state stopped being finite.
     #[error("the state diverged at t = {t} s: x1 = {x1}, v1 = {v1}, x2 = {x2}")]
     Diverged { t: f64, x1: f64, v1: f64, x2: f64 },
+    /// An engine asked for something it cannot do.
+    #[error("this engine cannot {0}")]
+    Unsupported(&'static str),
 }

@@ -15,8 +15,10 @@
 //! of ½ Δk y². Switching moves no spring end, so it costs no energy.
 
 use crate::disturbance::BaseMotion;
+use crate::engine::{EnergyBooks, Engine, Sample};
+use crate::law::{Observation, ScheduledSwitch};
 use crate::linear::{self, Exo, Propagator, ONE, U, V};
-use crate::plant::{non_negative, positive, Oscillator};
+use crate::plant::{non_negative, positive, Oscillator, State, SwitchState};
 use crate::ModelError;
 
 /// Parameters of the PSSS (Table 6.2), SI units.
@@ -86,28 +88,6 @@ impl Psss {
     }
 }
 
-/// When the switch s is closed.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub enum PsssLaw {
-    /// The open loop of [19]: s open (k − Δk) for t < `t_close`, closed (k) from then on; the
-    /// switch acts exactly at `t_close`, inside a sampling period if need be. Chapter 6 closes
-    /// it at the end of the shock, t_close = τ.
-    OpenLoop { t_close: f64 },
-    /// The closed loop of Eq. 2.4, k_eff = k if z ż > 0, else k − Δk, with the relative
-    /// z = x1 − x0: Eq. 2.4 comes from dU/dt of the springs, whose deformation under base
-    /// motion is x1 − x0 (the thesis does not say which x1 it means in chapter 6). Like the
-    /// 4S laws it is sampled at t_n = n T_s and held over the period (zero-order hold,
-    /// Eq. 2.39–2.40), at the 4S's η_s of Table 6.2.
-    ClosedLoop,
-}
-
-impl PsssLaw {
-    /// Eq. 2.4: whether s is closed after a sample of z = x1 − x0 and ż = ẋ1 − ẋ0.
-    pub fn closes(z: f64, z_dot: f64) -> bool {
-        z * z_dot > 0.0
-    }
-}
-
 /// The PSSS state (x1, ẋ1, y) [m, m/s, m].
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 pub struct PsssState {
@@ -119,58 +99,18 @@ pub struct PsssState {
     pub y: f64,
 }
 
-/// The PSSS's books since t = 0 [J].
-#[derive(Copy, Clone, Debug, Default, PartialEq)]
-pub struct PsssBooks {
-    /// Work of the base, −∫ ((k − Δk) z + s Δk y) ẋ0 dt.
-    pub work_base: f64,
-    /// Heat in the damper, ∫ Δd ẏ² dt over the open stretches.
-    pub damper: f64,
-}
-
-/// Everything the PSSS engine knows at one instant.
-#[derive(Copy, Clone, Debug, Default, PartialEq)]
-pub struct PsssSample {
-    pub n: u64,
-    /// Time t [s].
-    pub t: f64,
-    pub state: PsssState,
-    /// Base displacement x0 [m].
-    pub x0: f64,
-    /// Base velocity ẋ0 [m/s].
-    pub v0: f64,
-    /// Whether s is closed over the period from t on.
-    pub closed: bool,
-    /// k_eff over the period from t on [N/m] (Eq. 2.4).
-    pub k_eff: f64,
-    /// Spring force on the payload F_k = (k − Δk) z + s Δk y [N] (restoring: m1 ẍ1 = −F_k).
-    pub spring_force: f64,
-    /// ½ m1 ẋ1² [J].
-    pub kinetic: f64,
-    /// ½ (k − Δk) z² [J].
-    pub spring_fixed: f64,
-    /// ½ Δk y² [J].
-    pub spring_switched: f64,
-    pub books: PsssBooks,
-}
-
-impl PsssSample {
-    /// z = x1 − x0 [m].
-    pub fn relative_x1(&self) -> f64 {
-        self.state.x1 - self.x0
-    }
-    /// Kinetic plus potential energy [J].
-    pub fn mechanical_energy(&self) -> f64 {
-        self.kinetic + self.spring_fixed + self.spring_switched
-    }
-}
-
-/// The exact PSSS engine: the same propagators as [`crate::ExactEngine`], the base motion
-/// split at its end like there, and the open-loop switch split at `t_close`.
+/// The exact PSSS engine, an [`Engine`] like the 4S's: the same propagators as
+/// [`crate::ExactEngine`], the base motion split at its end like there, and a law's scheduled
+/// switch (the open loop's t_close) split at its instant.
+///
+/// In the 4S's terms the single switch s is s1: a command S = [1, 0] (or [1, 1]) closes it
+/// (k_eff = k), S = [0, 1] opens it (k − Δk). A [`Sample`] reports x2 = u2 = y, the
+/// deformation of the switched spring measured from the base, u1 = z = x1 − x0, spring1 and
+/// spring2 the energies of k − Δk and Δk; its books hold the base's work as `work_base` and
+/// the damper's heat, ∫ Δd ẏ² dt over the open stretches, as `viscous`.
 pub struct PsssEngine {
     psss: Psss,
     base: BaseMotion,
-    law: PsssLaw,
     ts: f64,
     track_energy: bool,
     exo: Exo,
@@ -186,15 +126,17 @@ pub struct PsssEngine {
     /// y while open.
     y: f64,
     base_on: bool,
-    books: PsssBooks,
+    /// A law's switch inside the current period.
+    scheduled: Option<ScheduledSwitch>,
+    books: EnergyBooks,
 }
 
 impl PsssEngine {
-    /// `ts` is the sampling period [s]; `initial` holds absolute positions at t = 0.
+    /// `ts` is the sampling period [s]; `initial` holds absolute positions at t = 0. The
+    /// switch s starts open.
     pub fn new(
         psss: Psss,
         base: BaseMotion,
-        law: PsssLaw,
         ts: f64,
         initial: PsssState,
         track_energy: bool,
@@ -202,9 +144,6 @@ impl PsssEngine {
         psss.validate()?;
         base.validate()?;
         positive("ts", ts)?;
-        if let PsssLaw::OpenLoop { t_close } = law {
-            non_negative("t_close", t_close)?;
-        }
         for (field, v) in [("x1", initial.x1), ("v1", initial.v1), ("y", initial.y)] {
             if !v.is_finite() {
                 return Err(ModelError::Range {
@@ -226,7 +165,6 @@ impl PsssEngine {
             psss,
             base_on: base.is_on(0.0),
             base,
-            law,
             ts,
             track_energy,
             exo,
@@ -237,23 +175,24 @@ impl PsssEngine {
             w,
             offset: 0.0,
             y: initial.y,
-            books: PsssBooks::default(),
+            scheduled: None,
+            books: EnergyBooks::default(),
         };
         e.sync_base();
         e.apply_breaks(0.0);
-        e.decide();
         Ok(e)
     }
 
     pub fn psss(&self) -> &Psss {
         &self.psss
     }
-    pub fn law(&self) -> PsssLaw {
-        self.law
-    }
     /// Sampling period T_s [s].
     pub fn ts(&self) -> f64 {
         self.ts
+    }
+    /// Whether s is closed now.
+    pub fn closed(&self) -> bool {
+        self.closed
     }
 
     /// x0 now [m].
@@ -269,34 +208,6 @@ impl PsssEngine {
             (z, z - self.offset)
         } else {
             (self.w[U], self.y)
-        }
-    }
-
-    /// Every signal at the current instant.
-    pub fn sample(&self) -> PsssSample {
-        let (z, y) = self.deformations();
-        let x0 = self.x0();
-        let v = self.w[V];
-        let k_fixed = self.psss.k_eff(false);
-        let dk = self.psss.delta_k();
-        let s = if self.closed { 1.0 } else { 0.0 };
-        PsssSample {
-            n: self.n,
-            t: self.t,
-            state: PsssState {
-                x1: z + x0,
-                v1: v,
-                y,
-            },
-            x0,
-            v0: self.exo.base_velocity(&self.w),
-            closed: self.closed,
-            k_eff: self.psss.k_eff(self.closed),
-            spring_force: k_fixed * z + s * dk * y,
-            kinetic: 0.5 * self.psss.m1 * v * v,
-            spring_fixed: 0.5 * k_fixed * z * z,
-            spring_switched: 0.5 * dk * y * y,
-            books: self.books,
         }
     }
 
@@ -316,33 +227,20 @@ impl PsssEngine {
         }
     }
 
-    /// The switch state for the period from t_n: Eq. 2.4 on the samples, or the open loop's
-    /// schedule (its switching instant is a breakpoint).
-    fn decide(&mut self) {
-        if self.law == PsssLaw::ClosedLoop {
-            let (z, _) = self.deformations();
-            let z_dot = self.w[V] - self.exo.base_velocity(&self.w);
-            self.set_switch(PsssLaw::closes(z, z_dot));
-        }
-    }
-
     /// The base pairs from their closed form at t (no drift of the rotations).
     fn sync_base(&mut self) {
         linear::set_pairs(&mut self.w, 0, &self.base.harmonics, self.t, self.base_on);
     }
 
     /// The next breakpoint after the current instant: the end of the base motion, the
-    /// open loop's switching instant.
+    /// law's scheduled switch.
     fn next_break(&self) -> f64 {
         let off = if self.base_on {
             self.base.t_off
         } else {
             f64::INFINITY
         };
-        match self.law {
-            PsssLaw::OpenLoop { t_close } if !self.closed => off.min(t_close),
-            _ => off,
-        }
+        self.scheduled.map_or(off, |s| off.min(s.t))
     }
 
     /// Applies every breakpoint at or before t. When the base motion ends, x0 → 0 and the
@@ -359,10 +257,9 @@ impl PsssEngine {
                 self.y += before;
             }
         }
-        if let PsssLaw::OpenLoop { t_close } = self.law {
-            if t_close <= t {
-                self.set_switch(true);
-            }
+        if let Some(s) = self.scheduled.filter(|s| s.t <= t) {
+            self.scheduled = None;
+            self.set_switch(is_closed(s.state));
         }
     }
 
@@ -389,13 +286,12 @@ impl PsssEngine {
             } else {
                 0.0
             };
-            self.books.damper += 0.5 * self.psss.delta_k() * (y0 * y0 - self.y * self.y);
+            self.books.viscous += 0.5 * self.psss.delta_k() * (y0 * y0 - self.y * self.y);
         }
     }
 
-    /// Advances one sampling period, split at the breakpoints inside it, then decides the
-    /// switch for the next.
-    pub fn step(&mut self) -> Result<(), ModelError> {
+    /// Advances one sampling period, split at the breakpoints inside it.
+    fn advance_period(&mut self) -> Result<(), ModelError> {
         let t1 = (self.n + 1) as f64 * self.ts;
         let mut at = self.t;
         loop {
@@ -411,40 +307,88 @@ impl PsssEngine {
         self.n += 1;
         self.t = t1;
         self.apply_breaks(t1);
+        // A switch scheduled after t_{n+1} is the law's to decide again.
+        self.scheduled = None;
         self.sync_base();
-        self.decide();
         if !(self.w[U].is_finite() && self.w[V].is_finite() && self.y.is_finite()) {
             let s = self.sample();
             return Err(ModelError::Diverged {
                 t: s.t,
                 x1: s.state.x1,
                 v1: s.state.v1,
-                x2: s.state.y,
+                x2: s.state.x2,
             });
         }
         Ok(())
     }
+}
 
-    /// Runs `samples` sampling periods; `on_sample` sees every instant t_0 … t_N with the
-    /// switch state for the period that follows, and returns false to stop early.
-    pub fn run(
-        &mut self,
-        samples: u64,
-        mut on_sample: impl FnMut(&PsssSample) -> bool,
-    ) -> Result<(), ModelError> {
-        for k in 0..=samples {
-            if !on_sample(&self.sample()) || k == samples {
-                break;
-            }
-            self.step()?;
+/// s is closed under S = [1, 0] and [1, 1].
+fn is_closed(state: SwitchState) -> bool {
+    state.bits()[0] == 1
+}
+
+impl Engine for PsssEngine {
+    fn observe(&self) -> Observation {
+        let s = self.sample();
+        Observation {
+            n: s.n,
+            t: s.t,
+            x1: s.state.x1,
+            v1: s.state.v1,
+            x2: s.state.x2,
+            x0: s.x0,
+            v0: s.v0,
         }
-        Ok(())
+    }
+
+    fn sample(&self) -> Sample {
+        let (z, y) = self.deformations();
+        let x0 = self.x0();
+        let v = self.w[V];
+        let k_fixed = self.psss.k_eff(false);
+        let dk = self.psss.delta_k();
+        let s = if self.closed { 1.0 } else { 0.0 };
+        let x1 = z + x0;
+        Sample {
+            n: self.n,
+            t: self.t,
+            state: State { x1, v1: v, x2: y },
+            u1: x1 - x0,
+            u2: y,
+            x0,
+            v0: self.exo.base_velocity(&self.w),
+            force: 0.0,
+            spring_force: k_fixed * z + s * dk * y,
+            kinetic: 0.5 * self.psss.m1 * v * v,
+            spring1: 0.5 * k_fixed * z * z,
+            spring2: 0.5 * dk * y * y,
+            books: self.books,
+        }
+    }
+
+    fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
+        self.set_switch(is_closed(command));
+        self.advance_period()
+    }
+
+    fn step_scheduled(
+        &mut self,
+        command: SwitchState,
+        switch: ScheduledSwitch,
+    ) -> Result<(), ModelError> {
+        self.set_switch(is_closed(command));
+        if switch.t > self.t {
+            self.scheduled = Some(switch);
+        }
+        self.advance_period()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::law::{PsssOpenLoop, SwitchingLaw};
 
     fn at_rest() -> BaseMotion {
         BaseMotion {
@@ -470,18 +414,11 @@ mod tests {
         let e = PsssEngine::new(
             Psss::table_6_2(1.0, 1.0),
             at_rest(),
-            PsssLaw::OpenLoop { t_close: -1.0 },
-            0.1,
+            -0.1,
             PsssState::default(),
             false,
         );
-        assert!(matches!(
-            e,
-            Err(ModelError::Range {
-                field: "t_close",
-                ..
-            })
-        ));
+        assert!(matches!(e, Err(ModelError::Range { field: "ts", .. })));
     }
 
     #[test]
@@ -492,23 +429,16 @@ mod tests {
             delta_d: 0.0,
             ..Psss::table_6_2(1.0, 2.0)
         };
-        let mut e = PsssEngine::new(
-            p,
-            at_rest(),
-            PsssLaw::OpenLoop { t_close: 10.0 },
-            0.1,
-            PsssState {
-                x1: 0.0,
-                v1: 0.0,
-                y: 0.3,
-            },
-            true,
-        )
-        .unwrap();
-        e.step().unwrap();
+        let initial = PsssState {
+            x1: 0.0,
+            v1: 0.0,
+            y: 0.3,
+        };
+        let mut e = PsssEngine::new(p, at_rest(), 0.1, initial, true).unwrap();
+        e.step(SwitchState::K2).unwrap();
         let s = e.sample();
-        assert_eq!((s.state.y, s.state.x1, s.closed), (0.0, 0.0, false));
-        assert!((s.books.damper - 0.5 * 1.0 * 0.09).abs() < 1e-15);
+        assert_eq!((s.state.x2, s.state.x1, e.closed()), (0.0, 0.0, false));
+        assert!((s.books.viscous - 0.5 * 1.0 * 0.09).abs() < 1e-15);
     }
 
     #[test]
@@ -516,25 +446,21 @@ mod tests {
         // s closes at t = 0 with y = 0.2 and the payload at rest at z = 0: the clamped spring
         // pulls it, m1 ẍ1 = −k z − Δk y with c = −0.2, so z oscillates about κ c = −0.1 with
         // ω0 = 1: z = −0.1 (1 − cos t), y = z + 0.2.
-        let mut e = PsssEngine::new(
-            Psss::table_6_2(1.0, 1.0),
-            at_rest(),
-            PsssLaw::OpenLoop { t_close: 0.0 },
-            0.25,
-            PsssState {
-                x1: 0.0,
-                v1: 0.0,
-                y: 0.2,
-            },
-            false,
-        )
-        .unwrap();
+        let initial = PsssState {
+            x1: 0.0,
+            v1: 0.0,
+            y: 0.2,
+        };
+        let mut e =
+            PsssEngine::new(Psss::table_6_2(1.0, 1.0), at_rest(), 0.25, initial, false).unwrap();
+        let mut law = PsssOpenLoop { t_close: 0.0 };
         for _ in 0..8 {
-            e.step().unwrap();
+            let d = law.decide(&e.observe());
+            e.step(d.state).unwrap();
         }
         let s = e.sample();
         let z = -0.1 * (1.0 - 2.0f64.cos());
-        assert!(s.closed && s.k_eff == 1.0);
-        assert!((s.state.x1 - z).abs() < 1e-15 && (s.state.y - (z + 0.2)).abs() < 1e-15);
+        assert!(e.closed() && e.psss().k_eff(e.closed()) == 1.0);
+        assert!((s.state.x1 - z).abs() < 1e-15 && (s.state.x2 - (z + 0.2)).abs() < 1e-15);
     }
 }

@@ -48,10 +48,7 @@ impl SwitchingLaw for Delayed {
         while self.pending.first().is_some_and(|p| p.0 <= o.n) {
             self.current = self.pending.remove(0).1;
         }
-        Decision {
-            state: self.current,
-            variable: 0.0,
-        }
+        Decision::held(self.current, 0.0)
     }
 }
 

@@ -36,7 +36,8 @@ pub enum Stage {
 /// Something the run reports.
 #[derive(Clone, Debug, PartialEq)]
 pub enum RigEvent {
-    /// The law changed S at a sampling instant.
+    /// The law changed S at a sampling instant, or at the first step at or after a switch it
+    /// scheduled inside a period.
     Command { t: f64, state: SwitchState },
     /// Clutch `clutch` (1: shaft–plate, 2: shaft–base) holds the relative rotation (seated and
     /// stuck) `delay` [s] after the command that asked for it.
@@ -280,6 +281,8 @@ fn sense(
     };
     let n = clock.k / s.steps_per_sample as u64;
     let t = n as f64 * s.ts;
+    // The base motion is prescribed, so the controller knows it exactly.
+    let (x0, v0) = phys.0.base();
     for mut e in &mut enc {
         let obs = match e.cfg {
             None => Observation {
@@ -288,6 +291,8 @@ fn sense(
                 x1: th1,
                 v1: w1,
                 x2: th2,
+                x0,
+                v0,
             },
             Some(c) => {
                 let q1 = quantise(th1, c.counts_plate);
@@ -298,6 +303,8 @@ fn sense(
                     x1: q1,
                     v1,
                     x2: quantise(th2, c.counts_shaft),
+                    x0,
+                    v0,
                 }
             }
         };
@@ -330,6 +337,16 @@ fn control(
     mut cmd: ResMut<Command>,
     mut out: ResMut<Outbox>,
 ) {
+    // A switch the law scheduled inside the period acts at the first step at or after it.
+    let t = clock.k as f64 * dt(&rig.0);
+    if let Some(sw) = cmd.decision.scheduled.filter(|sw| sw.t <= t) {
+        cmd.decision.scheduled = None;
+        if sw.state != cmd.decision.state {
+            cmd.since = t;
+            out.events.push(RigEvent::Command { t, state: sw.state });
+            cmd.decision.state = sw.state;
+        }
+    }
     if !at_sample(clock.k, &rig.0) {
         return;
     }
@@ -354,10 +371,7 @@ impl Plugin for ControlPlugin {
         let law = self.law.lock().expect("law").take().expect("a law, once");
         app.insert_resource(Law(Mutex::new(law)))
             .insert_resource(Command {
-                decision: Decision {
-                    state: SwitchState::K1,
-                    variable: 0.0,
-                },
+                decision: Decision::held(SwitchState::K1, 0.0),
                 since: 0.0,
             })
             .add_systems(RigStep, control.in_set(Stage::Control));

@@ -146,10 +146,7 @@ impl SwitchingLaw for Replay {
     }
     fn decide(&mut self, obs: &Observation) -> Decision {
         let n = (obs.n as usize).min(self.0.len().saturating_sub(1));
-        Decision {
-            state: self.0.get(n).copied().unwrap_or(SwitchState::K1),
-            variable: 0.0,
-        }
+        Decision::held(self.0.get(n).copied().unwrap_or(SwitchState::K1), 0.0)
     }
 }
 

@@ -48,7 +48,7 @@ impl SwitchingLaw for Deadband {
             })
         };
         self.state = Some(state);
-        Decision { state, variable: v }
+        Decision::held(state, v)
     }
 }
 

@@ -136,6 +136,8 @@ impl Engine for Hardening {
             x1: self.x1,
             v1: self.v1,
             x2: self.x2,
+            // No base motion: x0 = ẋ0 = 0.
+            ..Observation::default()
         }
     }
 

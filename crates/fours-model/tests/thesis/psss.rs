@@ -5,24 +5,52 @@ use super::shock::{
     criteria_table, omega0, M1, PDS0, PDS1, PSSS_CLOSED, PSSS_OPEN, S4_G0, S4_G05, TAU, X_HAT0,
 };
 use super::ts_of;
-use fours_model::{BaseMotion, Harmonic, Psss, PsssEngine, PsssLaw, PsssSample, PsssState};
+use fours_model::{
+    simulate, BaseMotion, Engine, Harmonic, Psss, PsssClosedLoop, PsssEngine, PsssOpenLoop,
+    PsssState, Sample, SwitchState, SwitchingLaw,
+};
 use proptest::prelude::*;
 use std::f64::consts::TAU as TWO_PI;
+
+/// The PSSS's two laws: the open loop closing s at `t_close`, or Eq. 2.4.
+#[derive(Copy, Clone, Debug)]
+enum Law {
+    Open { t_close: f64 },
+    Closed,
+}
+
+impl Law {
+    fn build(self) -> Box<dyn SwitchingLaw> {
+        match self {
+            Law::Open { t_close } => Box::new(PsssOpenLoop { t_close }),
+            Law::Closed => Box::new(PsssClosedLoop),
+        }
+    }
+}
+
+/// A PSSS sample and whether s is closed over the period from it.
+struct At {
+    s: Sample,
+    closed: bool,
+}
 
 fn engine_samples(
     psss: &Psss,
     base: &BaseMotion,
-    law: PsssLaw,
+    law: Law,
     ts: f64,
     initial: PsssState,
     track_energy: bool,
     samples: u64,
-) -> Vec<PsssSample> {
-    let mut e = PsssEngine::new(psss.clone(), base.clone(), law, ts, initial, track_energy)
+) -> Vec<At> {
+    let mut e = PsssEngine::new(psss.clone(), base.clone(), ts, initial, track_energy)
         .expect("valid parameters");
     let mut out = vec![];
-    e.run(samples, |s| {
-        out.push(*s);
+    simulate(&mut e, &mut *law.build(), samples, |s, d| {
+        out.push(At {
+            s: *s,
+            closed: d.state == SwitchState::K1,
+        });
         true
     })
     .expect("run stays finite");
@@ -95,7 +123,7 @@ fn rk4_reference(
 fn max_error(
     p: &Psss,
     base: &BaseMotion,
-    law: PsssLaw,
+    law: Law,
     ts: f64,
     initial: PsssState,
     samples: u64,
@@ -103,18 +131,18 @@ fn max_error(
     let xs = engine_samples(p, base, law, ts, initial, false, samples);
     let closed: Vec<bool> = xs[..xs.len() - 1].iter().map(|s| s.closed).collect();
     let t_close = match law {
-        PsssLaw::OpenLoop { t_close } => Some(t_close),
-        PsssLaw::ClosedLoop => None,
+        Law::Open { t_close } => Some(t_close),
+        Law::Closed => None,
     };
     let reference = rk4_reference(p, base, ts, initial, &closed, t_close, 1000);
     let vscale = p.omega0().max(1.0);
     let mut err = 0.0f64;
     for (a, b) in xs.iter().zip(&reference) {
-        let s = &a.state;
+        let s = &a.s.state;
         err = err
             .max((s.x1 - b[0]).abs())
             .max((s.v1 - b[1]).abs() / vscale)
-            .max((s.y - b[2]).abs());
+            .max((s.x2 - b[2]).abs());
     }
     let switches = closed.windows(2).filter(|w| w[0] != w[1]).count();
     (err, switches)
@@ -136,15 +164,8 @@ fn psss_agrees_with_rk4_in_both_loops() {
             v1: 0.0,
             y: 0.1,
         };
-        let (e_open, _) = max_error(
-            &p,
-            &base,
-            PsssLaw::OpenLoop { t_close: TAU },
-            ts,
-            initial,
-            samples,
-        );
-        let (e_closed, switches) = max_error(&p, &base, PsssLaw::ClosedLoop, ts, initial, samples);
+        let (e_open, _) = max_error(&p, &base, Law::Open { t_close: TAU }, ts, initial, samples);
+        let (e_closed, switches) = max_error(&p, &base, Law::Closed, ts, initial, samples);
         println!(
             "eta_d = {eta_d}: max |engine − RK4| open {e_open:.2e}, closed {e_closed:.2e} ({switches} switches)"
         );
@@ -184,9 +205,9 @@ proptest! {
         // 120 periods over 2τ, τ inside period 60 (not on the grid).
         let ts = 2.0 * tau / 119.63;
         let law = if open {
-            PsssLaw::OpenLoop { t_close: t_close * tau }
+            Law::Open { t_close: t_close * tau }
         } else {
-            PsssLaw::ClosedLoop
+            Law::Closed
         };
         let x0 = base.displacement(0.0);
         let initial = PsssState { x1: x1 + x0, v1, y };
@@ -203,23 +224,22 @@ fn closed_loop_decides_on_the_relative_displacement() {
     // it. With x1 = −0.1 m the absolute x1 ẋ1 < 0 would open s; z ż = 0.15 > 0 closes it.
     let p = Psss::table_6_2(1.0, 1.0);
     let first = |x1: f64, v1: f64| {
-        PsssEngine::new(
+        let e = PsssEngine::new(
             p.clone(),
             BaseMotion::harmonic(1.0, 2.0),
-            PsssLaw::ClosedLoop,
             0.01,
             PsssState { x1, v1, y: 0.0 },
             false,
         )
-        .expect("valid")
-        .sample()
+        .expect("valid");
+        PsssClosedLoop.decide(&e.observe())
     };
-    let s = first(0.1, 0.5);
-    assert!(!s.closed && s.k_eff == 0.5, "{s:?}");
-    let s = first(-0.1, 0.5);
-    assert!(s.closed && s.k_eff == 1.0, "{s:?}");
+    let d = first(0.1, 0.5);
+    assert!(d.state == SwitchState::K2 && p.k_eff(false) == 0.5, "{d:?}");
+    let d = first(-0.1, 0.5);
+    assert!(d.state == SwitchState::K1 && p.k_eff(true) == 1.0, "{d:?}");
     // Without base motion the two readings agree.
-    assert!(PsssLaw::closes(0.1, 0.5) && !PsssLaw::closes(0.1, -0.5));
+    assert!(PsssClosedLoop::stiff(0.1, 0.5) && !PsssClosedLoop::stiff(0.1, -0.5));
 }
 
 #[test]
@@ -234,13 +254,13 @@ fn energy_is_conserved_open_and_booked_closed() {
     let open = engine_samples(
         &p,
         &base,
-        PsssLaw::OpenLoop { t_close: TAU },
+        Law::Open { t_close: TAU },
         ts,
         PsssState::default(),
         true,
         4000,
     );
-    let after: Vec<&PsssSample> = open.iter().filter(|s| s.t > TAU).collect();
+    let after: Vec<&Sample> = open.iter().map(|a| &a.s).filter(|s| s.t > TAU).collect();
     let e1 = after[0].mechanical_energy();
     let drift = after
         .iter()
@@ -254,12 +274,12 @@ fn energy_is_conserved_open_and_booked_closed() {
     assert!(drift < 1e-12 * e1, "{drift}");
     assert!(e1 > 0.1, "the shock left energy");
     // From rest with y = 0 the released spring never deforms: no heat.
-    assert_eq!(open.last().expect("samples").books.damper, 0.0);
+    assert_eq!(open.last().expect("samples").s.books.viscous, 0.0);
 
     let closed = engine_samples(
         &p,
         &base,
-        PsssLaw::ClosedLoop,
+        Law::Closed,
         ts,
         PsssState {
             x1: 0.0,
@@ -269,24 +289,24 @@ fn energy_is_conserved_open_and_booked_closed() {
         true,
         4000,
     );
-    let e0 = closed[0].mechanical_energy();
+    let e0 = closed[0].s.mechanical_energy();
     let mut worst = 0.0f64;
     let mut scale = 0.0f64;
-    for s in &closed {
+    for At { s, .. } in &closed {
         let b = s.books;
         scale = scale.max(b.work_base.abs()).max(s.mechanical_energy());
-        worst = worst.max((s.mechanical_energy() - e0 - (b.work_base - b.damper)).abs());
+        worst = worst.max((s.mechanical_energy() - e0 - (b.work_base - b.viscous)).abs());
     }
-    let last = closed.last().expect("samples");
+    let last = &closed.last().expect("samples").s;
     println!(
         "closed loop: balance residual {worst:.2e} J of {scale:.3} J; W_base = {:.4} J, heat {:.4} J, E end {:.3e} J",
         last.books.work_base,
-        last.books.damper,
+        last.books.viscous,
         last.mechanical_energy()
     );
     // Exact quadratic forms: rounding only; 1e-10 relative is the brief's bound.
     assert!(worst < 1e-10 * scale, "{worst}");
-    assert!(last.books.damper > 0.1, "the damper dissipates");
+    assert!(last.books.viscous > 0.1, "the damper dissipates");
 }
 
 #[test]

@@ -6,7 +6,8 @@ use super::ts_of;
 use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
 use fours_model::{
     simulate, BaseMotion, Decision, Disturbance, ExactEngine, Fixed, Harmonic, Observation, Pid,
-    Plant, Psss, PsssEngine, PsssLaw, PsssState, Sample, State, SwitchState, SwitchingLaw,
+    Plant, Psss, PsssClosedLoop, PsssEngine, PsssOpenLoop, PsssState, Sample, State, SwitchState,
+    SwitchingLaw,
 };
 use proptest::prelude::*;
 use std::f64::consts::TAU as TWO_PI;
@@ -70,21 +71,20 @@ pub(super) fn criteria(sis: Sis, eta_d: f64, residual: bool) -> ShockCriteria {
     let (plant, ts, initial, mut law): (Plant, f64, State, Box<dyn SwitchingLaw>) = match sis {
         Sis::Psss { open } => {
             let ts = ts_of(1000.0, w0);
-            let law = if open {
-                PsssLaw::OpenLoop { t_close: TAU }
+            let mut law: Box<dyn SwitchingLaw> = if open {
+                Box::new(PsssOpenLoop { t_close: TAU })
             } else {
-                PsssLaw::ClosedLoop
+                Box::new(PsssClosedLoop)
             };
             let mut e = PsssEngine::new(
                 Psss::table_6_2(M1, k),
                 BaseMotion::versine(X_HAT0, TAU),
-                law,
                 ts,
                 PsssState::default(),
                 false,
             )
             .expect("valid parameters");
-            e.run((end / ts).ceil() as u64 + 1, |s| {
+            simulate(&mut e, &mut *law, (end / ts).ceil() as u64 + 1, |s, _| {
                 c.push(s.t, s.state.x1);
                 true
             })
@@ -250,10 +250,7 @@ impl SwitchingLaw for Replay {
         "replay"
     }
     fn decide(&mut self, obs: &Observation) -> Decision {
-        Decision {
-            state: self.0[(obs.n as usize).min(self.0.len() - 1)],
-            variable: 0.0,
-        }
+        Decision::held(self.0[(obs.n as usize).min(self.0.len() - 1)], 0.0)
     }
 }
 

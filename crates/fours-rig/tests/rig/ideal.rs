@@ -4,10 +4,10 @@
 use std::sync::{Arc, Mutex};
 
 use fours_model::{
-    simulate, Decision, ExactEngine, Observation, SwitchState, SwitchingLaw, SwitchingSurface,
-    VelocityZeroCrossing,
+    simulate, Decision, ExactEngine, Observation, PsssOpenLoop, SwitchState, SwitchingLaw,
+    SwitchingSurface, VelocityZeroCrossing,
 };
-use fours_rig::RigConfig;
+use fours_rig::{RigConfig, RigEvent};
 
 /// Plays back the exact engine's decisions on the rig, and asks `shadow` (the same law) what
 /// it would decide from the rig's own samples.
@@ -26,10 +26,7 @@ impl SwitchingLaw for Replay {
         let own = self.shadow.decide(obs);
         self.seen.lock().unwrap().push((obs.n, own.state, obs.v1));
         let state = self.decisions[(obs.n as usize).min(self.decisions.len() - 1)];
-        Decision {
-            state,
-            variable: own.variable,
-        }
+        Decision::held(state, own.variable)
     }
 }
 
@@ -173,5 +170,31 @@ fn ideal_limit_matches_exact_engine_surface_law() {
     compare(
         move || Box::new(SwitchingSurface { lambda: omega0 }),
         "surface",
+    );
+}
+
+#[test]
+fn a_scheduled_switch_acts_at_the_first_step_after_it() {
+    // The open loop of the PSSS: S = [0, 1] until t_c, inside the fourth sampling period,
+    // then [1, 0]; the rig's controller commands it at the first physics step at or after t_c.
+    let mut cfg = RigConfig::ideal_table_5_1();
+    cfg.duration = 6.0 * cfg.ts;
+    let (ts, h) = (cfg.ts, cfg.dt());
+    let tc = 3.37 * ts;
+    let (_, events, _) = super::run(cfg, Box::new(PsssOpenLoop { t_close: tc }));
+    let commands: Vec<(f64, SwitchState)> = events
+        .iter()
+        .filter_map(|e| match e {
+            RigEvent::Command { t, state } => Some((*t, *state)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(commands.len(), 2, "{commands:?}");
+    assert_eq!(commands[0], (0.0, SwitchState::K2));
+    let (t, state) = commands[1];
+    assert_eq!(state, SwitchState::K1);
+    assert!(
+        t >= tc && t < tc + h * (1.0 + 1e-9),
+        "{t} vs t_c = {tc}, h = {h}"
     );
 }

@@ -49,19 +49,6 @@ pub(super) fn laws(plugins: &Plugins) -> ExitCode {
         println!("{:<12} {}", law.name(), law.summary());
         print_keys(law.keys());
     }
-    // The PSSS's laws belong to its plant (Sec. 6.3.1).
-    println!(
-        "{:<12} PSSS open loop: k - dk until t_close, then k (plant kind psss)",
-        "psss_open"
-    );
-    println!(
-        "  {:<10} optional  when the switch closes [s], >= 0 (default: tau of the versine base)",
-        "t_close"
-    );
-    println!(
-        "{:<12} PSSS closed loop, Eq. 2.4 on z = x1 - x0 (plant kind psss)",
-        "psss_closed"
-    );
     ExitCode::SUCCESS
 }
 

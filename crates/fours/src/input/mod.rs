@@ -54,8 +54,8 @@ pub struct LoadedScene {
     /// The TOML as run, with every `--set` applied.
     pub text: String,
     pub scene: Scene,
-    /// The plugin of `[law] kind` (none for the PSSS's own laws).
-    pub law: Option<Arc<dyn LawPlugin>>,
+    /// The plugin of `[law] kind`.
+    pub law: Arc<dyn LawPlugin>,
     /// The rig elements of `[elements]`, with their keys.
     pub elements: Vec<(Arc<dyn ElementPlugin>, Keys)>,
     /// The engine of `[engine]`, with its keys (none: the exact engine).
@@ -128,7 +128,11 @@ pub fn parse(
     Ok(LoadedScene {
         path: path.to_path_buf(),
         text,
-        law: plugins.laws.get(&scene.law.kind).cloned(),
+        law: plugins
+            .laws
+            .get(&scene.law.kind)
+            .expect("validated: a registered law")
+            .clone(),
         elements: scene
             .elements
             .iter()

@@ -5,7 +5,7 @@
 //! of `[law]`, `[engine]` and `[elements.NAME]` belong to their plugins (`fours laws`,
 //! `fours plugins`).
 
-use crate::registry::{KeyError, Keys, LawContext, Laws, Plugins, PSSS_LAWS};
+use crate::registry::{KeyError, Keys, LawContext, Laws, Plugins};
 use fours_model::thesis::table_4_1;
 use serde::Deserialize;
 
@@ -355,11 +355,10 @@ pub struct Sampling {
 }
 
 /// `[law]`: the law's name and its own keys (`fours laws` lists both); keys of other laws
-/// are rejected. The PSSS's laws psss_open (key t_close) and psss_closed are its plant's.
+/// are rejected.
 #[derive(Clone, Debug, Deserialize)]
 pub struct LawSection {
-    /// A registered law ([`Laws`]) or, for plant kind psss, psss_open /
-    /// psss_closed.
+    /// A registered law ([`Laws`]).
     pub kind: String,
     /// Every other key of the table, checked by the law's plugin.
     #[serde(flatten)]
@@ -369,10 +368,6 @@ pub struct LawSection {
 impl LawSection {
     pub fn keys(&self) -> Keys {
         Keys(self.keys.clone())
-    }
-    /// One of the PSSS's own laws.
-    pub fn is_psss(&self) -> bool {
-        PSSS_LAWS.contains(&self.kind.as_str())
     }
 }
 
@@ -609,7 +604,7 @@ impl Scene {
             None => {}
         }
         c.non_negative("record.rate", self.record.rate);
-        if !self.law.is_psss() && laws.get(&self.law.kind).is_none() {
+        if laws.get(&self.law.kind).is_none() {
             c.fail("law.kind", laws.unknown(&self.law.kind));
         }
         self.validate_disturbance(&mut c);
@@ -644,7 +639,7 @@ impl Scene {
         c.0.into_iter().next().map_or(Ok(()), Err)
     }
 
-    /// What a law is built from: ω0 of subsystem 1 and the sampling.
+    /// What a law is built from: ω0 of subsystem 1, the sampling and a shock's duration.
     pub fn law_context(&self) -> LawContext {
         let omega0 = self.omega0();
         let eta_s = self.sampling.eta_s;
@@ -652,15 +647,8 @@ impl Scene {
             omega0,
             eta_s,
             ts: fours_model::Sampler::from_eta_s(eta_s, omega0).map_or(f64::NAN, |s| s.ts),
+            shock_duration: self.shock_duration(),
         }
-    }
-
-    /// `law.t_close` of the open-loop PSSS [s] (NaN if not a number).
-    pub fn psss_t_close(&self) -> Option<f64> {
-        self.law
-            .keys
-            .get("t_close")
-            .map(|_| self.law.keys().number("t_close").unwrap_or(f64::NAN))
     }
 
     /// `[engine]`: a registered engine, for a lumped plant, with its keys.
@@ -716,9 +704,9 @@ impl Scene {
         }
     }
 
-    /// The law's keys through its plugin (the PSSS's laws in [`Scene::validate_psss`]).
+    /// The law's keys through its plugin.
     fn validate_law(&self, laws: &Laws, c: &mut Checker) {
-        if self.law.is_psss() || !c.0.is_empty() {
+        if !c.0.is_empty() {
             return;
         }
         if let Err(e) = laws.build(&self.law.kind, &self.law.keys(), &self.law_context()) {
@@ -726,10 +714,9 @@ impl Scene {
         }
     }
 
-    /// The PSSS's keys, and that the PSSS and its laws go together.
+    /// The PSSS's keys.
     fn validate_psss(&self, c: &mut Checker) {
         let p = &self.plant;
-        let psss_law = self.law.is_psss();
         if p.kind == PlantKind::Psss && self.analysis.identification {
             c.fail(
                 "analysis.identification",
@@ -747,12 +734,6 @@ impl Scene {
                         "is only for plant kind psss".into(),
                     );
                 }
-            }
-            if psss_law {
-                c.fail(
-                    "law.kind",
-                    format!("{} is only for plant kind psss", self.law.kind),
-                );
             }
             return;
         }
@@ -781,43 +762,6 @@ impl Scene {
         }
         if p.rotational {
             c.fail("plant.rotational", "is not for plant kind psss".into());
-        }
-        if !psss_law {
-            c.fail(
-                "law.kind",
-                format!(
-                    "{} is not a law of plant kind psss (its laws: {})",
-                    self.law.kind,
-                    PSSS_LAWS.join(", ")
-                ),
-            );
-        }
-        let own: &[&str] = if self.law.kind == "psss_open" {
-            &["t_close"]
-        } else {
-            &[]
-        };
-        if let Some(k) = self.law.keys.keys().find(|k| !own.contains(&k.as_str())) {
-            c.fail(
-                &format!("law.{k}"),
-                format!(
-                    "is not a key of law {} (its keys: {})",
-                    self.law.kind,
-                    match own {
-                        [] => "none".to_string(),
-                        _ => own.join(", "),
-                    }
-                ),
-            );
-        }
-        match self.psss_t_close() {
-            Some(t) => c.non_negative("law.t_close", t),
-            None if self.law.kind == "psss_open"
-                && self.base.as_ref().map(|b| b.kind) != Some(BaseKind::Versine) =>
-            {
-                c.fail("law.t_close", "is required without a versine [base]".into())
-            }
-            None => {}
         }
         if self.disturbance.kind != DisturbanceKind::None {
             c.fail(
@@ -1127,15 +1071,21 @@ impl Scene {
     /// End of the window of Eq. 6.10, n T0 + τ [s], of a versine base (T0 = 2π/ω0 with ω0
     /// from k1 and m1).
     pub fn shock_window_end(&self) -> Option<f64> {
-        let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
+        let b = self.base.as_ref()?;
         let t0 = fours_model::thesis::natural_period(self.omega0());
-        let tau = b
-            .tau
-            .or(b.eta_d.map(|e| fours_model::thesis::shock_duration(t0, e)))?;
+        let tau = self.shock_duration()?;
         let n = b
             .residual_period
             .unwrap_or(fours_model::analysis::shock::RESIDUAL_PERIOD);
         Some(fours_model::analysis::shock::residual_window(tau, t0, n).1)
+    }
+
+    /// The duration τ of a versine base's shock [s]: `base.tau`, or Eq. 6.7 from `base.eta_d`.
+    pub fn shock_duration(&self) -> Option<f64> {
+        let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;
+        let t0 = fours_model::thesis::natural_period(self.omega0());
+        b.tau
+            .or(b.eta_d.map(|e| fours_model::thesis::shock_duration(t0, e)))
     }
 
     /// Simulated duration [s]: `run.t_end`, or one sampling period past the end of the

@@ -4,19 +4,15 @@
 //! [`LawPlugin`] for its law, adds it with [`crate::Plugins::with_law`] and runs the CLI
 //! through [`crate::main`] (plugins/deadband-law is one). Every engine that samples a law (the
 //! exact engine, the multibody rig) takes the [`SwitchingLaw`] the plugin builds, so a new law
-//! runs everywhere without touching the rest. The PSSS's two laws are not plugins: they belong
-//! to its plant (Sec. 6.3.1, [`PSSS_LAWS`]).
+//! runs everywhere without touching the rest.
 
 use super::keys::{check, Key, KeyError, KeyKind, Keys};
 use fours_model::{
-    DutyCycle, Fixed, ModelError, Pid, SwitchState, SwitchingLaw, SwitchingSurface,
-    VelocityZeroCrossing,
+    DutyCycle, Fixed, ModelError, Pid, PsssClosedLoop, PsssOpenLoop, SwitchState, SwitchingLaw,
+    SwitchingSurface, VelocityZeroCrossing,
 };
 use std::fmt;
 use std::sync::Arc;
-
-/// The laws of plant kind `psss`, checked by its plant.
-pub const PSSS_LAWS: [&str; 2] = ["psss_open", "psss_closed"];
 
 /// The scene's facts a law is built from.
 #[derive(Copy, Clone, Debug)]
@@ -27,6 +23,8 @@ pub struct LawContext {
     pub eta_s: f64,
     /// T_s = 2π/(η_s ω0) [s].
     pub ts: f64,
+    /// The duration τ of a versine base's shock [s] (Eq. 6.6), if the scene has one.
+    pub shock_duration: Option<f64>,
 }
 
 /// A switching law a scene can name.
@@ -61,7 +59,8 @@ impl Default for Laws {
 }
 
 impl Laws {
-    /// The thesis's laws: velocity, surface, pid, duty_cycle, fixed.
+    /// The thesis's laws: velocity, surface, pid, duty_cycle, fixed, and the PSSS's
+    /// psss_open and psss_closed (Sec. 6.3.1).
     pub fn builtin() -> Self {
         Laws(vec![
             Arc::new(Velocity),
@@ -69,20 +68,18 @@ impl Laws {
             Arc::new(PidLaw),
             Arc::new(DutyCycleLaw),
             Arc::new(FixedLaw),
+            Arc::new(PsssOpen),
+            Arc::new(PsssClosed),
         ])
     }
 
     /// Adds a law.
     ///
     /// # Panics
-    /// If its name is already taken (by a built-in, a PSSS law or another plugin): a scene's
-    /// `kind` must mean one law.
+    /// If its name is already taken (by a built-in or another plugin): a scene's `kind` must
+    /// mean one law.
     pub fn with(mut self, law: impl LawPlugin + 'static) -> Self {
         let name = law.name();
-        assert!(
-            !PSSS_LAWS.contains(&name),
-            "a law named `{name}` is already registered"
-        );
         super::register(&mut self.0, Arc::new(law), name, |l| l.name(), "a law");
         self
     }
@@ -106,11 +103,7 @@ impl Laws {
 
     /// The error for a `kind` no law has: the names that do exist.
     pub fn unknown(&self, kind: &str) -> String {
-        format!(
-            "unknown law `{kind}`: the laws are {} (and {} for plant kind psss)",
-            self.names(),
-            PSSS_LAWS.join(", ")
-        )
+        format!("unknown law `{kind}`: the laws are {}", self.names())
     }
 
     /// Checks a `[law]` table (`kind` and `keys`) and builds its law; an error names the
@@ -282,5 +275,50 @@ impl LawPlugin for FixedLaw {
             Some("series") => SwitchState::Both,
             _ => SwitchState::K1,
         })))
+    }
+}
+
+/// The PSSS's open loop (Sec. 6.3.1): its switch closes once, at t_close.
+struct PsssOpen;
+
+impl LawPlugin for PsssOpen {
+    fn name(&self) -> &'static str {
+        "psss_open"
+    }
+    fn summary(&self) -> &'static str {
+        "open loop of the PSSS: S = [0,1] (k - dk) until t_close, then [1,0] (k), switching inside a period (Sec. 6.3.1)"
+    }
+    fn keys(&self) -> &'static [Key] {
+        &[Key {
+            name: "t_close",
+            doc: "when the switch closes [s], >= 0 (default: tau of the versine base)",
+            required: false,
+            kind: KeyKind::Number {
+                ok: |v| v >= 0.0,
+                allowed: ">= 0",
+            },
+        }]
+    }
+    fn build(&self, k: &Keys, ctx: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+        let t_close = k.number("t_close").or(ctx.shock_duration).ok_or(KeyError {
+            key: "t_close".into(),
+            message: "is required without a versine [base]".into(),
+        })?;
+        Ok(Box::new(PsssOpenLoop { t_close }))
+    }
+}
+
+/// The PSSS's closed loop (Eq. 2.4).
+struct PsssClosed;
+
+impl LawPlugin for PsssClosed {
+    fn name(&self) -> &'static str {
+        "psss_closed"
+    }
+    fn summary(&self) -> &'static str {
+        "closed loop of the PSSS: S = [1,0] (k) if z z' > 0 on z = x1 - x0, else [0,1] (k - dk) (Eq. 2.4)"
+    }
+    fn build(&self, _: &Keys, _: &LawContext) -> Result<Box<dyn SwitchingLaw>, KeyError> {
+        Ok(Box::new(PsssClosedLoop))
     }
 }

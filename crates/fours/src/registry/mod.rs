@@ -10,7 +10,7 @@ mod metrics;
 pub use elements::ElementPlugin;
 pub use engines::{EngineContext, EnginePlugin};
 pub use keys::{check, Key, KeyError, KeyKind, Keys};
-pub use laws::{LawContext, LawPlugin, Laws, PSSS_LAWS};
+pub use laws::{LawContext, LawPlugin, Laws};
 pub use metrics::{describe, metric_named, metric_names, METRICS};
 
 use std::sync::Arc;

@@ -21,6 +21,18 @@ pub(super) enum Ending {
     Failed(String, RunError),
 }
 
+impl Ending {
+    /// How an engine's run ended: a divergence keeps what ran; anything else the engine
+    /// refuses fails the run.
+    pub fn of(result: Result<(), ModelError>) -> Self {
+        match result {
+            Ok(()) => Ending::Completed,
+            Err(e @ ModelError::Diverged { .. }) => Ending::Diverged(e),
+            Err(e) => Ending::Failed(e.to_string(), RunError::Model(e)),
+        }
+    }
+}
+
 /// The driver of one run over rows `R` (what the outputs record of a sample) and switch
 /// states `S` (the 4S's S, the PSSS's s).
 pub(super) struct Driver<R: Clone, S> {

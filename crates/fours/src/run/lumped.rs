@@ -194,9 +194,5 @@ fn drive(
         }
         d.go_on(s.n)
     });
-    let ending = match result {
-        Ok(()) => Ending::Completed,
-        Err(e) => Ending::Diverged(e),
-    };
-    d.finish(keep, engine.sample(), ending, vec![], |_| {})
+    d.finish(keep, engine.sample(), Ending::of(result), vec![], |_| {})
 }

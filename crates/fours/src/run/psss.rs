@@ -1,5 +1,6 @@
-//! The PSSS's adapter: its exact engine under its own law, its samples into the driver in the
-//! 4S's terms (x2 = u2 = y, u1 = x1 − x0, s1 = s, s2 = 0: there is no second switch).
+//! The PSSS's adapter: its exact engine under the scene's law, its samples into the driver
+//! (the engine reports them in the 4S's terms: x2 = u2 = y, u1 = x1 − x0; s = s1, s2 = 0:
+//! there is no second switch).
 
 use super::driver::{Driver, Ending};
 use super::metrics::Collector;
@@ -7,34 +8,43 @@ use super::outputs::Outputs;
 use super::signals::{sig, values, SignalDef, SignalTable, Unit};
 use super::{shock_criteria, RunError, RunOptions, Summary};
 use crate::setup::{PsssModel, Setup};
-use fours_model::{EnergyBooks, PsssEngine, PsssSample, Sample, State};
+use fours_model::{simulate, Engine, PsssEngine, Sample};
 use fours_record::{Body, Pose, Spring, View};
 
-const SIGNALS: &[SignalDef<PsssSample>] = &[
-    sig("displacement", "x1", Unit::Fixed("m"), |s| s.state.x1),
-    sig("displacement", "u1", Unit::Fixed("m"), |s| s.relative_x1()),
-    sig("displacement", "u2", Unit::Fixed("m"), |s| s.state.y),
-    sig("displacement", "x0", Unit::Fixed("m"), |s| s.x0),
-    sig("velocity", "v1", Unit::Fixed("m/s"), |s| s.state.v1),
-    sig("switch", "s1", Unit::Fixed("-"), |s| s.closed as u8 as f64),
-    sig("stiffness", "k_eff", Unit::Fixed("N/m"), |s| s.k_eff),
-    sig("force", "spring", Unit::Fixed("N"), |s| s.spring_force),
-    sig("energy", "kinetic", Unit::Fixed("J"), |s| s.kinetic),
-    sig("energy", "spring_fixed", Unit::Fixed("J"), |s| {
-        s.spring_fixed
+/// A sample as recorded: the engine's, with the state of s over the period from it.
+#[derive(Clone, Copy)]
+struct Row {
+    s: Sample,
+    closed: bool,
+    /// k_eff over the period from the sample [N/m] (Eq. 2.4).
+    k_eff: f64,
+}
+
+const SIGNALS: &[SignalDef<Row>] = &[
+    sig("displacement", "x1", Unit::Fixed("m"), |r| r.s.state.x1),
+    sig("displacement", "u1", Unit::Fixed("m"), |r| r.s.u1),
+    sig("displacement", "u2", Unit::Fixed("m"), |r| r.s.u2),
+    sig("displacement", "x0", Unit::Fixed("m"), |r| r.s.x0),
+    sig("velocity", "v1", Unit::Fixed("m/s"), |r| r.s.state.v1),
+    sig("switch", "s1", Unit::Fixed("-"), |r| r.closed as u8 as f64),
+    sig("stiffness", "k_eff", Unit::Fixed("N/m"), |r| r.k_eff),
+    sig("force", "spring", Unit::Fixed("N"), |r| r.s.spring_force),
+    sig("energy", "kinetic", Unit::Fixed("J"), |r| r.s.kinetic),
+    sig("energy", "spring_fixed", Unit::Fixed("J"), |r| r.s.spring1),
+    sig("energy", "spring_switched", Unit::Fixed("J"), |r| {
+        r.s.spring2
     }),
-    sig("energy", "spring_switched", Unit::Fixed("J"), |s| {
-        s.spring_switched
+    sig("energy", "work_base", Unit::Fixed("J"), |r| {
+        r.s.books.work_base
     }),
-    sig("energy", "work_base", Unit::Fixed("J"), |s| {
-        s.books.work_base
+    sig("energy", "dissipated", Unit::Fixed("J"), |r| {
+        r.s.books.viscous
     }),
-    sig("energy", "dissipated", Unit::Fixed("J"), |s| s.books.damper),
 ];
 
 /// The names the 4S plots read carry the PSSS's counterparts: u1 = x1 − x0 (spring k − Δk),
 /// u2 = y (spring Δk), s1 = s (1: closed, k_eff = k).
-fn table() -> SignalTable<PsssSample> {
+fn table() -> SignalTable<Row> {
     SignalTable {
         signals: SIGNALS,
         bodies: vec![
@@ -66,73 +76,50 @@ fn table() -> SignalTable<PsssSample> {
     }
 }
 
-/// A PSSS sample in the 4S summary's terms: x2 = u2 = y, u1 = x1 − x0, spring1 and spring2
-/// the springs k − Δk and Δk, the damper's heat as viscous loss.
-fn as_sample(s: &PsssSample) -> Sample {
-    Sample {
-        n: s.n,
-        t: s.t,
-        state: State {
-            x1: s.state.x1,
-            v1: s.state.v1,
-            x2: s.state.y,
-        },
-        u1: s.relative_x1(),
-        u2: s.state.y,
-        x0: s.x0,
-        v0: s.v0,
-        force: 0.0,
-        spring_force: s.spring_force,
-        kinetic: s.kinetic,
-        spring1: s.spring_fixed,
-        spring2: s.spring_switched,
-        books: EnergyBooks {
-            work_base: s.books.work_base,
-            viscous: s.books.damper,
-            ..EnergyBooks::default()
-        },
-    }
-}
-
 pub(super) fn run(setup: &Setup, m: &PsssModel, opts: &RunOptions) -> Result<Summary, RunError> {
     let collector = Collector::new(m.sampler.instant(setup.samples), shock_criteria(setup));
-    let mut d: Driver<PsssSample, bool> =
+    let mut d: Driver<Row, bool> =
         Driver::open(setup, opts, &table().layout(false), collector, 0xFFFF)?;
     let mut engine = PsssEngine::new(
         m.psss.clone(),
         m.base.clone(),
-        m.law,
         m.sampler.ts,
         m.initial,
         true,
     )?;
     let mut buf = Vec::with_capacity(SIGNALS.len());
-    let mut keep = |out: &mut Outputs, s: &PsssSample| {
-        let y = s.state.y;
-        let csv = [s.t, s.state.x1, s.state.v1, y, s.relative_x1(), y];
-        values(SIGNALS, s, &mut buf);
+    let mut keep = |out: &mut Outputs, r: &Row| {
+        let s = &r.s;
+        let y = s.state.x2;
+        let csv = [s.t, s.state.x1, s.state.v1, y, s.u1, y];
+        values(SIGNALS, r, &mut buf);
         let bodies = [s.x0 + y, s.state.x1, s.x0].map(|x| Pose {
             translation: [x, 0.0, 0.0],
             angle: 0.0,
         });
-        out.row(s.n, csv, [s.closed as u8, 0], &buf, &bodies);
+        out.row(s.n, csv, [r.closed as u8, 0], &buf, &bodies);
     };
     let writes = d.writes();
-    let result = engine.run(setup.samples, |s| {
-        d.collector.push(s.t, s.state.x1, s.closed);
+    let mut law = setup.switching_law();
+    let psss = &m.psss;
+    let result = simulate(&mut engine, law.as_mut(), setup.samples, |s, dec| {
+        // s is s1 of the 4S's S.
+        let closed = dec.state.bits()[0] == 1;
+        d.collector.push(s.t, s.state.x1, closed);
         if writes {
-            let k_eff = s.k_eff;
-            d.state(s.n, s.t, s.closed, |closed| {
+            let k_eff = psss.k_eff(closed);
+            d.state(s.n, s.t, closed, |closed| {
                 let what = if closed { "closes" } else { "opens" };
                 format!("switch s {what}: k_eff = {k_eff} N/m")
             });
-            d.keep(s.state.x1, s, &mut keep);
+            let row = Row {
+                s: *s,
+                closed,
+                k_eff,
+            };
+            d.keep(s.state.x1, &row, &mut keep);
         }
         d.go_on(s.n)
     });
-    let ending = match result {
-        Ok(()) => Ending::Completed,
-        Err(e) => Ending::Diverged(e),
-    };
-    d.finish(keep, as_sample(&engine.sample()), ending, vec![], |_| {})
+    d.finish(keep, engine.sample(), Ending::of(result), vec![], |_| {})
 }

@@ -118,15 +118,10 @@ impl Setup {
     }
 
     /// The scene's switching law, built fresh (a law keeps state: the PID's integral).
-    ///
-    /// # Panics
-    /// For a PSSS scene, whose laws are its plant's.
     pub fn switching_law(&self) -> Box<dyn SwitchingLaw> {
         let s = &self.input.scene;
         self.input
             .law
-            .as_ref()
-            .expect("a 4S or rig scene has a law plugin")
             .build(&s.law.keys(), &s.law_context())
             .expect("validated when the scene was loaded")
     }

@@ -2,13 +2,12 @@
 
 use super::{base_of, Shock};
 use crate::input::Scene;
-use fours_model::{BaseMotion, ModelError, Psss, PsssLaw, PsssState, Sampler};
+use fours_model::{BaseMotion, ModelError, Psss, PsssState, Sampler};
 
 /// The model objects a `plant.kind = "psss"` scene describes.
 #[derive(Clone, Debug)]
 pub struct PsssModel {
     pub psss: Psss,
-    pub law: PsssLaw,
     pub sampler: Sampler,
     /// (x1, ẋ1, y) at t = 0, y from `initial.x2`.
     pub initial: PsssState,
@@ -31,18 +30,8 @@ impl PsssModel {
         psss.validate()?;
         let sampler = Sampler::from_eta_s(scene.sampling.eta_s, psss.omega0())?;
         let (base, shock) = base_of(scene, psss.omega0());
-        let law = match scene.law.kind.as_str() {
-            "psss_closed" => PsssLaw::ClosedLoop,
-            _ => PsssLaw::OpenLoop {
-                t_close: scene
-                    .psss_t_close()
-                    .or(shock.map(|s| s.tau))
-                    .unwrap_or(f64::NAN),
-            },
-        };
         Ok(PsssModel {
             psss,
-            law,
             sampler,
             initial: PsssState {
                 x1: scene.initial.x1,

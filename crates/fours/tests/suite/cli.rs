@@ -921,7 +921,7 @@ fn psss_scene_reports_the_model_crates_shock_criteria() {
     // x_R,max/x̂0 = 0.3571), recomputed here on the model crate's engine with the scene's
     // parameters; the CLI prints 4 and 5 significant digits.
     use fours_model::analysis::shock::{ShockCriteria, RESIDUAL_PERIOD};
-    use fours_model::{BaseMotion, Psss, PsssEngine, PsssLaw, PsssState};
+    use fours_model::{simulate, BaseMotion, Psss, PsssEngine, PsssOpenLoop, PsssState};
     let o = fours(&["run", "scenes/thesis/fig-6.4-eta4-psss-open.toml"]);
     let out = stdout(&o);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -932,13 +932,13 @@ fn psss_scene_reports_the_model_crates_shock_criteria() {
     let mut e = PsssEngine::new(
         psss,
         BaseMotion::versine(1.0, 1.0),
-        PsssLaw::OpenLoop { t_close: 1.0 },
         ts,
         PsssState::default(),
         false,
     )
     .unwrap();
-    e.run((c.end() / ts).ceil() as u64 + 1, |s| {
+    let mut law = PsssOpenLoop { t_close: 1.0 };
+    simulate(&mut e, &mut law, (c.end() / ts).ceil() as u64 + 1, |s, _| {
         c.push(s.t, s.state.x1);
         true
     })
@@ -995,11 +995,6 @@ fn psss_keys_are_validated() {
     rejects(&text, &["plant.delta_d=-1"], &["plant.delta_d", ">= 0"]);
     rejects(
         &text,
-        &["law.kind=\"velocity\""],
-        &["law.kind", "psss_open, psss_closed"],
-    );
-    rejects(
-        &text,
         &["law.kind=\"psss\""],
         &["psss_open", "psss_closed", "velocity"],
     );
@@ -1023,9 +1018,48 @@ fn psss_keys_are_validated() {
     );
     rejects(
         GOOD,
-        &["law.kind=\"psss_closed\""],
-        &["law.kind", "only for plant kind psss"],
+        &["law.kind=\"psss_open\""],
+        &["law.t_close", "required without a versine [base]"],
     );
+    rejects(
+        GOOD,
+        &["law.kind=\"psss_open\"", "law.t_close=-1"],
+        &["law.t_close", "-1 is out of range: allowed >= 0"],
+    );
+}
+
+#[test]
+fn the_psss_runs_any_law_and_the_4s_the_psss_laws() {
+    // The PSSS is an engine like the 4S's: law fixed with s closed for good (S = [1, 0]) from
+    // y = 0 is the passive spring k, whose x_S,max/x̂0 at η_d = 4 is the undamped PDS's 0.7542
+    // (fours-model's Sec. 6.3.2 table).
+    let scene = "scenes/thesis/fig-6.4-eta4-psss-closed.toml";
+    let o = fours(&[
+        "run",
+        scene,
+        "--no-record",
+        "--set",
+        "law.kind=\"fixed\"",
+        "--set",
+        "law.state=\"k1\"",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("x_S,max/x̂0 = 0.7542"), "{out}");
+    // The open loop's switch inside a sampling period on the 4S's exact engine: once.
+    let dir = tempfile::tempdir().unwrap();
+    let good = scene_file(dir.path(), GOOD);
+    let o = fours(&[
+        "run",
+        "--no-record",
+        good.to_str().unwrap(),
+        "--set",
+        "law.kind=\"psss_open\"",
+        "--set",
+        "law.t_close=1.2345",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("1 switches"), "{}", stdout(&o));
 }
 
 /// The columns `names` of a scene file's run, from its `--csv` output.
