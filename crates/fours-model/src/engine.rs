@@ -397,15 +397,23 @@ impl<W: Augmented> Core<W> {
 
     #[inline]
     fn observe(&self) -> Observation {
-        let s = self.state();
+        let (u1, u2) = self.deformations();
+        let (x0, v0) = if self.has_base {
+            (
+                self.base_offset + self.exo.base_oscillation(self.w()),
+                self.exo.base_velocity(self.w()),
+            )
+        } else {
+            (0.0, 0.0)
+        };
         Observation {
             n: self.n,
             t: self.t,
-            x1: s.x1,
-            v1: s.v1,
-            x2: s.x2,
-            x0: self.base_displacement(),
-            v0: self.base_velocity(),
+            x1: u1 + u2 + x0,
+            v1: self.w()[V],
+            x2: u2 + x0,
+            x0,
+            v0,
         }
     }
 
@@ -624,7 +632,9 @@ impl<W: Augmented> Core<W> {
         }
     }
 
-    /// [`Engine::step_scheduled`]: the switch joins the period's breakpoints.
+    /// [`Engine::step_scheduled`]: the switch joins the period's breakpoints. Kept out of
+    /// line so that the common path's loop inlines only [`Core::step`].
+    #[inline(never)]
     fn step_scheduled(
         &mut self,
         command: SwitchState,
