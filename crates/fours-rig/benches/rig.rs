@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use bevy::ecs::schedule::IntoScheduleConfigs;
 use fours_model::VelocityZeroCrossing;
-use fours_rig::app::RigStep;
+use fours_rig::RigStep;
 use fours_rig::{build_app, run_rig, Dof, RigConfig, RigWorld, Stage};
 use rapier3d_f64::prelude::*;
 

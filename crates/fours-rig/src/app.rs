@@ -124,17 +124,31 @@ pub struct RigSample {
 
 /// The rig's parameters, for the systems that need them while it runs.
 #[derive(Resource)]
-pub struct Rig(pub RigConfig);
+pub(crate) struct Rig(pub(crate) RigConfig);
 
 #[derive(Resource)]
 pub struct Physics(pub RigWorld);
 
-/// The step being taken: k, from t = k dt to (k + 1) dt. [`Stage::Clock`] advances it.
-#[derive(Resource, Default)]
+/// The step being taken: k, from t = k dt to (k + 1) dt. [`Stage::Clock`] advances it; an
+/// element reads it for its time.
+#[derive(Resource)]
 pub struct Clock {
-    pub k: u64,
+    pub(crate) k: u64,
     /// The step the next update takes.
     next: u64,
+    /// The physics step dt [s].
+    dt: f64,
+}
+
+impl Clock {
+    /// The step k being taken.
+    pub fn step(&self) -> u64 {
+        self.k
+    }
+    /// Its start t = k dt [s].
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.dt
+    }
 }
 
 fn advance_clock(mut clock: ResMut<Clock>) {
@@ -149,36 +163,40 @@ pub struct ClockPlugin {
 impl Plugin for ClockPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(Rig(self.config.clone()))
-            .init_resource::<Clock>()
+            .insert_resource(Clock {
+                k: 0,
+                next: 0,
+                dt: self.config.dt(),
+            })
             .add_systems(RigStep, advance_clock.in_set(Stage::Clock));
     }
 }
 
 #[derive(Resource)]
-pub struct Law(pub Mutex<Box<dyn SwitchingLaw>>);
+pub(crate) struct Law(pub(crate) Mutex<Box<dyn SwitchingLaw>>);
 
 /// What the controller sampled at the last sampling instant.
 #[derive(Resource, Default)]
-pub struct Measured(pub Observation);
+pub(crate) struct Measured(pub(crate) Observation);
 
 /// The law's output held over the sampling period.
 #[derive(Resource)]
-pub struct Command {
-    pub decision: Decision,
-    pub since: f64,
+pub(crate) struct Command {
+    pub(crate) decision: Decision,
+    pub(crate) since: f64,
 }
 
 /// Torques and clamp bounds the actuators produced for this step.
 #[derive(Resource, Default)]
-pub struct Actuation {
-    pub motor_torque: f64,
-    pub motor_current: f64,
+pub(crate) struct Actuation {
+    pub(crate) motor_torque: f64,
+    pub(crate) motor_current: f64,
     /// Clamping capacity of clutch 1 (plate DoF) and clutch 2 (shaft DoF) [N·m].
-    pub capacity: [f64; 2],
+    pub(crate) capacity: [f64; 2],
 }
 
 #[derive(Resource, Default)]
-pub struct Books(pub RigBooks);
+pub(crate) struct Books(pub(crate) RigBooks);
 
 /// Torques that user elements (bevy plugins added to the app, e.g. plugins/air-drag) apply
 /// to the plate and the shaft over the next step [N·m], about the rig axis. Each element adds
@@ -192,47 +210,47 @@ pub struct BodyTorques {
 }
 
 #[derive(Resource, Default)]
-pub struct Outbox {
-    pub samples: Vec<RigSample>,
-    pub events: Vec<RigEvent>,
+pub(crate) struct Outbox {
+    pub(crate) samples: Vec<RigSample>,
+    pub(crate) events: Vec<RigEvent>,
 }
 
 /// Element: spiral spring on one DoF.
 #[derive(Component)]
-pub struct SpiralSpring {
-    pub index: u8,
-    pub dof: Dof,
-    pub cfg: SpiralSpringConfig,
-    pub overloaded: bool,
+pub(crate) struct SpiralSpring {
+    pub(crate) index: u8,
+    pub(crate) dof: Dof,
+    pub(crate) cfg: SpiralSpringConfig,
+    pub(crate) overloaded: bool,
 }
 
 /// Element: bearing friction on one DoF.
 #[derive(Component)]
-pub struct Bearing {
-    pub dof: Dof,
-    pub viscous: f64,
-    pub coulomb: f64,
+pub(crate) struct Bearing {
+    pub(crate) dof: Dof,
+    pub(crate) viscous: f64,
+    pub(crate) coulomb: f64,
 }
 
 /// Element: the clutch pair (ideal or electromagnetic) and its lock/slip tracking.
 #[derive(Component)]
-pub struct Clutches {
-    pub model: ClutchModel,
-    pub pair: Option<ClutchPair>,
+pub(crate) struct Clutches {
+    pub(crate) model: ClutchModel,
+    pub(crate) pair: Option<ClutchPair>,
     /// Per clutch: locked (seated and stuck), slipping.
-    pub locked: [bool; 2],
-    pub slipping: [bool; 2],
+    pub(crate) locked: [bool; 2],
+    pub(crate) slipping: [bool; 2],
 }
 
 /// Element: the DC motor (None: ideal torque source).
 #[derive(Component)]
-pub struct Motor(pub Option<(crate::elements::motor::DcMotorConfig, DcMotor)>);
+pub(crate) struct Motor(pub(crate) Option<(crate::elements::motor::DcMotorConfig, DcMotor)>);
 
 /// Element: the encoders with the controller's velocity estimator.
 #[derive(Component)]
-pub struct Encoders {
-    pub cfg: Option<crate::config::EncoderConfig>,
-    pub plate: VelocityEstimator,
+pub(crate) struct Encoders {
+    pub(crate) cfg: Option<crate::config::EncoderConfig>,
+    pub(crate) plate: VelocityEstimator,
 }
 
 /// Where an ideal clutch's ring is drawn on plate 2 [m]: the thesis's working air gap.
@@ -469,27 +487,27 @@ impl Plugin for MotorPlugin {
 
 /// Per-step record of what the physics stage applied, for the books.
 #[derive(Resource, Default)]
-pub struct Applied {
+pub(crate) struct Applied {
     /// Dry-friction bound per DoF [shaft, plate] and its clutch share.
-    pub bound: [f64; 2],
+    pub(crate) bound: [f64; 2],
     /// The bound rose at this step's start (a clamp engaging).
-    pub rose: [bool; 2],
-    pub clutch: [f64; 2],
-    pub damping: [f64; 2],
+    pub(crate) rose: [bool; 2],
+    pub(crate) clutch: [f64; 2],
+    pub(crate) damping: [f64; 2],
     /// q and q̇ before the step [shaft, plate].
-    pub q0: [f64; 2],
-    pub qd0: [f64; 2],
-    pub theta1_0: f64,
+    pub(crate) q0: [f64; 2],
+    pub(crate) qd0: [f64; 2],
+    pub(crate) theta1_0: f64,
     /// θ̇1 before the step.
-    pub omega1_0: f64,
+    pub(crate) omega1_0: f64,
     /// Angular momentum J1 θ̇1 + J2 θ̇2 and base angle θ0 before the step.
-    pub momentum_0: f64,
-    pub base_0: f64,
+    pub(crate) momentum_0: f64,
+    pub(crate) base_0: f64,
     /// Motor torque M_d held over the step [N·m].
-    pub motor: f64,
+    pub(crate) motor: f64,
     /// The user elements' torques held over the step, and θ2 before it.
-    pub elements: BodyTorques,
-    pub theta2_0: f64,
+    pub(crate) elements: BodyTorques,
+    pub(crate) theta2_0: f64,
 }
 
 fn idx(d: Dof) -> usize {

@@ -19,15 +19,16 @@
 //! # Ok::<(), fours_rig::RigError>(())
 //! ```
 
-pub mod app;
-pub mod config;
+mod app;
+mod config;
 pub mod convergence;
-pub mod elements;
-pub mod physics;
+mod elements;
+mod physics;
 
 pub use app::{
-    build_app, run_app_while, run_rig, run_rig_while, BodyTorques, RigBooks, RigError, RigEvent,
-    RigPlugins, RigSample, Stage,
+    build_app, run_app_while, run_rig, run_rig_while, BearingPlugin, BodyTorques, Clock,
+    ClockPlugin, ClutchPlugin, ControlPlugin, MotorPlugin, Physics, PhysicsPlugin, RecordPlugin,
+    RigBooks, RigError, RigEvent, RigPlugins, RigSample, RigStep, SensePlugin, SpringPlugin, Stage,
 };
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,

@@ -12,8 +12,7 @@ use bevy::app::{App, Plugin};
 use bevy::ecs::prelude::*;
 use fours::ElementPlugin;
 use fours::{Key, KeyKind, Keys};
-use fours_rig::app::{Physics, RigStep};
-use fours_rig::{BodyTorques, Stage};
+use fours_rig::{BodyTorques, Physics, RigStep, Stage};
 
 /// Drag coefficients c [N·m·s²/rad²] of the plate and the shaft.
 #[derive(Resource, Copy, Clone, Debug, PartialEq)]

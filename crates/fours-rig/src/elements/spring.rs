@@ -26,14 +26,3 @@ pub fn energy(cfg: &SpiralSpringConfig, u: f64) -> f64 {
     }
     v
 }
-
-/// kθ = E b t³ / (12 l), l = π n (R_o + R_i) (Eq. 4.22): E [Pa], b, t, R_o, R_i [m], n turns.
-pub fn stiffness_from_geometry(e: f64, b: f64, t: f64, n: f64, r_o: f64, r_i: f64) -> f64 {
-    let l = std::f64::consts::PI * n * (r_o + r_i);
-    e * b * t.powi(3) / (12.0 * l)
-}
-
-/// M_kmax = σ b t² / 6 (Eq. 4.23): yield strength σ [Pa], width b and thickness t [m].
-pub fn max_torque(sigma: f64, b: f64, t: f64) -> f64 {
-    sigma * b * t * t / 6.0
-}

@@ -100,8 +100,8 @@ fn clamped_shaft_holds_beside_a_stuck_plate() {
 #[test]
 fn armature_ring_is_a_body_turning_with_the_shaft() {
     use fours_model::VelocityZeroCrossing;
-    use fours_rig::app::Physics;
     use fours_rig::build_app;
+    use fours_rig::Physics;
     let mut cfg = RigConfig::fig_4_20();
     cfg.duration = 20.0;
     let ring = cfg.ring_body().expect("a ring body");

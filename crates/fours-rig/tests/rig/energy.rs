@@ -104,21 +104,18 @@ struct Shake {
 impl bevy::app::Plugin for Shake {
     fn build(&self, app: &mut bevy::app::App) {
         use bevy::ecs::schedule::IntoScheduleConfigs;
-        app.insert_resource(*self).add_systems(
-            fours_rig::app::RigStep,
-            shake.in_set(fours_rig::Stage::Actuate),
-        );
+        app.insert_resource(*self)
+            .add_systems(fours_rig::RigStep, shake.in_set(fours_rig::Stage::Actuate));
     }
 }
 
 fn shake(
     s: bevy::prelude::Res<Shake>,
-    clock: bevy::prelude::Res<fours_rig::app::Clock>,
-    rig: bevy::prelude::Res<fours_rig::app::Rig>,
+    clock: bevy::prelude::Res<fours_rig::Clock>,
     mut torques: bevy::prelude::ResMut<fours_rig::BodyTorques>,
 ) {
     let omega = 3.0 * (0.15f64 / 0.121).sqrt();
-    let m = (omega * clock.k as f64 * rig.0.dt()).sin();
+    let m = (omega * clock.time()).sin();
     torques.plate += s.plate * m;
     torques.shaft += s.shaft * m;
 }

@@ -98,7 +98,7 @@ pub fn parse(
         key,
         message,
     };
-    let text = apply_overrides(raw, overrides).map_err(|(k, m)| err(None, Some(k), m))?;
+    let text = apply_overrides(raw, overrides).map_err(|e| err(None, Some(e.key), e.message))?;
     let scene: Scene = toml::from_str(&text).map_err(|e| {
         let line = e.span().map(|s| line_of_offset(&text, s.start));
         // A sweep or solve file given where a scene belongs: say which command runs it.

@@ -1,16 +1,27 @@
 //! The scene text: `--set` overrides applied to it, and the line a key or an offset is on.
 
-pub(super) fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String, (String, String)> {
+use crate::registry::KeyError;
+
+fn key_error(key: &str, message: String) -> KeyError {
+    KeyError {
+        key: key.to_string(),
+        message,
+    }
+}
+
+/// The text with each `key=value` of `--set` written in; an error names the override's key
+/// (empty when the text itself is not TOML).
+pub(super) fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String, KeyError> {
     if overrides.is_empty() {
         return Ok(raw.to_string());
     }
     let mut doc: toml_edit::DocumentMut = raw
         .parse()
-        .map_err(|e: toml_edit::TomlError| (String::new(), e.to_string()))?;
+        .map_err(|e: toml_edit::TomlError| key_error("", e.to_string()))?;
     for o in overrides {
         let (key, value) = o.split_once('=').ok_or_else(|| {
-            (
-                o.clone(),
+            key_error(
+                o,
                 "an override is written key=value, e.g. --set sampling.eta_s=500".into(),
             )
         })?;
@@ -25,7 +36,7 @@ pub(super) fn apply_overrides(raw: &str, overrides: &[String]) -> Result<String,
             let entry = table.entry(p).or_insert(toml_edit::table());
             table = entry
                 .as_table_like_mut()
-                .ok_or_else(|| (key.to_string(), format!("`{p}` is not a table")))?;
+                .ok_or_else(|| key_error(key, format!("`{p}` is not a table")))?;
         }
         let last = parts[parts.len() - 1];
         match table.get_mut(last) {

@@ -2,7 +2,7 @@
 //!
 //! An element is a bevy plugin added to the rig's headless app beside the built-in ones
 //! (springs, bearings, clutches, motor, encoders). Its systems run in
-//! [`fours_rig::Stage::Actuate`], read the rig's state ([`fours_rig::app::Physics`]) and add
+//! [`fours_rig::Stage::Actuate`], read the rig's state ([`fours_rig::Physics`]) and add
 //! their torques to [`fours_rig::BodyTorques`], whose work the energy books take
 //! ([`fours_rig::RigBooks::elements`]). plugins/air-drag is one.
 

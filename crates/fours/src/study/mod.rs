@@ -149,13 +149,14 @@ impl SceneSet {
     }
 }
 
-/// TOML for a value: whole numbers without a point (integer keys accept them, float keys
-/// too), the rest in Rust's shortest round-trip form.
+/// TOML for a value: as a table cell (whole numbers without a point, which integer keys
+/// accept and float keys too; the rest in Rust's shortest round-trip form), TOML's own
+/// words for the non-finite.
 fn toml_number(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v:?}")
+    match v {
+        v if v.is_nan() => "nan".into(),
+        v if v.is_infinite() => if v > 0.0 { "inf" } else { "-inf" }.into(),
+        v => table::cell(v),
     }
 }
 
@@ -172,5 +173,6 @@ mod tests {
         assert_eq!(cell(f64::NAN), "NaN");
         assert_eq!(toml_number(1000.0), "1000");
         assert_eq!(toml_number(0.05), "0.05");
+        assert_eq!(toml_number(f64::NEG_INFINITY), "-inf");
     }
 }

@@ -9,7 +9,7 @@
 //! a solve that fails or is interrupted keeps what it tried.
 
 use super::sweep::reported_by;
-use super::table::{TableError, TableWriter};
+use super::table::{cell, TableError, TableWriter};
 use super::SceneSet;
 use crate::input::{Free, SceneError, SpecError, Target};
 use crate::registry::{describe, Plugins};
@@ -378,7 +378,6 @@ impl Point {
     }
 
     fn record(&self, run: usize, kind: &str) -> Vec<String> {
-        let cell = |v: f64| format!("{v:?}");
         let mut r = vec![run.to_string(), kind.to_string()];
         r.extend(self.values.iter().map(|v| cell(*v)));
         r.extend(self.got.iter().map(|v| cell(*v)));

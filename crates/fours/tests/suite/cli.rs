@@ -938,10 +938,15 @@ fn psss_scene_reports_the_model_crates_shock_criteria() {
     )
     .unwrap();
     let mut law = PsssOpenLoop { t_close: 1.0 };
-    simulate(&mut e, &mut law, (c.end() / ts).ceil() as u64 + 1, |s, _| {
-        c.push(s.t, s.state.x1);
-        true
-    })
+    simulate(
+        &mut e,
+        &mut law,
+        (c.end() / ts).ceil() as u64 + 1,
+        |s, _| {
+            c.push(s.t, s.state.x1);
+            true
+        },
+    )
     .unwrap();
     let shock = format!("x_S,max/x̂0 = {:.4}", c.shock_ratio());
     let residual = format!("x_R,max/x̂0 = {:.4e}", c.residual_ratio());

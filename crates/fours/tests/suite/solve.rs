@@ -83,7 +83,8 @@ fn solve_finds_the_static_deflections_closed_form() {
         lines.next().unwrap(),
         "run,kind,disturbance.amplitude,plant.k1,u1_end,stored_energy,max_error,status"
     );
-    assert!(lines.next().unwrap().starts_with("0,start,1.0,1.0,"));
+    // Cells print as the sweep's do: whole numbers without a point.
+    assert!(lines.next().unwrap().starts_with("0,start,1,1,"));
     let runs: usize = out
         .lines()
         .find(|l| l.starts_with("solve"))
