@@ -23,13 +23,16 @@ mod setup;
 mod study;
 
 pub use cli::main;
-pub use input::{LoadedScene, Scene, SceneError};
+pub use input::{
+    LoadedScene, LogError, MeasuredLog, MeasuredSection, MeasuredSignal, Scene, SceneError,
+};
 pub use registry::{
     check as check_keys, ElementPlugin, EngineContext, EnginePlugin, Key, KeyError, KeyKind, Keys,
     LawContext, LawPlugin, Laws, Plugins, METRICS,
 };
 pub use run::{
-    print_summary, run, run_csv, Interrupt, Metrics, RunError, RunOptions, Summary, CSV_COLUMNS,
+    print_summary, run, run_csv, Comparison, Fit, Interrupt, Metrics, RunError, RunOptions,
+    Summary, CSV_COLUMNS,
 };
 pub use setup::{load, parse, PlantSetup, Setup};
 

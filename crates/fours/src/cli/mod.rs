@@ -49,6 +49,29 @@ enum Command {
         #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
         viewer: Option<String>,
     },
+    /// Run a scene beside a measured log (its `[measured]`, or --measured): per compared
+    /// signal the RMS and largest error, the NRMSE, MATLAB's fit percentage 100 (1 - NRMSE)
+    /// and the lag of largest cross-correlation; the figure <out>/<scene>-compare.
+    Compare {
+        /// The scene file.
+        scene: PathBuf,
+        /// The log (CSV), instead of the scene's `[measured] file`; relative to the
+        /// current folder. Without a `[measured]` section its columns named x1, v1, x2,
+        /// u1, u2 are compared, with the time in column t.
+        #[arg(long)]
+        measured: Option<PathBuf>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// The folder for the figure and the recordings.
+        #[arg(long, default_value = "recordings")]
+        out: PathBuf,
+        /// Write no recordings.
+        #[arg(long)]
+        no_record: bool,
+        /// Draw no figure.
+        #[arg(long)]
+        no_plot: bool,
+    },
     /// Draw a run's CSV or recording (.mcap, .rrd) as PNG and SVG figures: <stem>-signals and <stem>-phase.
     Plot {
         /// The CSV written by `run --csv`, or the .mcap recording of a run.
@@ -188,6 +211,14 @@ pub fn main(plugins: Plugins) -> ExitCode {
             no_record,
             viewer,
         } => run::run(&scene, &set, csv, plot, out, !no_record, viewer, &plugins),
+        Command::Compare {
+            scene,
+            measured,
+            set,
+            out,
+            no_record,
+            no_plot,
+        } => run::compare(&scene, measured, set, &out, !no_record, !no_plot, &plugins),
         Command::Plot {
             csv,
             out,

@@ -89,3 +89,98 @@ pub(super) fn run(
         Err(e) => fail(EXIT_INPUT, &format!("{}: {e}", path.display())),
     }
 }
+
+/// `fours compare`: the run, its summary, and the comparison with the log.
+pub(super) fn compare(
+    path: &Path,
+    measured: Option<PathBuf>,
+    mut set: Vec<String>,
+    out: &Path,
+    record: bool,
+    with_plot: bool,
+    plugins: &Plugins,
+) -> ExitCode {
+    if let Some(log) = measured {
+        // The scene reads its log relative to itself: give it this one absolute.
+        let log = std::env::current_dir().map_or(log.clone(), |d| d.join(&log));
+        let text = toml_edit::Value::from(log.to_string_lossy().into_owned());
+        set.push(format!("measured.file={text}"));
+    }
+    let setup = match setup::load(path, &set, plugins) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    if setup.input.measured.is_none() {
+        return fail(
+            EXIT_INPUT,
+            &format!(
+                "{}: has no [measured] log to compare with: name one there or give --measured FILE",
+                path.display()
+            ),
+        );
+    }
+    let opts = RunOptions {
+        record_dir: record.then(|| out.to_path_buf()),
+        recorders: plugins.recorders.clone(),
+        progress: true,
+        interrupt: interrupt_on_ctrl_c(),
+        ..RunOptions::default()
+    };
+    let summary = match run::run(&setup, &opts) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_RUN, &format!("{}: {e}", path.display())),
+    };
+    let _ = run::print_summary(&mut std::io::stdout().lock(), &setup, &summary);
+    let Some(c) = &summary.comparison else {
+        return fail(EXIT_RUN, &"the run made no comparison");
+    };
+    let rotational =
+        setup.input.scene.plant.rotational || matches!(setup.plant, setup::PlantSetup::Rig(_));
+    println!(
+        "compare    {}: {} of {} time stamps, t = {} .. {} s",
+        c.log.display(),
+        c.compared,
+        c.stamps,
+        c.t.first().copied().unwrap_or(f64::NAN),
+        c.t.last().copied().unwrap_or(f64::NAN)
+    );
+    println!(
+        "  {:<7} {:<14} {:>12} {:>12} {:>10} {:>9} {:>11}",
+        "signal", "column", "rms", "max_error", "nrmse", "fit [%]", "lag [s]"
+    );
+    for f in &c.signals {
+        let unit = run::comparable_unit(&f.signal, rotational);
+        println!(
+            "  {:<7} {:<14} {:>12} {:>12} {:>10.4e} {:>9.3} {:>11.4e}",
+            f.signal,
+            f.column,
+            format!("{:.4e} {unit}", f.rms),
+            format!("{:.4e} {unit}", f.max_error),
+            f.nrmse,
+            f.fit_percent,
+            f.lag(c.dt)
+        );
+    }
+    if with_plot {
+        let title = format!("{} against {}", setup.name(), file_label(&c.log));
+        match plot::compare::plot_comparison(c, out, &setup.name(), &title) {
+            Ok(files) => {
+                for f in files {
+                    println!("figure     {}", f.display());
+                }
+            }
+            Err(e) => return fail(EXIT_INPUT, &e),
+        }
+    }
+    match &summary.diverged {
+        Some(e) => fail(EXIT_RUN, &format!("{}: {e}", path.display())),
+        None if summary.interrupted => ExitCode::from(EXIT_INTERRUPTED),
+        None => ExitCode::SUCCESS,
+    }
+}
+
+fn file_label(p: &Path) -> String {
+    p.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}

@@ -4,12 +4,14 @@
 //! no model object: that is [`crate::setup`].
 
 mod files;
+mod measured;
 mod scene;
 mod specs;
 mod text;
 
 pub(crate) use files::has_table;
 pub use files::{SolveFile, SweepFile};
+pub use measured::{LogError, MeasuredLog, MeasuredSection, MeasuredSignal, COMPARABLE};
 pub use scene::*;
 pub use specs::{Free, Shard, SpecError, Target, Vary};
 pub(crate) use text::line_of_key;
@@ -58,6 +60,8 @@ pub struct LoadedScene {
     pub law: Arc<dyn LawPlugin>,
     /// The rig elements of `[elements]`, with their keys.
     pub elements: Vec<(Arc<dyn ElementPlugin>, Keys)>,
+    /// The `[measured]` log, read and checked.
+    pub measured: Option<Arc<MeasuredLog>>,
     /// The engine of `[engine]`, with its keys (none: the exact engine).
     pub engine: Option<(Arc<dyn EnginePlugin>, Keys)>,
     /// Things that are allowed but probably not meant, to print before running.
@@ -112,6 +116,15 @@ pub fn parse(
         };
         err(line, None, message)
     })?;
+    let mut scene = scene;
+    let measured = read_measured(path, &mut scene).map_err(|e| match e {
+        Measured::Log(e) => err(None, Some("measured.file".into()), e.to_string()),
+        Measured::Short(message) => err(
+            line_of_key(&text, "run.t_end"),
+            Some("run.t_end".into()),
+            message,
+        ),
+    })?;
     scene.validate(plugins).map_err(|v| {
         let line = line_of_key(&text, &v.key);
         let from_set = overrides
@@ -147,5 +160,34 @@ pub fn parse(
             .and_then(|e| Some((plugins.engine(&e.kind)?.clone(), Keys(e.keys.clone())))),
         scene,
         warnings,
+        measured,
     })
+}
+
+enum Measured {
+    Log(LogError),
+    Short(String),
+}
+
+/// The scene's `[measured]` log, its path relative to the scene file; a run without
+/// `run.t_end` ends with it, and one with must not outlast it.
+fn read_measured(path: &Path, scene: &mut Scene) -> Result<Option<Arc<MeasuredLog>>, Measured> {
+    let Some(m) = &scene.measured else {
+        return Ok(None);
+    };
+    let file = path.parent().unwrap_or(Path::new("")).join(&m.file);
+    let rotational = scene.plant.rotational || scene.plant.kind == PlantKind::Rig;
+    let log = MeasuredLog::read(&file, m, rotational).map_err(Measured::Log)?;
+    match scene.run.t_end {
+        None => scene.run.t_end = Some(log.end()),
+        Some(t) if t > log.end() * (1.0 + 1e-12) => {
+            return Err(Measured::Short(format!(
+                "{t} s is longer than the log {}, which ends at t = {} s on the run's clock",
+                file.display(),
+                log.end()
+            )))
+        }
+        Some(_) => {}
+    }
+    Ok(Some(Arc::new(log)))
 }

@@ -22,6 +22,7 @@ pub struct Scene {
     pub law: LawSection,
     #[serde(default)]
     pub disturbance: DisturbanceSection,
+    #[serde(default)]
     pub run: RunSection,
     #[serde(default)]
     pub record: RecordSection,
@@ -37,6 +38,8 @@ pub struct Scene {
     pub engine: Option<EngineSection>,
     #[serde(default)]
     pub analysis: AnalysisSection,
+    /// A measured log the run is compared with (`fours compare`, `fours fit`).
+    pub measured: Option<super::measured::MeasuredSection>,
 }
 
 /// `[analysis]`: figures a run computes beside its metrics.
@@ -421,11 +424,12 @@ pub struct HarmonicSpec {
 }
 
 /// `[run]`.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunSection {
     /// Simulated duration [s], 0 < t_end, at most 10¹¹ sampling periods. Optional with a
-    /// versine `[base]`: the run then ends with the residual window of Eq. 6.10.
+    /// versine `[base]`: the run then ends with the residual window of Eq. 6.10; and with a
+    /// `[measured]` log: the run then ends with the log.
     pub t_end: Option<f64>,
 }
 
@@ -598,12 +602,25 @@ impl Scene {
             Some(t) => c.positive("run.t_end", t),
             None if self.shock_window_end().is_none() => c.fail(
                 "run.t_end",
-                "is required (only a versine [base] ends by itself, with the window of Eq. 6.10)"
+                "is required (only a versine [base] ends by itself, with the window of Eq. 6.10, and a [measured] log, with the log)"
                     .into(),
             ),
             None => {}
         }
         c.non_negative("record.rate", self.record.rate);
+        if let Some(m) = &self.measured {
+            for signal in m.signals.keys() {
+                if !super::measured::COMPARABLE.contains(&signal.as_str()) {
+                    c.fail(
+                        &format!("measured.signals.{signal}"),
+                        format!(
+                            "is not a signal a log can be compared with: {}",
+                            super::measured::COMPARABLE.join(", ")
+                        ),
+                    );
+                }
+            }
+        }
         if laws.get(&self.law.kind).is_none() {
             c.fail("law.kind", laws.unknown(&self.law.kind));
         }

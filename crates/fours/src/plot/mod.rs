@@ -11,6 +11,7 @@ use plotters::prelude::*;
 use std::error::Error;
 use std::path::{Path, PathBuf};
 
+pub mod compare;
 pub mod sweep;
 
 /// Time buckets per signal; each keeps its min and max, so at most 2 · BUCKETS points drawn.

@@ -73,6 +73,16 @@ pub const METRICS: &[(&str, &str)] = &[
         "coulomb_dynamic",
         "Coulomb force or torque by the dynamic fit [N | N·m] ([analysis] identification)",
     ),
+    ("fit_x1", "fit of x1 to the [measured] log, 100 (1 - NRMSE), as MATLAB's compare [%]"),
+    ("fit_v1", "fit of v1 to the [measured] log [%]"),
+    ("fit_x2", "fit of x2 to the [measured] log [%]"),
+    ("fit_u1", "fit of u1 to the [measured] log [%]"),
+    ("fit_u2", "fit of u2 to the [measured] log [%]"),
+    ("nrmse_x1", "NRMSE of x1 against the [measured] log, |y - yhat| / |y - mean y| [-]"),
+    ("nrmse_v1", "NRMSE of v1 against the [measured] log [-]"),
+    ("nrmse_x2", "NRMSE of x2 against the [measured] log [-]"),
+    ("nrmse_u1", "NRMSE of u1 against the [measured] log [-]"),
+    ("nrmse_u2", "NRMSE of u2 against the [measured] log [-]"),
 ];
 
 /// The metric of that name, as the catalogue spells it.

@@ -2,6 +2,7 @@
 //! decimator, one metrics collector, one switch-event throttle and one interrupt check. A
 //! plant's adapter feeds it samples; it ends the run into a [`Summary`].
 
+use super::compare::Comparator;
 use super::metrics::{Collector, Metrics};
 use super::outputs::Outputs;
 use super::{RunError, RunOptions, Summary};
@@ -38,6 +39,8 @@ impl Ending {
 pub(super) struct Driver<R: Clone, S> {
     pub out: Outputs,
     pub collector: Collector<S>,
+    /// The run against the scene's `[measured]` log.
+    comparator: Option<Comparator>,
     decimator: MinMaxDecimator<R>,
     bar: Option<indicatif::ProgressBar>,
     interrupt: super::Interrupt,
@@ -67,6 +70,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
         Ok(Driver {
             out,
             collector,
+            comparator: setup.input.measured.clone().map(Comparator::new),
             decimator: MinMaxDecimator::new(bucket(setup, ts, total)),
             bar: progress(opts, total),
             interrupt: opts.interrupt.clone(),
@@ -78,6 +82,20 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             omega0: setup.omega0,
             start: Instant::now(),
         })
+    }
+
+    /// Whether the run is compared with a log (else [`Driver::compare`] need not be called).
+    #[inline]
+    pub fn compares(&self) -> bool {
+        self.comparator.is_some()
+    }
+
+    /// The sample at `t` with x1, v1, x2, u1, u2, for the comparison with the log.
+    #[inline]
+    pub fn compare(&mut self, t: f64, values: [f64; 5]) {
+        if let Some(c) = &mut self.comparator {
+            c.push(t, values);
+        }
     }
 
     /// Whether anything is written at all (else rows need not be computed).
@@ -130,6 +148,12 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
         self.decimator.flush(|r| keep(out, r));
         let mut m = self.collector.finish(&last);
         metrics(&mut m);
+        let comparison = self.comparator.take().map(Comparator::finish);
+        if let Some(c) = &comparison {
+            for f in &c.signals {
+                m.set_fit(&f.signal, f.fit_percent, f.nrmse);
+            }
+        }
         notes.extend(self.collector.notes(last.t));
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
@@ -167,6 +191,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             interrupted: self.interrupted,
             diverged,
             notes,
+            comparison,
         })
     }
 }

@@ -180,6 +180,9 @@ fn drive(
     let result = simulate(&mut engine, law.as_mut(), setup.samples, |s, dec| {
         d.collector.push(s.t, s.state.x1, dec.state);
         d.collector.identify(s.state.x1, s.state.v1, s.force);
+        if d.compares() {
+            d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
+        }
         if writes {
             d.state(s.n, s.t, dec.state, |state| {
                 let [s1, s2] = state.bits();

@@ -16,6 +16,20 @@ impl Metrics {
         self.0.iter().find(|(n, _)| *n == name).map(|(_, v)| *v)
     }
 
+    /// fit_SIGNAL [%] and nrmse_SIGNAL [-] of a comparison with a log.
+    pub(super) fn set_fit(&mut self, signal: &str, fit: f64, nrmse: f64) {
+        let name = |prefix: &str| {
+            METRICS
+                .iter()
+                .map(|(n, _)| *n)
+                .find(|n| n.strip_prefix(prefix) == Some(signal))
+        };
+        if let (Some(f), Some(e)) = (name("fit_"), name("nrmse_")) {
+            self.set(f, fit);
+            self.set(e, nrmse);
+        }
+    }
+
     fn set(&mut self, name: &'static str, v: f64) {
         debug_assert!(describe(name).is_some(), "{name} is not in METRICS");
         self.0.push((name, v));

@@ -3,6 +3,7 @@
 //! and events) over the shared [`driver`], which owns the outputs, the progress bar, the
 //! decimator, the metrics collector and the interrupt check.
 
+mod compare;
 mod driver;
 mod lumped;
 mod metrics;
@@ -12,8 +13,9 @@ mod rig;
 mod signals;
 mod summary;
 
+pub use compare::{Comparison, Fit};
 pub use metrics::Metrics;
-pub use signals::CSV_COLUMNS;
+pub use signals::{comparable_unit, CSV_COLUMNS};
 pub use summary::print_summary;
 
 use crate::registry::KeyError;
@@ -122,6 +124,8 @@ pub struct Summary {
     pub diverged: Option<ModelError>,
     /// Engine-specific lines for the summary.
     pub notes: Vec<String>,
+    /// The run against the scene's `[measured]` log.
+    pub comparison: Option<Comparison>,
 }
 
 /// Runs the scene on the engine its plant asks for; the outputs are complete and flushed

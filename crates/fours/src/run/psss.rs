@@ -106,6 +106,9 @@ pub(super) fn run(setup: &Setup, m: &PsssModel, opts: &RunOptions) -> Result<Sum
         // s is s1 of the 4S's S.
         let closed = dec.state.bits()[0] == 1;
         d.collector.push(s.t, s.state.x1, closed);
+        if d.compares() {
+            d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
+        }
         if writes {
             let k_eff = psss.k_eff(closed);
             d.state(s.n, s.t, closed, |closed| {

@@ -274,6 +274,9 @@ pub(super) fn run(
                 }
                 saturation.push(&mut d.out, s);
                 d.collector.push(s.t, s.theta1, s.state);
+                if d.compares() {
+                    d.compare(s.t, [s.theta1, s.omega1, s.theta2, s.u1, s.u2]);
+                }
                 d.collector.identify(s.theta1, s.omega1, s.motor_torque);
                 if d.writes() {
                     d.keep(s.theta1, s, &mut keep);

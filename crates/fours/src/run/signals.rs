@@ -8,6 +8,16 @@ use fours_record::{Body, Layout, Signal, Spring, View};
 /// velocity, the connection point, both deformations and the two switch bits.
 pub const CSV_COLUMNS: [&str; 8] = ["t", "x1", "v1", "x2", "u1", "u2", "s1", "s2"];
 
+/// The unit of a signal a log is compared with (x1, v1, x2, u1, u2).
+pub fn comparable_unit(signal: &str, rotational: bool) -> &'static str {
+    let unit = if signal == "v1" {
+        Unit::Velocity
+    } else {
+        Unit::Length
+    };
+    unit.symbol(rotational)
+}
+
 /// A signal's unit: lengths, velocities and forces read as angles, angular velocities and
 /// torques on a rotational plant.
 #[derive(Copy, Clone, Debug, PartialEq)]

@@ -103,7 +103,7 @@ impl Solve {
         for s in 0..set.len() {
             set.load(s, &[], &[])?;
             match set.load(s, &keys, &guesses) {
-                Ok(l) => reports.push(reported_by(&l.input.scene)),
+                Ok(l) => reports.push(reported_by(&l.input)),
                 Err(e) => {
                     let f = free
                         .iter()

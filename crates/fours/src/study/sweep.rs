@@ -10,7 +10,7 @@
 
 use super::table::{cell, table_error, TableError, TableWriter};
 use super::{RunStatus, SceneSet};
-use crate::input::{BaseKind, PlantKind, Scene, SceneError, SpecError, Vary};
+use crate::input::{BaseKind, LoadedScene, PlantKind, SceneError, SpecError, Vary};
 use crate::registry::{describe, metric_named, metric_names, Plugins, METRICS};
 use crate::run::Interrupt;
 use crate::setup::Setup;
@@ -44,10 +44,17 @@ pub struct Sweep {
 }
 
 /// The metrics a scene's engine reports (see [`METRICS`]).
-pub fn reported_by(s: &Scene) -> Vec<&'static str> {
+pub fn reported_by(input: &LoadedScene) -> Vec<&'static str> {
+    let s = &input.scene;
     let shock = s.base.as_ref().is_some_and(|b| b.kind == BaseKind::Versine);
     let rig = s.plant.kind == PlantKind::Rig;
     let identification = s.analysis.identification;
+    let compared = |signal: &str| {
+        input
+            .measured
+            .as_ref()
+            .is_some_and(|m| m.signals.iter().any(|c| c.signal == signal))
+    };
     METRICS
         .iter()
         .map(|(n, _)| *n)
@@ -58,7 +65,10 @@ pub fn reported_by(s: &Scene) -> Vec<&'static str> {
             }
             "k_lines" | "coulomb_lines" | "k_dynamic" | "inertia_dynamic" | "viscous_dynamic"
             | "coulomb_dynamic" => identification,
-            _ => true,
+            n => match n.strip_prefix("fit_").or(n.strip_prefix("nrmse_")) {
+                Some(signal) => compared(signal),
+                None => true,
+            },
         })
         .collect()
 }
@@ -124,7 +134,7 @@ impl Sweep {
             &sweep.vary.iter().map(|v| v.values[0]).collect::<Vec<_>>(),
         )?;
         sweep.metrics = if metrics.is_empty() {
-            reported_by(&first.input.scene)
+            reported_by(&first.input)
         } else {
             let mut chosen = vec![];
             for m in metrics.iter().flat_map(|m| m.split(',')).map(str::trim) {
@@ -139,7 +149,7 @@ impl Sweep {
                         s,
                         &sweep.vary.iter().map(|v| v.values[0]).collect::<Vec<_>>(),
                     )?;
-                    if !reported_by(&loaded.input.scene).contains(&name) {
+                    if !reported_by(&loaded.input).contains(&name) {
                         return Err(SweepError::Metric {
                             name: m.into(),
                             message: format!(
