@@ -4,6 +4,7 @@ mod suite {
     mod abuse;
     mod cli;
     mod common;
+    mod measured;
     mod record;
     mod solve;
     mod sweep;

@@ -146,6 +146,43 @@ enum Command {
         #[arg(long)]
         name: Option<String>,
     },
+    /// Fit scene keys to the scene's `[measured]` log: Levenberg–Marquardt on the residual
+    /// of the compared signals, each divided by its spread; prints the estimates with their
+    /// standard errors and correlations and writes <out>/<name>.fitted.toml and the table of
+    /// runs <out>/<name>.csv.
+    Fit {
+        /// The scene file.
+        scene: PathBuf,
+        /// The log (CSV), instead of the scene's `[measured] file`.
+        #[arg(long)]
+        measured: Option<PathBuf>,
+        /// key=guess[:min:max], e.g. plant.k1=0.15:0.1:0.2 (repeatable).
+        #[arg(long = "free", value_name = "KEY=GUESS[:MIN:MAX]", required = true)]
+        free: Vec<String>,
+        /// A signal to fit (repeatable; default: every one the log maps).
+        #[arg(long = "signal", value_name = "NAME")]
+        signal: Vec<String>,
+        /// A signal's weight, e.g. x1=2 (repeatable; default 1).
+        #[arg(long = "weight", value_name = "SIGNAL=W")]
+        weight: Vec<String>,
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// The Jacobian's relative difference step [default: 1e-4].
+        #[arg(long)]
+        step: Option<f64>,
+        /// Stop after this many runs [default: 200].
+        #[arg(long)]
+        max_runs: Option<usize>,
+        /// Threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// The folder for the fitted scene and the table of runs.
+        #[arg(long, default_value = "recordings/fits")]
+        out: PathBuf,
+        /// Their name (default: the scene's file stem).
+        #[arg(long)]
+        name: Option<String>,
+    },
     /// Join the tables of a sweep's shards (any order) into one, and draw its figures.
     Merge {
         /// The shards' CSV tables.
@@ -257,6 +294,34 @@ pub fn main(plugins: Plugins) -> ExitCode {
             out,
             name,
         } => study::solve(&scenes, args, &out, name, &plugins),
+        Command::Fit {
+            scene,
+            measured,
+            free,
+            signal,
+            weight,
+            set,
+            step,
+            max_runs,
+            jobs,
+            out,
+            name,
+        } => study::fit(
+            &scene,
+            study::FitArgs {
+                measured,
+                free,
+                signal,
+                weight,
+                set,
+                step,
+                max_runs,
+                jobs,
+            },
+            &out,
+            name,
+            &plugins,
+        ),
         Command::Merge {
             shards,
             table,

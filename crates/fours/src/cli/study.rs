@@ -4,9 +4,10 @@ use super::{
     fail, file_name, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_NOT_OK,
     EXIT_RUN,
 };
-use crate::input::{Free, Shard, SolveFile, SweepFile, Target, Vary};
+use crate::input::{Free, Shard, SolveFile, SpecError, SweepFile, Target, Vary};
 use crate::plot;
 use crate::registry::{Plugins, METRICS};
+use crate::study::fit::Fit;
 use crate::study::solve::{Solve, SolveError, SolveOptions};
 use crate::study::sweep::{self, Sweep, SweepError, PARQUET_FROM};
 use std::path::{Path, PathBuf};
@@ -329,6 +330,150 @@ pub(super) fn solve(
         );
         ExitCode::from(EXIT_RUN)
     }
+}
+
+/// `fours fit`'s arguments besides the scene and the outputs.
+pub(super) struct FitArgs {
+    pub measured: Option<PathBuf>,
+    pub free: Vec<String>,
+    pub signal: Vec<String>,
+    pub weight: Vec<String>,
+    pub set: Vec<String>,
+    pub step: Option<f64>,
+    pub max_runs: Option<usize>,
+    pub jobs: Option<usize>,
+}
+
+pub(super) fn fit(
+    scene: &Path,
+    args: FitArgs,
+    out: &Path,
+    name: Option<String>,
+    plugins: &Plugins,
+) -> ExitCode {
+    let name = name.unwrap_or_else(|| {
+        scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "fit".into())
+    });
+    if let Err(e) = file_name(&name) {
+        return fail(EXIT_INPUT, &e);
+    }
+    let defaults = SolveOptions::default();
+    let opts = SolveOptions {
+        tol: defaults.tol,
+        step: args.step.unwrap_or(defaults.step),
+        max_runs: args.max_runs.unwrap_or(defaults.max_runs),
+        jobs: args.jobs.unwrap_or(defaults.jobs).max(1),
+    };
+    if !(opts.step > 0.0 && opts.step < 1.0 && opts.max_runs > 0) {
+        return fail(
+            EXIT_INPUT,
+            &format!(
+                "--step {}, --max-runs {}: allowed 0 < step < 1, max-runs >= 1",
+                opts.step, opts.max_runs
+            ),
+        );
+    }
+    let mut set = args.set;
+    if let Some(log) = &args.measured {
+        let log = std::env::current_dir().map_or(log.clone(), |d| d.join(log));
+        let text = toml_edit::Value::from(log.to_string_lossy().into_owned());
+        set.push(format!("measured.file={text}"));
+    }
+    let interrupt = interrupt_on_ctrl_c();
+    let prepared = (|| {
+        let free = args
+            .free
+            .iter()
+            .map(|f| Free::parse(f).map_err(SolveError::from))
+            .collect::<Result<Vec<_>, _>>()?;
+        let weights = args
+            .weight
+            .iter()
+            .map(|w| {
+                let bad = || SpecError::new("--weight", w, "write signal=weight, e.g. x1=2");
+                let (s, v) = w.split_once('=').ok_or_else(bad)?;
+                let v: f64 = v.trim().parse().map_err(|_| bad())?;
+                Ok((s.trim().to_string(), v))
+            })
+            .collect::<Result<Vec<_>, SolveError>>()?;
+        Fit::new(scene, set, free, args.signal, weights, plugins, &interrupt)
+    })();
+    let fit = match prepared {
+        Ok(f) => f,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    let table = out.join(format!("{name}.csv"));
+    let f = match fit.run(&opts, &table) {
+        Ok(f) => f,
+        Err(e) => return fail(EXIT_RUN, &e),
+    };
+    let s = &f.solution;
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    println!(
+        "fit        {} to {} ({} residuals): {} after {} in {:.3} s",
+        count(fit.free().len(), "key"),
+        fit.signals().join(", "),
+        f.residuals,
+        s.termination,
+        count(s.runs, "run"),
+        s.wall_seconds
+    );
+    for ((k, v), se) in fit.free().iter().zip(&s.values).zip(&f.standard_errors) {
+        println!(
+            "estimate   {} = {v:.6e} ± {se:.2e} (relative {:.1e}; guess {})",
+            k.key,
+            se / v.abs(),
+            k.guess
+        );
+    }
+    if fit.free().len() > 1 {
+        println!("correlation");
+        for (j, k) in fit.free().iter().enumerate() {
+            let row: Vec<String> = (0..fit.free().len())
+                .map(|i| format!("{:>7.3}", f.correlation[(j, i)]))
+                .collect();
+            println!("  {:<28} {}", k.key, row.join(" "));
+        }
+    }
+    for ((sig, b), a) in fit.signals().iter().zip(&f.fit_before).zip(&f.fit_after) {
+        println!("fit_{sig:<6} {b:.3} % at the guesses, {a:.3} % fitted");
+    }
+    println!("sigma^2    {:.3e} (residual variance)", f.residual_variance);
+    for (key, why) in f.unidentified(fit.free()) {
+        println!("warning    {key} is not determined by the signals fitted: {why}");
+    }
+    let scene_out = out.join(format!("{name}.fitted.toml"));
+    match fit.write_scene(&f, &scene_out, &today()) {
+        Ok(p) => println!("scene      {}", p.display()),
+        Err(e) => return fail(EXIT_INPUT, &e),
+    }
+    println!("table      {}", table.display());
+    if s.interrupted {
+        println!("interrupted; the table holds every finished run");
+        return ExitCode::from(EXIT_INTERRUPTED);
+    }
+    ExitCode::SUCCESS
+}
+
+/// Today's date, UTC, as YYYY-MM-DD (the civil calendar from days since 1970, H. Hinnant's
+/// algorithm).
+fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    let z = secs.div_euclid(86_400) + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}-{m:02}-{d:02}")
 }
 
 /// Draws a sweep table's figures and lists them.

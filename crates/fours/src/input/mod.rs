@@ -178,9 +178,12 @@ fn read_measured(path: &Path, scene: &mut Scene) -> Result<Option<Arc<MeasuredLo
     let file = path.parent().unwrap_or(Path::new("")).join(&m.file);
     let rotational = scene.plant.rotational || scene.plant.kind == PlantKind::Rig;
     let log = MeasuredLog::read(&file, m, rotational).map_err(Measured::Log)?;
+    // A log that ends within the run's last sampling period covers it (a fit moves T_s
+    // with ω0); one that ends earlier is short.
+    let ts = fours_model::Sampler::period(scene.sampling.eta_s, scene.omega0());
     match scene.run.t_end {
         None => scene.run.t_end = Some(log.end()),
-        Some(t) if t > log.end() * (1.0 + 1e-12) => {
+        Some(t) if t > log.end() + ts => {
             return Err(Measured::Short(format!(
                 "{t} s is longer than the log {}, which ends at t = {} s on the run's clock",
                 file.display(),

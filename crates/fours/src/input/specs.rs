@@ -156,32 +156,63 @@ impl Shard {
     }
 }
 
-/// A free key and the value the search starts from.
+/// A free key, the value the search starts from, and optional bounds it stays within.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Free {
     /// Dotted scene key, e.g. `plant.coulomb1`.
     pub key: String,
     pub guess: f64,
+    /// The smallest value the search may try (default: none).
+    pub min: f64,
+    /// The largest (default: none).
+    pub max: f64,
 }
 
 impl Free {
-    /// Parses `key=guess`.
+    /// Parses `key=guess` or `key=guess:min:max` (either bound may be left empty).
     pub fn parse(spec: &str) -> Result<Self, SpecError> {
         let err = |m: &str| SpecError::new("--free", spec, m);
-        let (key, guess) = spec
-            .split_once('=')
-            .ok_or_else(|| err("write key=guess, e.g. plant.coulomb1=0.0087"))?;
-        let guess: f64 = guess
-            .trim()
-            .parse()
-            .map_err(|_| err("the guess is not a number"))?;
-        if !guess.is_finite() {
-            return Err(err("the guess must be finite"));
+        let (key, rest) = spec.split_once('=').ok_or_else(|| {
+            err("write key=guess[:min:max], e.g. plant.coulomb1=0.0087 or plant.k1=0.15:0.1:0.2")
+        })?;
+        let parts: Vec<&str> = rest.split(':').map(str::trim).collect();
+        if !(parts.len() == 1 || parts.len() == 3) {
+            return Err(err("write key=guess or key=guess:min:max"));
+        }
+        let number = |s: &str, what: &str, default: f64| -> Result<f64, SpecError> {
+            if s.is_empty() && what != "guess" {
+                return Ok(default);
+            }
+            match s.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(err(&format!("the {what} must be finite"))),
+                Err(_) => Err(err(&format!("the {what} is not a number"))),
+            }
+        };
+        let guess = number(parts[0], "guess", f64::NAN)?;
+        let (min, max) = match parts.as_slice() {
+            [_, lo, hi] => (
+                number(lo, "min", f64::NEG_INFINITY)?,
+                number(hi, "max", f64::INFINITY)?,
+            ),
+            _ => (f64::NEG_INFINITY, f64::INFINITY),
+        };
+        if !(min <= guess && guess <= max) {
+            return Err(err(&format!(
+                "the guess {guess} is outside its bounds [{min}, {max}]"
+            )));
         }
         Ok(Free {
             key: key.trim().into(),
             guess,
+            min,
+            max,
         })
+    }
+
+    /// `v` held within the bounds.
+    pub(crate) fn bounded(&self, v: f64) -> f64 {
+        v.clamp(self.min, self.max)
     }
 
     /// The key's value per unit of the search's variable: the guess's size, so every key

@@ -2,13 +2,14 @@
 //! shards of one, [`solve`] finds the key values at which metrics hit targets; both run
 //! their points through [`SceneSet`] and write one [`table`] each.
 
+pub mod fit;
 pub mod solve;
 pub mod sweep;
 pub mod table;
 
 use crate::input::{self, SceneError};
 use crate::registry::Plugins;
-use crate::run::{self, Interrupt, Metrics, RunOptions};
+use crate::run::{self, Interrupt, RunOptions, Summary};
 use crate::setup::{self, Setup};
 use std::fmt;
 use std::path::PathBuf;
@@ -98,6 +99,13 @@ impl SceneSet {
         self.files.len()
     }
 
+    /// Scene `i`'s `[measured]` log, its path absolute.
+    pub(crate) fn measured_path(&self, i: usize) -> Option<PathBuf> {
+        let setup = self.load(i, &[], &[]).ok()?;
+        let log = setup.input.measured.as_ref()?;
+        std::fs::canonicalize(&log.path).ok()
+    }
+
     /// Scene `i`'s file stem.
     pub(crate) fn name(&self, i: usize) -> &str {
         &self.files[i].name
@@ -120,14 +128,14 @@ impl SceneSet {
         setup::parse(&f.path, &f.text, &overrides, &self.plugins)
     }
 
-    /// Runs scene `i` at `values` of `keys`: its metrics (none when it could not run) and
+    /// Runs scene `i` at `values` of `keys`: its summary (none when it could not run) and
     /// status.
     pub(crate) fn run(
         &self,
         i: usize,
         keys: &[&str],
         values: &[f64],
-    ) -> (Option<Metrics>, RunStatus) {
+    ) -> (Option<Summary>, RunStatus) {
         let opts = RunOptions {
             interrupt: self.interrupt.clone(),
             ..RunOptions::default()
@@ -142,7 +150,7 @@ impl SceneSet {
                         None if s.interrupted => RunStatus::Interrupted { t: s.last.t },
                         None => RunStatus::Ok,
                     };
-                    (Some(s.metrics), status)
+                    (Some(s), status)
                 }
             },
         }

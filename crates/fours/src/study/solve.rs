@@ -58,13 +58,50 @@ impl Default for SolveOptions {
     }
 }
 
-/// A checked problem: scenes, free keys, and targets resolved to their scenes.
+/// A checked problem: scenes, free keys, and what their runs should do.
 pub struct Solve {
-    scenes: SceneSet,
+    pub(super) scenes: SceneSet,
     pub free: Vec<Free>,
     pub targets: Vec<Target>,
     /// The scene of each target.
     target_scene: Vec<usize>,
+    /// Instead of targets: fit one scene's run to its `[measured]` log.
+    pub(super) log: Option<LogGoal>,
+}
+
+/// A fit's goal: the run's signals against the log's, each residual ŷ − y divided by the
+/// signal's spread about its mean and weighted, so that the sum of squares is
+/// Σ w² NRMSE² over the signals, on at most [`LogGoal::MAX_STAMPS`] stamps each.
+#[derive(Clone, Debug)]
+pub(super) struct LogGoal {
+    pub signals: Vec<String>,
+    pub weights: Vec<f64>,
+    /// ‖y − ȳ‖ of each signal over the stamps used.
+    pub spreads: Vec<f64>,
+    /// Every `stride`-th of the first `reached` stamps is used.
+    pub stride: usize,
+    pub reached: usize,
+    /// Stamps used per signal.
+    pub stamps: usize,
+}
+
+impl LogGoal {
+    pub const MAX_STAMPS: usize = 5000;
+
+    /// The residuals of a run's comparison; None when it did not reach every stamp.
+    pub fn residuals(&self, c: &crate::run::Comparison) -> Option<Vec<f64>> {
+        let mut r = Vec::with_capacity(self.signals.len() * self.stamps);
+        for ((s, w), spread) in self.signals.iter().zip(&self.weights).zip(&self.spreads) {
+            let f = c.fit(s)?;
+            if f.measured.len() < self.reached {
+                return None;
+            }
+            for i in (0..self.reached).step_by(self.stride) {
+                r.push(w * (f.simulated[i] - f.measured[i]) / spread);
+            }
+        }
+        Some(r)
+    }
 }
 
 impl Solve {
@@ -163,21 +200,88 @@ impl Solve {
             free,
             targets,
             target_scene,
+            log: None,
         })
     }
 
+    /// A fit of scene 0 of `scenes` to its log (checked by [`super::fit::Fit::new`]).
+    pub(super) fn with_log(scenes: SceneSet, free: Vec<Free>, goal: LogGoal) -> Self {
+        Solve {
+            scenes,
+            free,
+            targets: vec![],
+            target_scene: vec![],
+            log: Some(goal),
+        }
+    }
+
     /// The table's columns: `run`, `kind` (start, step or jacobian), the free keys, the
-    /// targets' metrics, `max_error`, `status`.
+    /// targets' metrics and `max_error` (a fit: each signal's fit_* and the `cost`, the sum
+    /// of squared residuals), `status`.
     fn header(&self) -> Vec<String> {
         let mut h = vec!["run".to_string(), "kind".into()];
         h.extend(self.free.iter().map(|f| f.key.clone()));
-        h.extend(self.targets.iter().map(Target::label));
-        h.extend(["max_error".into(), "status".into()]);
+        match &self.log {
+            None => {
+                h.extend(self.targets.iter().map(Target::label));
+                h.push("max_error".into());
+            }
+            Some(g) => {
+                h.extend(g.signals.iter().map(|s| format!("fit_{s}")));
+                h.push("cost".into());
+            }
+        }
+        h.push("status".into());
         h
     }
 
+    /// The number of residuals.
+    fn residual_count(&self) -> usize {
+        match &self.log {
+            None => self.targets.len(),
+            Some(g) => g.signals.len() * g.stamps,
+        }
+    }
+
+    /// Whether a point is done: every target met. A fit is never done this way: it stops at
+    /// a least-squares minimum.
+    fn meets(&self, p: &Point, tol: f64) -> bool {
+        self.log.is_none() && p.max_error() <= tol
+    }
+
     /// Runs every scene at the free keys' `values`.
-    fn evaluate(&self, values: &[f64]) -> Point {
+    pub(super) fn evaluate(&self, values: &[f64]) -> Point {
+        if let Some(g) = &self.log {
+            let keys: Vec<&str> = self.free.iter().map(|f| f.key.as_str()).collect();
+            let (summary, status) = self.scenes.run(0, &keys, values);
+            let comparison = summary.and_then(|s| s.comparison);
+            let got = g
+                .signals
+                .iter()
+                .map(|s| {
+                    comparison
+                        .as_ref()
+                        .and_then(|c| c.fit(s))
+                        .map_or(f64::NAN, |f| f.fit_percent)
+                })
+                .collect();
+            let errors = comparison.as_ref().and_then(|c| g.residuals(c));
+            let failure = match (&errors, status.is_ok()) {
+                (_, false) => Some(format!("{}: {status}", self.scenes.name(0))),
+                (None, true) => Some(format!(
+                    "{}: the run did not reach every stamp of the log",
+                    self.scenes.name(0)
+                )),
+                _ => None,
+            };
+            return Point {
+                values: values.to_vec(),
+                got,
+                errors: errors.unwrap_or_else(|| vec![f64::NAN; self.residual_count()]),
+                failure,
+                fit: true,
+            };
+        }
         let keys: Vec<&str> = self.free.iter().map(|f| f.key.as_str()).collect();
         let runs: Vec<_> = (0..self.scenes.len())
             .map(|s| self.scenes.run(s, &keys, values))
@@ -190,7 +294,7 @@ impl Solve {
                 runs[s]
                     .0
                     .as_ref()
-                    .and_then(|m| m.get(t.metric))
+                    .and_then(|m| m.metrics.get(t.metric))
                     .unwrap_or(f64::NAN)
             })
             .collect();
@@ -210,6 +314,7 @@ impl Solve {
             got,
             errors,
             failure,
+            fit: false,
         }
     }
 
@@ -270,7 +375,7 @@ impl Solve {
             .into_iter()
             .filter(|p| p.is_ok() && p.errors.iter().all(|e| e.is_finite()))
             .min_by(|a, b| {
-                let met = |p: &Point| p.max_error() > opts.tol;
+                let met = |p: &Point| !self.meets(p, opts.tol);
                 met(a).cmp(&met(b)).then(a.norm().total_cmp(&b.norm()))
             });
         book.table.finish()?;
@@ -285,7 +390,7 @@ impl Solve {
                 table.display()
             )));
         };
-        let met = best.max_error() <= opts.tol;
+        let met = self.meets(&best, opts.tol);
         let termination = if met {
             "every target met".to_string()
         } else if book.interrupted {
@@ -312,6 +417,7 @@ impl Solve {
             }
         };
         Ok(Solution {
+            cost: best.norm(),
             values: best.values,
             got: best.got,
             errors: best.errors,
@@ -327,6 +433,8 @@ impl Solve {
 /// What a solve found: the best point of its runs.
 #[derive(Clone, Debug)]
 pub struct Solution {
+    /// The sum of the squared errors there.
+    pub cost: f64,
     /// The free keys' values, in the order given.
     pub values: Vec<f64>,
     /// The targets' metrics there.
@@ -344,16 +452,20 @@ pub struct Solution {
 
 /// One evaluation: every scene run once.
 #[derive(Clone, Debug)]
-struct Point {
-    values: Vec<f64>,
-    got: Vec<f64>,
-    errors: Vec<f64>,
+pub(super) struct Point {
+    pub values: Vec<f64>,
+    /// The targets' metrics, or a fit's fit_* per signal.
+    pub got: Vec<f64>,
+    /// The targets' errors, or a fit's residuals.
+    pub errors: Vec<f64>,
     /// The first scene's status that is not `ok`, with the scene's name.
-    failure: Option<String>,
+    pub failure: Option<String>,
+    /// A fit's point: its table row ends with the cost, not the largest error.
+    fit: bool,
 }
 
 impl Point {
-    fn is_ok(&self) -> bool {
+    pub fn is_ok(&self) -> bool {
         self.failure.is_none()
     }
 
@@ -362,7 +474,7 @@ impl Point {
         self.failure.as_deref().unwrap_or("ok")
     }
 
-    fn norm(&self) -> f64 {
+    pub fn norm(&self) -> f64 {
         self.errors.iter().map(|e| e * e).sum::<f64>()
     }
 
@@ -381,7 +493,11 @@ impl Point {
         let mut r = vec![run.to_string(), kind.to_string()];
         r.extend(self.values.iter().map(|v| cell(*v)));
         r.extend(self.got.iter().map(|v| cell(*v)));
-        r.push(cell(self.max_error()));
+        r.push(cell(if self.fit {
+            self.norm()
+        } else {
+            self.max_error()
+        }));
         r.push(self.status().to_string());
         r
     }
@@ -422,7 +538,7 @@ impl Problem<'_> {
     fn values(&self, p: &DVector<f64>) -> Vec<f64> {
         p.iter()
             .zip(&self.solve.free)
-            .map(|(p, f)| p * f.scale())
+            .map(|(p, f)| f.bounded(p * f.scale()))
             .collect()
     }
 
@@ -467,15 +583,20 @@ impl Problem<'_> {
                 book.worst_norm = book.worst_norm.max(r.norm());
             }
             book.points.push(p.clone());
+            let (what, measure): (&str, fn(&Point) -> f64) = if self.solve.log.is_some() {
+                ("cost", Point::norm)
+            } else {
+                ("max error", Point::max_error)
+            };
             let best = book
                 .points
                 .iter()
                 .filter(|q| q.is_ok())
-                .map(Point::max_error)
+                .map(measure)
                 .fold(f64::INFINITY, f64::min);
             let n = book.points.len();
             book.bar
-                .set_message(format!("{n} runs, smallest max error {best:.2e}"));
+                .set_message(format!("{n} runs, smallest {what} {best:.2e}"));
             book.bar.tick();
         }
         let mut fresh = fresh.into_iter();
@@ -515,9 +636,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
             "step"
         };
         let point = self.points(std::slice::from_ref(&self.p), kind)?.remove(0);
-        let m = self.solve.targets.len();
+        let m = self.solve.residual_count();
         Some(match Self::residuals_of(&point) {
-            Some(_) if point.max_error() <= self.opts.tol => DVector::zeros(m),
+            Some(_) if self.solve.meets(&point, self.opts.tol) => DVector::zeros(m),
             Some(r) => r,
             None => DVector::from_element(m, FAILED.max(10.0 * self.book.borrow().worst_norm)),
         })
@@ -525,7 +646,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
 
     /// Forward differences; a backward one where the forward run fails.
     fn jacobian(&self) -> Option<DMatrix<f64>> {
-        let (n, m) = (self.p.len(), self.solve.targets.len());
+        let (n, m) = (self.p.len(), self.solve.residual_count());
         let base = self
             .points(std::slice::from_ref(&self.p), "step")?
             .remove(0);
@@ -571,9 +692,14 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
                 self.book.borrow_mut().flat.get_or_insert_with(|| {
                     let f = &self.solve.free[i];
                     format!(
-                        "no target moves with {} over a step of {:.3e}: give a larger --step \
+                        "{} with {} over a step of {:.3e}: give a larger --step \
                          (a metric that moves in steps, like the rig's lock_delay, needs one \
                          larger than its steps)",
+                        if self.solve.log.is_some() {
+                            "the fit's residual does not move"
+                        } else {
+                            "no target moves"
+                        },
                         f.key,
                         h[i] * f.scale()
                     )

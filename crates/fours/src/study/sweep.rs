@@ -220,11 +220,16 @@ impl Sweep {
             return None;
         }
         let (scene, values) = self.point(i);
-        let (metrics, status) = self.scenes.run(scene, &self.keys(), &values);
+        let (summary, status) = self.scenes.run(scene, &self.keys(), &values);
         let metrics = self
             .metrics
             .iter()
-            .map(|m| metrics.as_ref().and_then(|s| s.get(m)).unwrap_or(f64::NAN))
+            .map(|m| {
+                summary
+                    .as_ref()
+                    .and_then(|s| s.metrics.get(m))
+                    .unwrap_or(f64::NAN)
+            })
             .collect();
         Some(RunRow {
             run: i,

@@ -1,0 +1,420 @@
+//! Issue 16: measured logs. A "measured" log is made here from the exact engine at values the
+//! fit is not told, with units in its header, a start time other than 0 and deterministic
+//! noise; `fours compare` and `fours fit` are then checked against what made it.
+
+use super::common::{fours, text};
+use proptest::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// A damped free decay on spring 1 of the exact engine: k1 and ζ1 are what the fits find.
+fn decay_scene(k1: f64, zeta: f64, x0: f64, t_end: f64) -> String {
+    format!(
+        r#"description = "free decay on spring 1 (issue 16's synthetic truth)"
+
+[plant]
+kind = "ideal"
+m1 = 1.0
+k1 = {k1:?}
+k2 = 4.0
+damping_ratio1 = {zeta:?}
+
+[initial]
+x1 = {x0:?}
+
+[sampling]
+eta_s = 200
+
+[law]
+kind = "fixed"
+state = "k1"
+
+[run]
+t_end = {t_end:?}
+
+[record]
+rate = 0
+"#
+    )
+}
+
+/// Runs `scene` and returns its CSV's (t, x1, v1) at every sample.
+fn truth(dir: &Path, scene: &str) -> Vec<[f64; 3]> {
+    let path = dir.join("truth.toml");
+    std::fs::write(&path, scene).unwrap();
+    let csv = dir.join("truth.csv");
+    let o = fours(&[
+        "run",
+        path.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let mut r = csv::Reader::from_path(&csv).unwrap();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            let v = |i: usize| rec[i].parse::<f64>().unwrap();
+            [v(0), v(1), v(2)]
+        })
+        .collect()
+}
+
+/// Gaussian-ish noise of standard deviation `sigma` from a fixed seed (sum of four uniforms
+/// of an LCG, scaled): reproducible without a random crate's stream.
+fn noise(seed: u64, sigma: f64) -> impl FnMut() -> f64 {
+    let mut state = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    move || {
+        let mut sum = 0.0;
+        for _ in 0..4 {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            sum += (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        }
+        // The sum of 4 uniforms on [−½, ½] has variance 4/12.
+        sum * sigma / (4.0f64 / 12.0).sqrt()
+    }
+}
+
+/// Writes the log: time in ms from `start` s, x1 in mm with noise, every `every`-th sample.
+fn write_log(path: &Path, rows: &[[f64; 3]], start: f64, sigma: f64, seed: u64, every: usize) {
+    let mut n = noise(seed, sigma);
+    let mut s = String::from("# synthetic: the exact engine's run with noise, for the tests\n");
+    s += "time [ms],pos [mm],vel [mm/s]\n";
+    for r in rows.iter().step_by(every) {
+        s += &format!(
+            "{:e},{:e},{:e}\n",
+            (r[0] + start) * 1e3,
+            (r[1] + n()) * 1e3,
+            r[2] * 1e3
+        );
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// The scene with a `[measured]` log appended.
+fn with_log(scene: &str, log: &str, signals: &str, start: f64) -> String {
+    format!(
+        "{scene}\n[measured]\nfile = \"{log}\"\ntime = \"time\"\nstart = {start:?}\nsignals = {{ {signals} }}\n"
+    )
+}
+
+fn number_after(out: &str, line_start: &str, after: &str) -> f64 {
+    let line = out
+        .lines()
+        .find(|l| l.trim_start().starts_with(line_start))
+        .unwrap_or_else(|| panic!("no line {line_start:?} in\n{out}"));
+    line.split(after)
+        .nth(1)
+        .unwrap_or_else(|| panic!("{line}"))
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .trim_end_matches(',')
+        .parse()
+        .unwrap_or_else(|_| panic!("{line}"))
+}
+
+/// A column of `fours compare`'s table for `signal`: rms, max_error, nrmse, fit, lag.
+fn compare_row(out: &str, signal: &str) -> Vec<f64> {
+    let line = out
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some(signal))
+        .unwrap_or_else(|| panic!("no row {signal} in\n{out}"));
+    line.split_whitespace()
+        .filter_map(|w| w.parse::<f64>().ok())
+        .collect()
+}
+
+#[test]
+fn a_run_against_its_own_log_fits_exactly() {
+    // The log is the run itself in ms and mm from t = 2.5 s: at the stamps, which are the
+    // run's samples, the interpolated run is the run, so only the unit conversions' rounding
+    // (1e-16 relative) remains.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = decay_scene(4.0, 0.05, 0.1, 10.0);
+    let rows = truth(dir.path(), &scene);
+    write_log(&dir.path().join("log.csv"), &rows, 2.5, 0.0, 1, 1);
+    let path = dir.path().join("scene.toml");
+    std::fs::write(
+        &path,
+        with_log(&scene, "log.csv", "x1 = \"pos\", v1 = \"vel\"", 2.5),
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let o = fours(&[
+        "compare",
+        path.to_str().unwrap(),
+        "--no-record",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let x1 = compare_row(&out, "x1");
+    // rms, max error [m], nrmse, fit [%], lag [s]
+    assert!(x1[0] < 1e-15 && x1[1] < 1e-15, "{out}");
+    assert!(x1[3] > 100.0 - 1e-10 && x1[4] == 0.0, "{out}");
+    // The metrics say the same.
+    assert!(
+        number_after(&out, "metrics", "fit_x1 = ") > 99.999_999,
+        "{out}"
+    );
+    assert!(out_dir.join("scene-compare.png").is_file());
+    assert!(out_dir.join("scene-compare.svg").is_file());
+}
+
+#[test]
+fn compare_finds_a_logs_delay_and_reports_its_errors() {
+    // The log's stamps run 0.4 s late (a logger's latency): the measured signal lags the
+    // simulation, so the simulation leads by 0.4 s: lag −0.4 s, to one stamp (T_s = 15.7 ms)
+    // plus the bias of a cross-correlation peak under a decaying envelope e^(−α t),
+    // α/ω² = 0.1/4 = 0.025 s.
+    // Its error is then that of a 0.4 s shift of x1 = 0.1 cos(2t) e^(−0.1 t): max near
+    // 0.1 · 2 sin(0.4) = 7.8e-2 m, fit far from 100 %.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = decay_scene(4.0, 0.05, 0.1, 12.0);
+    let rows = truth(dir.path(), &scene);
+    write_log(&dir.path().join("log.csv"), &rows, 0.4, 0.0, 1, 1);
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, with_log(&scene, "log.csv", "x1 = \"pos\"", 0.0)).unwrap();
+    let o = fours(&[
+        "compare",
+        path.to_str().unwrap(),
+        "--no-record",
+        "--no-plot",
+        "--set",
+        "run.t_end=11",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let x1 = compare_row(&out, "x1");
+    let ts = std::f64::consts::TAU / (200.0 * 2.0);
+    assert!(
+        (x1[4] + 0.4).abs() <= ts + 0.025,
+        "lag {} vs −0.4 s\n{out}",
+        x1[4]
+    );
+    assert!(x1[1] > 0.05 && x1[1] < 0.08, "{out}");
+    assert!(x1[3] < 60.0, "{out}");
+}
+
+#[test]
+fn a_fit_recovers_the_values_that_made_the_log_and_names_what_it_cannot() {
+    // Truth k1 = 4.3 N/m (+7.5 %), ζ1 = 0.042 (−16 %), noise σ = 0.5 mm on x1. From the
+    // guesses k1 = 4, ζ1 = 0.05, and k2 = 5 (spring 2 never acts under S = [1, 0]: no signal
+    // determines it).
+    let dir = tempfile::tempdir().unwrap();
+    let truth_scene = decay_scene(4.3, 0.042, 0.1, 20.0);
+    let rows = truth(dir.path(), &truth_scene);
+    write_log(&dir.path().join("log.csv"), &rows, 1.0, 5e-4, 7, 1);
+    let guess_scene = decay_scene(4.0, 0.05, 0.1, 20.0);
+    let path = dir.path().join("rig.toml");
+    std::fs::write(
+        &path,
+        with_log(&guess_scene, "log.csv", "x1 = \"pos\"", 1.0),
+    )
+    .unwrap();
+    let out_dir = dir.path().join("fits");
+    let o = fours(&[
+        "fit",
+        path.to_str().unwrap(),
+        "--free",
+        "plant.k1=4:3:6",
+        "--free",
+        "plant.damping_ratio1=0.05",
+        "--free",
+        "plant.k2=5",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let estimate = |key: &str| {
+        let v = number_after(&out, &format!("estimate   {key}"), "= ");
+        let se = number_after(&out, &format!("estimate   {key}"), "± ");
+        (v, se)
+    };
+    for (key, truth) in [("plant.k1", 4.3), ("plant.damping_ratio1", 0.042)] {
+        let (v, se) = estimate(key);
+        assert!(
+            (v - truth).abs() < 0.02 * truth && (v - truth).abs() < 3.0 * se,
+            "{key} = {v} ± {se}, truth {truth}\n{out}"
+        );
+    }
+    assert!(
+        out.contains("warning    plant.k2 is not determined"),
+        "{out}"
+    );
+    assert!(!out.contains("warning    plant.k1"), "{out}");
+    // The fitted scene reproduces a second log it was not fitted to: from x1 = 0.15, other
+    // noise.
+    let fitted = out_dir.join("rig.fitted.toml");
+    let text_fitted = std::fs::read_to_string(&fitted).unwrap();
+    assert!(
+        text_fitted.starts_with("# Fitted by `fours fit` on "),
+        "{text_fitted}"
+    );
+    let second = truth(dir.path(), &decay_scene(4.3, 0.042, 0.15, 20.0));
+    let log2 = dir.path().join("log2.csv");
+    write_log(&log2, &second, 1.0, 5e-4, 99, 1);
+    let o = fours(&[
+        "compare",
+        fitted.to_str().unwrap(),
+        "--measured",
+        log2.to_str().unwrap(),
+        "--set",
+        "initial.x1=0.15",
+        "--no-record",
+        "--no-plot",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(compare_row(&out, "x1")[3] > 95.0, "{out}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(6))]
+    /// Any true k1 and ζ1 within ±20 % of the guesses is recovered within 2 % and 3 standard
+    /// errors from a log with 0.2 mm of noise.
+    #[test]
+    fn fits_recover_random_truths(dk in -0.2f64..0.2, dz in -0.2f64..0.2, seed in 0u64..1000) {
+        let (k1, zeta) = (4.0 * (1.0 + dk), 0.05 * (1.0 + dz));
+        let dir = tempfile::tempdir().unwrap();
+        let rows = truth(dir.path(), &decay_scene(k1, zeta, 0.1, 15.0));
+        write_log(&dir.path().join("log.csv"), &rows, 0.0, 2e-4, seed, 2);
+        let path = dir.path().join("s.toml");
+        std::fs::write(
+            &path,
+            // Every other sample: the log ends up to two truth periods before 15 s.
+            with_log(&decay_scene(4.0, 0.05, 0.1, 14.9), "log.csv", "x1 = \"pos\"", 0.0),
+        )
+        .unwrap();
+        let out_dir: PathBuf = dir.path().join("o");
+        let o = fours(&[
+            "fit", path.to_str().unwrap(),
+            "--free", "plant.k1=4", "--free", "plant.damping_ratio1=0.05",
+            "--out", out_dir.to_str().unwrap(),
+        ]);
+        let out = text(&o);
+        prop_assert!(o.status.success(), "{}", out);
+        for (key, truth) in [("plant.k1", k1), ("plant.damping_ratio1", zeta)] {
+            let v = number_after(&out, &format!("estimate   {key}"), "= ");
+            let se = number_after(&out, &format!("estimate   {key}"), "± ");
+            prop_assert!(
+                (v - truth).abs() < 0.02 * truth && (v - truth).abs() < 3.0 * se.max(1e-12),
+                "{} = {} ± {}, truth {}\n{}", key, v, se, truth, out
+            );
+        }
+    }
+}
+
+/// Runs `args` on a scene with the log `log_text` and expects exit 2 with each of `expect`
+/// in the error, and nothing written in the output folder.
+fn refuses(command: &str, log_text: &str, signals: &str, extra: &[&str], expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("log.csv"), log_text).unwrap();
+    let path = dir.path().join("scene.toml");
+    std::fs::write(
+        &path,
+        with_log(&decay_scene(4.0, 0.05, 0.1, 1.0), "log.csv", signals, 0.0),
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let mut args = vec![
+        command,
+        path.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ];
+    if command == "compare" {
+        args.push("--no-record");
+    }
+    args.extend(extra);
+    let o = fours(&args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    for e in expect {
+        assert!(err.contains(e), "{e:?} not in\n{err}");
+    }
+    assert!(!out_dir.exists(), "nothing is written on bad input");
+}
+
+const GOOD_LOG: &str = "time [s],pos [mm]\n0,100\n0.5,-50\n1.0,20\n1.5,1\n";
+
+#[test]
+fn bad_logs_are_refused_with_file_line_and_column() {
+    let pos = "x1 = \"pos\"";
+    refuses(
+        "compare",
+        "time [s],pos [mm]\n0,1\n0.5,2\n0.5,3\n1.2,4\n",
+        pos,
+        &[],
+        &["log.csv:4", "column `time`", "must increase"],
+    );
+    refuses(
+        "compare",
+        "time [s],pos [mm]\n0,1\n0.5,nan\n1.2,4\n",
+        pos,
+        &[],
+        &["log.csv:3", "column `pos`", "not a finite number"],
+    );
+    refuses(
+        "compare",
+        "time [s],pos [furlong]\n0,1\n1.2,4\n",
+        pos,
+        &[],
+        &["column `pos`", "unknown unit `furlong`", "mm"],
+    );
+    refuses(
+        "compare",
+        "time [s],pos [deg]\n0,1\n1.2,4\n",
+        pos,
+        &[],
+        &["column `pos`", "unit `deg` is not a length"],
+    );
+    refuses(
+        "compare",
+        GOOD_LOG,
+        "x1 = \"theta\"",
+        &[],
+        &["column `theta`", "is not a column of the log", "time, pos"],
+    );
+    refuses(
+        "compare",
+        "time [s],pos [mm]\n0,1\n0.5,4\n",
+        pos,
+        &[],
+        &["run.t_end", "longer than the log", "ends at t = 0.5 s"],
+    );
+    refuses(
+        "compare",
+        GOOD_LOG,
+        "x9 = \"pos\"",
+        &[],
+        &["measured.signals.x9", "x1, v1, x2, u1, u2"],
+    );
+    refuses(
+        "fit",
+        GOOD_LOG,
+        pos,
+        &["--free", "plant.k1=4:5:6"],
+        &["--free", "outside its bounds [5, 6]"],
+    );
+    refuses(
+        "fit",
+        GOOD_LOG,
+        pos,
+        &["--free", "plant.k1=-4"],
+        &["--free", "the scene rejects the guess", "plant.k1"],
+    );
+    refuses(
+        "fit",
+        GOOD_LOG,
+        pos,
+        &["--free", "plant.k1=4", "--signal", "v1"],
+        &["--signal", "maps no column to it", "x1"],
+    );
+}
