@@ -28,6 +28,12 @@ impl Sampler {
         })
     }
 
+    /// A fixed period T_s [s], > 0 (a controller's clock, whatever the plant's ω0).
+    pub fn from_period(ts: f64) -> Result<Self, ModelError> {
+        positive("ts", ts)?;
+        Ok(Sampler { ts })
+    }
+
     /// The sampling period T_s = 2π / (η_s ω0) [s] (Eq. 2.51), unchecked.
     #[inline]
     pub fn period(eta_s: f64, omega0: f64) -> f64 {

@@ -180,7 +180,7 @@ fn read_measured(path: &Path, scene: &mut Scene) -> Result<Option<Arc<MeasuredLo
     let log = MeasuredLog::read(&file, m, rotational).map_err(Measured::Log)?;
     // A log that ends within the run's last sampling period covers it (a fit moves T_s
     // with ω0); one that ends earlier is short.
-    let ts = fours_model::Sampler::period(scene.sampling.eta_s, scene.omega0());
+    let ts = scene.ts();
     match scene.run.t_end {
         None => scene.run.t_end = Some(log.end()),
         Some(t) if t > log.end() + ts => {

@@ -349,12 +349,15 @@ pub struct Initial {
     pub gamma: Option<f64>,
 }
 
-/// `[sampling]`: the controller clock.
+/// `[sampling]`: the controller clock, relative to the plant or absolute (one of the two).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sampling {
-    /// η_s = ω_s/ω0 (Eq. 2.51) [-], 2 ≤ η_s ≤ 10⁷.
-    pub eta_s: f64,
+    /// η_s = ω_s/ω0 (Eq. 2.51) [-], 2 ≤ η_s ≤ 10⁷: T_s follows ω0.
+    pub eta_s: Option<f64>,
+    /// T_s [s], > 0, with η_s = 2π/(T_s ω0) ≥ 2: a controller's fixed period, which stays
+    /// put when a fit or a sweep moves ω0 (a rig's 56.45 ms, Sec. 4.4.1).
+    pub ts: Option<f64>,
 }
 
 /// `[law]`: the law's name and its own keys (`fours laws` lists both); keys of other laws
@@ -591,13 +594,29 @@ impl Scene {
                 );
             }
         }
-        let eta_s = self.sampling.eta_s;
-        c.check(
-            "sampling.eta_s",
-            eta_s,
-            (2.0..=1e7).contains(&eta_s),
-            "2 <= eta_s <= 1e7",
-        );
+        let eta_s = self.eta_s();
+        match (self.sampling.eta_s, self.sampling.ts) {
+            (Some(e), None) => c.check(
+                "sampling.eta_s",
+                e,
+                (2.0..=1e7).contains(&e),
+                "2 <= eta_s <= 1e7",
+            ),
+            (None, Some(ts)) => c.check(
+                "sampling.ts",
+                ts,
+                ts > 0.0 && (2.0..=1e7).contains(&eta_s),
+                "ts > 0 with eta_s = 2π/(ts ω0) in 2 ..= 1e7",
+            ),
+            (Some(_), Some(_)) => c.fail(
+                "sampling.ts",
+                "give either sampling.eta_s or sampling.ts, not both".into(),
+            ),
+            (None, None) => c.fail(
+                "sampling.eta_s",
+                "is required (or sampling.ts, the period in s)".into(),
+            ),
+        }
         match self.run.t_end {
             Some(t) => c.positive("run.t_end", t),
             None if self.shock_window_end().is_none() => c.fail(
@@ -632,7 +651,7 @@ impl Scene {
         self.validate_elements(plugins, &mut c);
         self.validate_engine(plugins, &mut c);
         if c.0.is_empty() {
-            let samples = self.t_end() / fours_model::Sampler::period(eta_s, self.omega0());
+            let samples = self.t_end() / self.ts();
             if samples > MAX_SAMPLES {
                 c.fail(
                     "run.t_end",
@@ -642,7 +661,7 @@ impl Scene {
                     ),
                 );
             } else if samples < 1.0 {
-                let ts = fours_model::Sampler::period(eta_s, self.omega0());
+                let ts = self.ts();
                 c.fail(
                     "run.t_end",
                     format!(
@@ -658,13 +677,36 @@ impl Scene {
 
     /// What a law is built from: ω0 of subsystem 1, the sampling and a shock's duration.
     pub fn law_context(&self) -> LawContext {
-        let omega0 = self.omega0();
-        let eta_s = self.sampling.eta_s;
         LawContext {
-            omega0,
-            eta_s,
-            ts: fours_model::Sampler::from_eta_s(eta_s, omega0).map_or(f64::NAN, |s| s.ts),
+            omega0: self.omega0(),
+            eta_s: self.eta_s(),
+            ts: self.sampler(self.omega0()).map_or(f64::NAN, |s| s.ts),
             shock_duration: self.shock_duration(),
+        }
+    }
+
+    /// η_s = ω_s/ω0 [-]: `sampling.eta_s`, or 2π/(T_s ω0) from `sampling.ts`.
+    pub fn eta_s(&self) -> f64 {
+        match (self.sampling.eta_s, self.sampling.ts) {
+            (Some(e), _) => e,
+            (None, Some(ts)) => std::f64::consts::TAU / (ts * self.omega0()),
+            (None, None) => f64::NAN,
+        }
+    }
+
+    /// The sampling period T_s [s] (Eq. 2.51 from η_s, or `sampling.ts`), unchecked.
+    pub fn ts(&self) -> f64 {
+        match self.sampling.ts {
+            Some(ts) => ts,
+            None => fours_model::Sampler::period(self.eta_s(), self.omega0()),
+        }
+    }
+
+    /// The controller clock of a plant whose ω0 is `omega0` [rad/s].
+    pub fn sampler(&self, omega0: f64) -> Result<fours_model::Sampler, fours_model::ModelError> {
+        match self.sampling.ts {
+            Some(ts) => fours_model::Sampler::from_period(ts),
+            None => fours_model::Sampler::from_eta_s(self.eta_s(), omega0),
         }
     }
 
@@ -1108,7 +1150,7 @@ impl Scene {
     /// Simulated duration [s]: `run.t_end`, or one sampling period past the end of the
     /// window of Eq. 6.10 (so its last instant is sampled).
     pub fn t_end(&self) -> f64 {
-        let ts = fours_model::Sampler::period(self.sampling.eta_s, self.omega0());
+        let ts = self.ts();
         self.run
             .t_end
             .or_else(|| self.shock_window_end().map(|e| e + ts))

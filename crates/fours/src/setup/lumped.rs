@@ -37,7 +37,7 @@ impl Lumped {
         .with_damping_ratios(p.damping_ratios()[0], p.damping_ratios()[1]);
         plant.validate()?;
         let omega0 = plant.omega0();
-        let sampler = Sampler::from_eta_s(scene.sampling.eta_s, omega0)?;
+        let sampler = scene.sampler(omega0)?;
         let harmonics = scene
             .harmonics()
             .iter()

@@ -28,7 +28,7 @@ impl PsssModel {
             delta_d: p.delta_d.unwrap_or(f64::NAN),
         };
         psss.validate()?;
-        let sampler = Sampler::from_eta_s(scene.sampling.eta_s, psss.omega0())?;
+        let sampler = scene.sampler(psss.omega0())?;
         let (base, shock) = base_of(scene, psss.omega0());
         Ok(PsssModel {
             psss,

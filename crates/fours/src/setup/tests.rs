@@ -42,7 +42,7 @@ fn the_good_scene_is_accepted_and_overrides_apply() {
         "law.kind=\"surface\"".into(),
     ];
     let s = crate::setup::parse(Path::new("s.toml"), GOOD, &set, &Plugins::builtin()).unwrap();
-    assert_eq!(s.input.scene.sampling.eta_s, 500.0);
+    assert_eq!(s.input.scene.sampling.eta_s, Some(500.0));
     assert_eq!(s.input.scene.law.kind, "surface");
     // T_s = 2π / (η_s ω0) (Eq. 2.51) with ω0 = 1 rad/s.
     assert!((s.sampler.ts - std::f64::consts::TAU / 500.0).abs() < 1e-15);

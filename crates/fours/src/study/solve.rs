@@ -399,7 +399,8 @@ impl Solve {
             format!("stopped at --max-runs {}", opts.max_runs)
         } else if let Some(why) = book.failed_jacobian {
             why
-        } else if let Some(flat) = book.flat {
+        } else if let (Some(flat), None) = (book.flat, &self.log) {
+            // A fit names the keys nothing moves with among its undetermined ones.
             flat
         } else {
             match report.termination {

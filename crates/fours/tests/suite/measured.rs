@@ -418,3 +418,62 @@ fn bad_logs_are_refused_with_file_line_and_column() {
         &["--signal", "maps no column to it", "x1"],
     );
 }
+
+#[test]
+fn the_rig_is_calibrated_to_its_synthetic_log() {
+    // scenes/measured: rig-log-a.csv and rig-log-b.csv are the multibody rig at J1 +7 %,
+    // kθ1 +4 %, M_fc1 −15 % and a 0.8 mm air gap, θ1 quantised to 16384 counts a turn with
+    // 2 counts of noise and one sample of latency (make-logs.py). From the thesis's values
+    // the fit finds J1, kθ1 and M_fc1 within 2 % and 3 standard errors; the air gap, with
+    // clutch 2 holding the shaft the whole run, moves nothing and is reported. Measured:
+    // J1 0.129471 ± 1.4e-5, kθ1 0.156003 ± 1.7e-5, M_fc1 0.0068694 ± 2.6e-6 (2.8 σ), 27 s.
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("fits");
+    let o = fours(&[
+        "fit",
+        "scenes/measured/rig-calibration.toml",
+        "--free",
+        "plant.m1=0.121",
+        "--free",
+        "plant.k1=0.15",
+        "--free",
+        "plant.coulomb1=0.00809",
+        "--free",
+        "rig.air_gap=0.6e-3",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    for (key, truth) in [
+        ("plant.m1", 0.12947),
+        ("plant.k1", 0.156),
+        ("plant.coulomb1", 0.0068765),
+    ] {
+        let v = number_after(&out, &format!("estimate   {key}"), "= ");
+        let se = number_after(&out, &format!("estimate   {key}"), "± ");
+        assert!(
+            (v - truth).abs() < 0.02 * truth && (v - truth).abs() < 3.0 * se,
+            "{key} = {v} ± {se}, truth {truth}\n{out}"
+        );
+    }
+    assert!(
+        out.contains("warning    rig.air_gap is not determined"),
+        "{out}"
+    );
+    // The fitted scene against the second log, whose multi-sine it was not fitted to.
+    let fitted = out_dir.join("rig-calibration.fitted.toml");
+    let o = fours(&[
+        "compare",
+        fitted.to_str().unwrap(),
+        "--measured",
+        "scenes/measured/rig-log-b.csv",
+        "--set",
+        "disturbance.components=[{amplitude=0.025,eta_d=0.5},{amplitude=0.02,eta_d=1.7,phase=0.5},{amplitude=0.01,eta_d=3.7,phase=1.5}]",
+        "--no-record",
+        "--no-plot",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(compare_row(&out, "x1")[3] > 95.0, "{out}");
+}
