@@ -163,8 +163,9 @@ impl Fit {
     }
 }
 
-/// The shift k (ŷ_{i+k} against y_i) of largest cross-correlation of the centred signals,
-/// |k| up to a tenth of the samples (at most 2000).
+/// The shift k (ŷ_{i+k} against y_i) of largest cross-correlation Σ_i y_i ŷ_{i+k} of the
+/// centred signals (MATLAB's `xcorr` and `finddelay`: the plain sum, so a shift loses the
+/// overlap it gives up), |k| up to a tenth of the samples (at most 2000).
 fn best_lag(y: &[f64], yhat: &[f64]) -> i64 {
     let n = y.len();
     if n < 4 {
@@ -179,15 +180,12 @@ fn best_lag(y: &[f64], yhat: &[f64]) -> i64 {
     let mut best = (0i64, f64::NEG_INFINITY);
     for k in -max..=max {
         let mut c = 0.0;
-        let mut m = 0usize;
         for i in 0..n as i64 {
             let j = i + k;
             if j >= 0 && (j as usize) < n {
                 c += a[i as usize] * b[j as usize];
-                m += 1;
             }
         }
-        let c = c / m.max(1) as f64;
         if c > best.1 {
             best = (k, c);
         }
