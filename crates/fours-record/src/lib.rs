@@ -133,6 +133,18 @@ pub struct Frame<'a> {
     pub bodies: &'a [Pose],
 }
 
+/// A measured signal beside the run's, on its own time stamps: `name` in the group of the
+/// run's signal it is compared with, so the viewers overlay the two.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series<'a> {
+    pub group: &'a str,
+    pub name: &'a str,
+    pub unit: &'a str,
+    /// Time stamps [s] on the run's clock.
+    pub t: &'a [f64],
+    pub values: &'a [f64],
+}
+
 /// Where a body is: a translation [m] and a rotation about the rig axis y [rad].
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 pub struct Pose {
@@ -206,6 +218,12 @@ pub const FLUSH_EVERY: usize = 4096;
 pub trait Recorder: Send {
     fn frame(&mut self, f: &Frame) -> Result<(), RecordError>;
     fn event(&mut self, e: &Event) -> Result<(), RecordError>;
+    /// A measured signal to show beside the run's (`measured/<name>`); a recorder without a
+    /// place for it ignores it.
+    fn series(&mut self, s: &Series) -> Result<(), RecordError> {
+        let _ = s;
+        Ok(())
+    }
     /// Writes what is still buffered, closes the file and returns its path.
     fn finish(self: Box<Self>) -> Result<PathBuf, RecordError>;
 }
@@ -295,6 +313,10 @@ impl Recorders {
 
     pub fn event(&mut self, e: &Event) -> Result<(), RecordError> {
         self.0.iter_mut().try_for_each(|r| r.event(e))
+    }
+
+    pub fn series(&mut self, s: &Series) -> Result<(), RecordError> {
+        self.0.iter_mut().try_for_each(|r| r.series(s))
     }
 
     /// Writes everything still buffered and closes every file.

@@ -3,7 +3,7 @@
 //! `foxglove.SceneUpdate` (`/scene`) for the bodies, `foxglove.Log` (`/events`) for events,
 //! the scene as an attachment and the run's origin as metadata. Log time is simulation time.
 
-use crate::{Event, Frame, Layout, Level, RecordError, Recorder, RunInfo, FLUSH_EVERY};
+use crate::{Event, Frame, Layout, Level, RecordError, Recorder, RunInfo, Series, FLUSH_EVERY};
 use foxglove::schemas::{
     line_primitive, log, Color, CubePrimitive, FrameTransform, LinePrimitive, Log, Point3, Pose,
     Quaternion, SceneEntity, SceneUpdate, Timestamp, TriangleListPrimitive, Vector3,
@@ -274,6 +274,44 @@ impl Recorder for McapRecorder {
             },
             nanos(e.t),
         );
+        Ok(())
+    }
+
+    /// A JSON channel `/measured/<group>` with `t` and the signal, at its own stamps.
+    fn series(&mut self, s: &Series) -> Result<(), RecordError> {
+        let w = |e: foxglove::FoxgloveError| RecordError::write(&self.path, e);
+        let schema = serde_json::json!({
+            "title": format!("fours.measured.{}", s.group),
+            "type": "object",
+            "properties": {
+                "t": {"type": "number", "description": "time on the run's clock [s]"},
+                s.name: {"type": ["number", "null"], "description": format!("measured [{}]", s.unit)},
+            }
+        })
+        .to_string();
+        let ch = self
+            ._ctx
+            .channel_builder(format!("/measured/{}/{}", s.group, s.name))
+            .message_encoding("json")
+            .schema(Schema::new(
+                format!("fours.measured.{}", s.group),
+                "jsonschema",
+                schema.into_bytes(),
+            ))
+            .build_raw()
+            .map_err(w)?;
+        for (t, v) in s.t.iter().zip(s.values) {
+            let mut msg = serde_json::Map::new();
+            msg.insert("t".into(), (*t).into());
+            msg.insert(s.name.into(), json_number(*v));
+            let bytes = serde_json::to_vec(&msg).map_err(|e| RecordError::write(&self.path, e))?;
+            ch.log_with_meta(
+                &bytes,
+                PartialMetadata {
+                    log_time: Some(nanos(*t)),
+                },
+            );
+        }
         Ok(())
     }
 

@@ -3,7 +3,8 @@
 //! scene under `/scene`, and a blueprint of time-series views.
 
 use crate::{
-    scene_markdown, Event, Frame, Layout, Level, Pose, RecordError, Recorder, RunInfo, FLUSH_EVERY,
+    scene_markdown, Event, Frame, Layout, Level, Pose, RecordError, Recorder, RunInfo, Series,
+    FLUSH_EVERY,
 };
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Spatial3DView,
@@ -251,6 +252,30 @@ impl Recorder for RerunRecorder {
                 &rerun::TextLog::new(e.text.clone()).with_level(level),
             )
             .map_err(|err| RecordError::write(&self.path, err))
+    }
+
+    /// Under `/signals/<group>/measured/<name>`, so the group's view overlays it; on the
+    /// `sim_time` timeline only (it has no sample index).
+    fn series(&mut self, s: &Series) -> Result<(), RecordError> {
+        let w = |e: rerun::RecordingStreamError| RecordError::write(&self.path, e);
+        let path = format!("signals/{}/measured/{}", s.group, s.name);
+        self.rec
+            .log_static(
+                path.as_str(),
+                &rerun::SeriesLines::new()
+                    .with_names([format!("measured {} [{}]", s.name, s.unit)]),
+            )
+            .map_err(w)?;
+        let columns = rerun::Scalars::new(s.values.iter().copied())
+            .columns_of_unit_batches()
+            .map_err(|e| RecordError::write(&self.path, e))?;
+        self.rec
+            .send_columns(
+                path.as_str(),
+                [TimeColumn::new_duration_secs(SIM_TIME, s.t.iter().copied())],
+                columns,
+            )
+            .map_err(w)
     }
 
     fn finish(self: Box<Self>) -> Result<PathBuf, RecordError> {

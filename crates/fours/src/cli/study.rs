@@ -445,6 +445,15 @@ pub(super) fn fit(
     for (key, why) in f.unidentified(fit.free()) {
         println!("warning    {key} is not determined by the signals fitted: {why}");
     }
+    println!(
+        "set        {}",
+        fit.free()
+            .iter()
+            .zip(&s.values)
+            .map(|(f, v)| format!("--set {}={v:?}", f.key))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     let scene_out = out.join(format!("{name}.fitted.toml"));
     match fit.write_scene(&f, &scene_out, &today()) {
         Ok(p) => println!("scene      {}", p.display()),

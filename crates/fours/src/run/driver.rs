@@ -51,6 +51,8 @@ pub(super) struct Driver<R: Clone, S> {
     csv: bool,
     ts: f64,
     omega0: f64,
+    /// Angles and torques (the rig, a rotational plant): the units of a measured series.
+    rotational: bool,
     start: Instant,
 }
 
@@ -80,6 +82,8 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             csv: opts.csv.is_some(),
             ts,
             omega0: setup.omega0,
+            rotational: setup.input.scene.plant.rotational
+                || matches!(setup.plant, crate::setup::PlantSetup::Rig(_)),
             start: Instant::now(),
         })
     }
@@ -152,6 +156,18 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
         if let Some(c) = &comparison {
             for f in &c.signals {
                 m.set_fit(&f.signal, f.fit_percent, f.nrmse);
+                // Beside the run's signal of the same name, in its view.
+                self.out.series(&fours_record::Series {
+                    group: if f.signal == "v1" {
+                        "velocity"
+                    } else {
+                        "displacement"
+                    },
+                    name: &f.signal,
+                    unit: super::comparable_unit(&f.signal, self.rotational),
+                    t: &c.t,
+                    values: &f.measured,
+                });
             }
         }
         notes.extend(self.collector.notes(last.t));

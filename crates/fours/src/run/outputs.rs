@@ -128,6 +128,15 @@ impl Outputs {
         }
     }
 
+    /// A measured signal beside the run's, for the recorders.
+    pub(crate) fn series(&mut self, s: &fours_record::Series) {
+        if let (Some(rec), None) = (&mut self.recorders, &self.error) {
+            if let Err(e) = rec.series(s) {
+                self.error = Some(e.into());
+            }
+        }
+    }
+
     pub(crate) fn switch(&mut self, n: u64, t: f64, state: SwitchState) {
         let [s1, s2] = state.bits();
         self.switch_to(n, t, || format!("switch to S = [{s1}, {s2}]"));

@@ -477,3 +477,43 @@ fn the_rig_is_calibrated_to_its_synthetic_log() {
     assert!(o.status.success(), "{out}");
     assert!(compare_row(&out, "x1")[3] > 95.0, "{out}");
 }
+
+#[test]
+fn the_recordings_carry_the_log_beside_the_run() {
+    // The measured x1 goes under the run's displacement group, so the Rerun view of that
+    // group (and a Foxglove plot of /measured/…) overlays it on the simulated x1, one point
+    // per compared stamp.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = decay_scene(4.0, 0.05, 0.1, 5.0);
+    let rows = truth(dir.path(), &scene);
+    write_log(&dir.path().join("log.csv"), &rows, 0.0, 1e-4, 3, 1);
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, with_log(&scene, "log.csv", "x1 = \"pos\"", 0.0)).unwrap();
+    let out_dir = dir.path().join("rec");
+    let o = fours(&[
+        "compare",
+        path.to_str().unwrap(),
+        "--no-plot",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let entities = fours_record::read::rrd_entities(&out_dir.join("scene.rrd")).unwrap();
+    assert!(
+        entities.contains("/signals/displacement/measured/x1")
+            && entities.contains("/signals/displacement/x1"),
+        "{entities:?}"
+    );
+    // Every stamp but perhaps the last, which the ms conversion may put a hair past the
+    // run's last sample.
+    let topics = fours_record::read::mcap_topics(&out_dir.join("scene.mcap")).unwrap();
+    let n = topics
+        .get("/measured/displacement/x1")
+        .copied()
+        .unwrap_or(0);
+    assert!(
+        n + 1 >= rows.len() && n <= rows.len(),
+        "{n} of {}: {topics:?}",
+        rows.len()
+    );
+}
