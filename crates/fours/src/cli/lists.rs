@@ -91,7 +91,7 @@ fn describe_all(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, S
     files
         .into_iter()
         .map(|f| {
-            let text = std::fs::read_to_string(&f).unwrap_or_default();
+            let text = crate::input::read_text(&f).unwrap_or_default();
             let d = if SweepFile::is_sweep(&text) {
                 SweepFile::load(&f).map(|s| format!("[sweep] {}", s.description))
             } else if SolveFile::is_solve(&text) {

@@ -35,7 +35,7 @@ pub(super) fn sweep(
     }
     // A sweep file gives the scenes and the first keys; the command line adds to them.
     let text = match scenes {
-        [one] => std::fs::read_to_string(one).unwrap_or_default(),
+        [one] => crate::input::read_text(one).unwrap_or_default(),
         _ => String::new(),
     };
     let (scenes, vary, metric, set, name) = if SweepFile::is_sweep(&text) {
@@ -195,7 +195,7 @@ pub(super) fn solve(
 ) -> ExitCode {
     // A solve file gives the scenes, keys and targets; the command line adds to them.
     let text = match scenes {
-        [one] => std::fs::read_to_string(one).unwrap_or_default(),
+        [one] => crate::input::read_text(one).unwrap_or_default(),
         _ => String::new(),
     };
     let name = name.unwrap_or_else(|| {

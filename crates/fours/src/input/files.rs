@@ -72,7 +72,7 @@ pub(crate) fn load_toml<T: serde::de::DeserializeOwned>(
     path: &Path,
     what: &str,
 ) -> Result<T, SceneError> {
-    let text = std::fs::read_to_string(path)
+    let text = super::read_text(path)
         .map_err(|e| file_error(path, None, format!("cannot read the {what}: {e}")))?;
     toml::from_str(&text).map_err(|e| SceneError {
         line: e

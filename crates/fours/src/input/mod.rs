@@ -80,12 +80,48 @@ impl LoadedScene {
 
 /// The text of the scene file `path`, or an error naming it.
 pub fn read(path: &Path) -> Result<String, SceneError> {
-    std::fs::read_to_string(path).map_err(|e| SceneError {
+    let fail = |line, message| SceneError {
         file: path.to_path_buf(),
-        line: None,
+        line,
         key: None,
-        message: format!("cannot read the scene: {e}"),
+        message,
+    };
+    let bytes =
+        read_bounded(path).map_err(|e| fail(None, format!("cannot read the scene: {e}")))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let good = e.utf8_error().valid_up_to();
+        let line = e.as_bytes()[..good].iter().filter(|&&b| b == b'\n').count() + 1;
+        fail(
+            Some(line),
+            "is not UTF-8 text (an invalid byte on this line)".into(),
+        )
     })
+}
+
+/// A text file of at most [`MAX_FILE_BYTES`], as UTF-8.
+pub(crate) fn read_text(path: &Path) -> std::io::Result<String> {
+    String::from_utf8(read_bounded(path)?).map_err(std::io::Error::other)
+}
+
+/// The largest scene, sweep or solve file read [bytes]: a scene is a few kB; this refuses a
+/// device or a wrong file before it fills memory.
+pub const MAX_FILE_BYTES: u64 = 10 << 20;
+
+/// A file's bytes, refused beyond [`MAX_FILE_BYTES`] (read with a bound, for files such as
+/// /dev/zero whose size says nothing).
+pub(crate) fn read_bounded(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = vec![];
+    std::fs::File::open(path)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(std::io::Error::other(format!(
+            "larger than {} MB: not a scene file",
+            MAX_FILE_BYTES >> 20
+        )));
+    }
+    Ok(bytes)
 }
 
 /// Overrides and validates the text `raw` of the scene file `path` (a sweep reads each file
@@ -105,6 +141,15 @@ pub fn parse(
     let text = apply_overrides(raw, overrides).map_err(|e| err(None, Some(e.key), e.message))?;
     let scene: Scene = toml::from_str(&text).map_err(|e| {
         let line = e.span().map(|s| line_of_offset(&text, s.start));
+        // An error in what --set wrote names the override, not a line of the overridden text.
+        if let Some(o) = line.and_then(|l| override_at(raw, &text, overrides, l)) {
+            let key = o.split('=').next().unwrap_or(o).trim().to_string();
+            return err(
+                None,
+                Some(key),
+                format!("{} (set by --set {o})", e.message().trim()),
+            );
+        }
         // A sweep or solve file given where a scene belongs: say which command runs it.
         let other = ["sweep", "solve"].into_iter().find(|t| has_table(&text, t));
         let message = match other {
@@ -162,6 +207,25 @@ pub fn parse(
         warnings,
         measured,
     })
+}
+
+/// The override that wrote line `line` of the overridden `text`: one whose key is on it, or,
+/// for a line past the file's end, the first that adds a key the file does not have.
+fn override_at<'a>(raw: &str, text: &str, overrides: &'a [String], line: usize) -> Option<&'a str> {
+    let key = |o: &'a String| o.split('=').next().unwrap_or(o).trim();
+    overrides
+        .iter()
+        .find(|o| line_of_key(text, key(o)) == Some(line))
+        .or_else(|| {
+            (line > raw.lines().count())
+                .then(|| {
+                    overrides
+                        .iter()
+                        .find(|o| line_of_key(raw, key(o)).is_none())
+                })
+                .flatten()
+        })
+        .map(String::as_str)
 }
 
 enum Measured {

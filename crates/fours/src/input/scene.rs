@@ -474,7 +474,10 @@ impl Checker {
         if !(v.is_finite() && ok) {
             self.0.push(KeyError {
                 key: key.into(),
-                message: format!("{v} is out of range: allowed {allowed}"),
+                message: format!(
+                    "{} is out of range: allowed {allowed}",
+                    crate::registry::number_text(v)
+                ),
             });
         }
     }
@@ -656,8 +659,11 @@ impl Scene {
                 c.fail(
                     "run.t_end",
                     format!(
-                        "{} needs {samples:.3e} sampling periods: allowed at most {MAX_SAMPLES:e}",
-                        self.t_end()
+                        "{} s needs {samples:.3e} sampling periods of T_s = {:e} s (from η_s = {} and ω0 = √(k1/m1) = {:e} rad/s): allowed at most {MAX_SAMPLES:e}",
+                        crate::registry::number_text(self.t_end()),
+                        self.ts(),
+                        crate::registry::number_text(self.eta_s()),
+                        self.omega0()
                     ),
                 );
             } else if samples < 1.0 {
@@ -957,6 +963,11 @@ impl Scene {
                 }
                 match r.inertia_ratio {
                     None if r.shaft.is_some() => {}
+                    None if self.plant.m2 == 0.0 => c.fail(
+                        "plant.m2",
+                        "is required for plant kind rig: J2 > 0 (or rig.inertia_ratio, or rig.shaft)"
+                            .into(),
+                    ),
                     None => c.positive("plant.m2", self.plant.m2),
                     Some(q) => {
                         c.check(

@@ -74,13 +74,23 @@ impl From<ModelError> for KeyError {
                 allowed,
             } => KeyError {
                 key: field.to_string(),
-                message: format!("{value} is out of range: allowed {allowed}"),
+                message: format!("{} is out of range: allowed {allowed}", number_text(value)),
             },
             e => KeyError {
                 key: "kind".to_string(),
                 message: e.to_string(),
             },
         }
+    }
+}
+
+/// A number as messages and tables print it: whole numbers below 10¹⁵ without a point, the
+/// rest in Rust's shortest round-trip form (`1e300`, not 301 digits; `0.1`, `NaN`, `inf`).
+pub fn number_text(v: f64) -> String {
+    if v.is_finite() && v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{}", v as i64)
+    } else {
+        format!("{v:?}")
     }
 }
 
@@ -116,7 +126,7 @@ pub fn check(what: &str, own: &[Key], keys: &Keys) -> Result<(), KeyError> {
                 Some(v) => {
                     return Err(fail(
                         k.name,
-                        format!("{v} is out of range: allowed {allowed}"),
+                        format!("{} is out of range: allowed {allowed}", number_text(v)),
                     ))
                 }
                 None => return Err(fail(k.name, format!("{value} is not a number"))),

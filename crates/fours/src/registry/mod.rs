@@ -9,6 +9,7 @@ mod metrics;
 
 pub use elements::ElementPlugin;
 pub use engines::{EngineContext, EnginePlugin};
+pub use keys::number_text;
 pub use keys::{check, Key, KeyError, KeyKind, Keys};
 pub use laws::{LawContext, LawPlugin, Laws};
 pub use metrics::{describe, metric_named, metric_names, METRICS};

@@ -20,11 +20,7 @@ pub struct TableError {
 
 /// A table cell: the same value always prints the same way, so tables compare byte for byte.
 pub fn cell(v: f64) -> String {
-    if v.is_finite() && v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v:?}")
-    }
+    crate::registry::number_text(v)
 }
 
 /// The CSV table and, optionally, the same rows as Parquet, written chunk by chunk.

@@ -224,3 +224,211 @@ fn a_sweep_with_invalid_points_exits_3() {
     assert_eq!(table.lines().count(), 6, "every point is a row: {table}");
     assert_eq!(table.matches(",invalid: ").count(), 2, "{table}");
 }
+
+/// Defect 16: each message names the file, the line or the `--set` that wrote the value, the
+/// key, and the number as written (`-1e300`, not 301 digits).
+#[test]
+fn messages_name_the_override_the_line_and_the_number() {
+    let scene = "scenes/thesis/table-2.3-closed-loop.toml";
+    let cases: &[(&[&str], &[&str])] = &[
+        // An empty value: the key and the override, not a line of the overridden text.
+        (
+            &["--set", "plant.m1="],
+            &["plant.m1:", "(set by --set plant.m1=)"],
+        ),
+        // A table the file does not have: the override, not line 31 of a 29-line file.
+        (
+            &["--set", "a.b.c.d=1"],
+            &["a.b.c.d:", "unknown field `a`", "(set by --set a.b.c.d=1)"],
+        ),
+        (
+            &["--set", "plant.m1=-1e300"],
+            &[":5: plant.m1: -1e300 is out of range", "(set by --set)"],
+        ),
+        // What makes a run too long: the sampling period and the ω0 it comes from.
+        (
+            &["--set", "plant.k1=1e300"],
+            &[
+                "run.t_end",
+                "ω0 = √(k1/m1) = 1e150 rad/s",
+                "allowed at most 1e11",
+            ],
+        ),
+    ];
+    for (set, expect) in cases {
+        let mut args = vec!["check", scene];
+        args.extend(*set);
+        let o = fours(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{set:?}: {}", text(&o));
+        assert!(err.contains(scene), "{set:?}: {err}");
+        for e in *expect {
+            assert!(err.contains(e), "{set:?}: {e:?} not in {err}");
+        }
+        assert!(!err.contains("000000000000"), "{set:?}: {err}");
+    }
+    // Invalid UTF-8: the line of the bad byte.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        b"description = \"x\"\n\n[plant]\nkind = \"ideal\xff\"\n",
+    )
+    .unwrap();
+    let o = fours(&["check", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.toml:4: is not UTF-8"), "{err}");
+    // A rig scene without J2: required, not "0 is out of range".
+    let rig = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/rig/fig-4.18-step.toml"
+    ))
+    .unwrap();
+    let no_m2: String = rig
+        .lines()
+        .filter(|l| !l.starts_with("m2"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let path = dir.path().join("no-m2.toml");
+    std::fs::write(&path, no_m2).unwrap();
+    let o = fours(&["check", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("plant.m2: is required for plant kind rig"),
+        "{err}"
+    );
+}
+
+/// Defect 17: `fours check /dev/zero` read about 1 GB before running out of memory; every
+/// file the CLI reads as a scene, sweep or solve file is refused past 10 MB, at once.
+#[test]
+fn an_endless_file_is_refused_before_it_fills_memory() {
+    for command in [
+        &["check", "/dev/zero"][..],
+        &["run", "/dev/zero"],
+        &["sweep", "/dev/zero"],
+        &[
+            "solve",
+            "/dev/zero",
+            "--free",
+            "plant.k1=1",
+            "--target",
+            "x1_max=1",
+        ],
+    ] {
+        let start = std::time::Instant::now();
+        let o = fours(command);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{command:?}: {}", text(&o));
+        assert!(
+            err.contains("/dev/zero") && err.contains("larger than 10 MB"),
+            "{command:?}: {err}"
+        );
+        assert!(
+            start.elapsed().as_secs() < 10,
+            "{command:?} took {:?}",
+            start.elapsed()
+        );
+    }
+}
+
+/// A seeded mutation test over every shipped scene (600 cases, about 2 s): lines deleted, duplicated, swapped for
+/// another type, numbers made extreme, the text truncated, a byte made invalid UTF-8. `fours
+/// check` must exit 0 or 2, never panic or hang, and an exit 2 must name the file.
+#[test]
+fn mutated_scenes_are_accepted_or_refused_by_name() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let mut scenes = vec![];
+    for dir in [
+        "scenes/thesis",
+        "scenes/rig",
+        "scenes/examples",
+        "scenes/measured",
+    ] {
+        for e in std::fs::read_dir(format!("{root}/{dir}")).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                scenes.push(p);
+            }
+        }
+    }
+    scenes.sort();
+    let dir = tempfile::tempdir().unwrap();
+    // The measured scenes' logs, beside the mutated copies as beside the scenes.
+    for log in ["rig-log-a.csv", "rig-log-b.csv"] {
+        std::fs::copy(
+            format!("{root}/scenes/measured/{log}"),
+            dir.path().join(log),
+        )
+        .unwrap();
+    }
+    // A fixed LCG: the same cases every run.
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = |n: usize| {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
+        ((state >> 33) as usize) % n.max(1)
+    };
+    let extremes = [
+        "1e308", "-1e308", "0", "-0.0", "nan", "inf", "1e-320", "\"text\"", "[1, 2]", "true",
+    ];
+    let (mut accepted, mut refused) = (0, 0);
+    for case in 0..600 {
+        let scene = &scenes[next(scenes.len())];
+        let text = std::fs::read_to_string(scene).unwrap();
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        let i = next(lines.len());
+        let mut bytes = match case % 6 {
+            0 => {
+                lines.remove(i);
+                lines.join("\n").into_bytes()
+            }
+            1 => {
+                let l = lines[i].clone();
+                lines.insert(i, l);
+                lines.join("\n").into_bytes()
+            }
+            2 | 3 => {
+                // A value swapped for an extreme or another type.
+                if let Some((k, _)) = lines[i].split_once('=') {
+                    lines[i] = format!("{k}= {}", extremes[next(extremes.len())]);
+                }
+                lines.join("\n").into_bytes()
+            }
+            4 => text.as_bytes()[..next(text.len())].to_vec(),
+            _ => {
+                let mut b = text.into_bytes();
+                let j = next(b.len());
+                b[j] = 0xff;
+                b
+            }
+        };
+        bytes.push(b'\n');
+        let path = dir.path().join(format!("mutated-{case}.toml"));
+        std::fs::write(&path, &bytes).unwrap();
+        let o = fours(&["check", path.to_str().unwrap()]);
+        let _ = std::fs::remove_file(&path);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !err.contains("panicked"),
+            "case {case} ({}): {err}",
+            scene.display()
+        );
+        match o.status.code() {
+            Some(0) => accepted += 1,
+            Some(2) => {
+                assert!(
+                    err.contains(&format!("mutated-{case}.toml")),
+                    "case {case}: the error names the file: {err}"
+                );
+                refused += 1;
+            }
+            c => panic!("case {case} ({}): exit {c:?}: {err}", scene.display()),
+        }
+    }
+    eprintln!("mutations: {accepted} accepted, {refused} refused");
+    assert!(
+        refused > 100 && accepted > 10,
+        "{accepted} accepted, {refused} refused"
+    );
+}
