@@ -109,7 +109,7 @@ pub(super) fn sweep(
     });
     let report = match sweep::execute(
         &sweep,
-        range.clone(),
+        shard,
         jobs,
         &table,
         parquet || len >= PARQUET_FROM,

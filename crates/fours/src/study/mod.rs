@@ -99,6 +99,18 @@ impl SceneSet {
         self.files.len()
     }
 
+    /// What makes the runs what they are: each scene's name and text, and the overrides.
+    pub(crate) fn identity_text(&self) -> String {
+        let mut s = String::new();
+        for f in &self.files {
+            s += &format!("{}\n{}\n", f.name, f.text);
+        }
+        for o in &self.set {
+            s += &format!("--set {o}\n");
+        }
+        s
+    }
+
     /// Scene `i`'s `[measured]` log, its path absolute.
     pub(crate) fn measured_path(&self, i: usize) -> Option<PathBuf> {
         let setup = self.load(i, &[], &[]).ok()?;

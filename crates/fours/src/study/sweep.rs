@@ -10,7 +10,7 @@
 
 use super::table::{cell, table_error, TableError, TableWriter};
 use super::{RunStatus, SceneSet};
-use crate::input::{BaseKind, LoadedScene, PlantKind, SceneError, SpecError, Vary};
+use crate::input::{BaseKind, LoadedScene, PlantKind, SceneError, Shard, SpecError, Vary};
 use crate::registry::{describe, metric_named, metric_names, Plugins, METRICS};
 use crate::run::Interrupt;
 use crate::setup::Setup;
@@ -41,6 +41,57 @@ pub struct Sweep {
     scenes: SceneSet,
     pub vary: Vec<Vary>,
     pub metrics: Vec<&'static str>,
+}
+
+/// What a shard of a sweep says of itself, beside its table (`<table>.json`): which sweep it
+/// belongs to, which of its shards it is, and whether it finished.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ShardRecord {
+    /// The sweep's identity: a hash of the program, its scenes' texts, the overrides, the
+    /// grid and the metrics.
+    pub sweep: String,
+    pub shard: u64,
+    pub of: u64,
+    /// Its runs, first..end, of `total`.
+    pub first: u64,
+    pub end: u64,
+    pub total: u64,
+    /// Every run of the shard ran (not interrupted, no write error).
+    pub finished: bool,
+}
+
+impl ShardRecord {
+    /// Where the record of the table `table` is.
+    pub fn path(table: &Path) -> PathBuf {
+        table.with_extension("json")
+    }
+
+    fn write(&self, table: &Path) -> Result<(), TableError> {
+        let path = Self::path(table);
+        let text = serde_json::to_string_pretty(self).map_err(|e| table_error(&path, e))?;
+        std::fs::write(&path, text).map_err(|e| table_error(&path, e))
+    }
+
+    fn read(table: &Path) -> Result<Self, TableError> {
+        let path = Self::path(table);
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            table_error(
+                table,
+                format!(
+                    "has no shard record {} ({e}): not a shard of `fours sweep --shard`",
+                    path.display()
+                ),
+            )
+        })?;
+        serde_json::from_str(&text).map_err(|e| table_error(&path, e))
+    }
+}
+
+/// FNV-1a, 64 bits: a stable hash (the same on every machine and build) for identities.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ *b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
 }
 
 /// The metrics a scene's engine reports (see [`METRICS`]).
@@ -201,6 +252,27 @@ impl Sweep {
 
     /// The table's columns: `run`, `scene` (with several scenes), the keys, the metrics,
     /// `status`.
+    /// The sweep's identity, which its shards carry: a hash of the program and its revision,
+    /// the scenes' texts, the overrides, the grid (keys and every value's bits) and the
+    /// metrics, as 16 hex digits.
+    pub fn identity(&self) -> String {
+        let mut s = format!(
+            "fours {} {}\n{}",
+            env!("CARGO_PKG_VERSION"),
+            crate::GIT_REVISION,
+            self.scenes.identity_text()
+        );
+        for v in &self.vary {
+            s += &format!("--vary {}", v.key);
+            for x in &v.values {
+                s += &format!(" {:016x}", x.to_bits());
+            }
+            s.push('\n');
+        }
+        s += &self.metrics.join(",");
+        format!("{:016x}", fnv1a(s.as_bytes()))
+    }
+
     pub fn header(&self) -> Vec<String> {
         let mut h = vec!["run".to_string()];
         if self.scenes.len() > 1 {
@@ -280,17 +352,30 @@ pub struct SweepReport {
 /// finished chunk in the table.
 pub fn execute(
     sweep: &Sweep,
-    range: std::ops::Range<u64>,
+    shard: Option<Shard>,
     jobs: usize,
     table: &Path,
     parquet: bool,
     progress: bool,
 ) -> Result<SweepReport, SweepError> {
+    let range = shard.map_or(0..sweep.len(), |s| s.range(sweep.len()));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
         .map_err(|e| table_error(table, e))?;
     let mut out = TableWriter::create(table, &sweep.header(), parquet)?;
+    let mut record = shard.map(|s| ShardRecord {
+        sweep: sweep.identity(),
+        shard: s.index,
+        of: s.count,
+        first: range.start,
+        end: range.end,
+        total: sweep.len(),
+        finished: false,
+    });
+    if let Some(r) = &record {
+        r.write(table)?;
+    }
     let total = range.end - range.start;
     let bar = (progress && total > 1).then(|| {
         let b = indicatif::ProgressBar::new(total);
@@ -334,19 +419,44 @@ pub fn execute(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    let files = out.finish()?;
+    if let Some(r) = &mut record {
+        r.finished = !interrupted;
+        r.write(table)?;
+    }
     Ok(SweepReport {
         runs,
         not_ok,
-        files: out.finish()?,
+        files,
         wall_seconds: start.elapsed().as_secs_f64(),
         interrupted,
     })
 }
 
-/// Joins the tables of a sharded sweep into `out`: same columns, and together the runs
-/// 0, 1, 2, … each exactly once (the shards may come in any order). Streams the rows.
+/// Joins the tables of a sharded sweep into `out`: exactly one sweep's complete set of
+/// finished shards (by their records, [`ShardRecord`]), in any order, each cell a number
+/// where the header says so. Streams the rows into `out.partial` and renames it when the
+/// whole table is written; on an error nothing is left.
 pub fn merge(shards: &[PathBuf], out: &Path, parquet: bool) -> Result<Vec<PathBuf>, TableError> {
-    let mut readers = vec![];
+    let (header, readers) = check_shards(shards)?;
+    let mut w = TableWriter::create(out, &header, parquet)?;
+    match copy_rows(&header, readers, &mut w) {
+        Ok(()) => w.finish(),
+        Err(e) => {
+            w.abandon();
+            Err(e)
+        }
+    }
+}
+
+type Rows = csv::StringRecordsIntoIter<std::fs::File>;
+
+/// The shards' common header and their readers in run order, after their records say they
+/// are one sweep's complete set of finished shards.
+fn check_shards(
+    shards: &[PathBuf],
+) -> Result<(Vec<String>, Vec<(PathBuf, ShardRecord, Rows)>), TableError> {
+    let mut readers: Vec<(PathBuf, ShardRecord, Rows)> = vec![];
     let mut header: Option<(PathBuf, Vec<String>)> = None;
     for path in shards {
         let mut r = csv::Reader::from_path(path).map_err(|e| table_error(path, e))?;
@@ -377,33 +487,91 @@ pub fn merge(shards: &[PathBuf], out: &Path, parquet: bool) -> Result<Vec<PathBu
             }
             _ => {}
         }
-        let mut records = r.into_records().peekable();
-        let first_run = match records.peek() {
-            Some(Ok(rec)) => rec.get(0).and_then(|s| s.parse::<u64>().ok()),
-            _ => None,
-        };
-        readers.push((first_run.unwrap_or(u64::MAX), path.clone(), records));
+        let record = ShardRecord::read(path)?;
+        if let Some((p, first, _)) = readers.first() {
+            if record.sweep != first.sweep || record.of != first.of {
+                return Err(table_error(
+                    path,
+                    format!(
+                        "is shard {} of {} of sweep {}, but {} is of sweep {} ({} shards): not shards of one sweep (another scene, --set, grid or program)",
+                        record.shard, record.of, record.sweep, p.display(), first.sweep, first.of
+                    ),
+                ));
+            }
+        }
+        if let Some((p, _, _)) = readers.iter().find(|(_, r, _)| r.shard == record.shard) {
+            return Err(table_error(
+                path,
+                format!("is shard {} again (so is {})", record.shard, p.display()),
+            ));
+        }
+        if !record.finished {
+            return Err(table_error(
+                path,
+                format!(
+                    "shard {} of {} did not finish (interrupted or failed): run it again",
+                    record.shard, record.of
+                ),
+            ));
+        }
+        readers.push((path.clone(), record, r.into_records()));
     }
     let Some((_, header)) = header else {
-        return Err(table_error(out, "no shard tables given"));
+        return Err(table_error(Path::new("."), "no shard tables given"));
     };
-    readers.sort_by_key(|(first, _, _)| *first);
-    let mut w = TableWriter::create(out, &header, parquet)?;
-    let mut next = 0u64;
-    for (_, path, records) in readers {
+    let of = readers[0].1.of;
+    let missing: Vec<String> = (0..of)
+        .filter(|i| !readers.iter().any(|(_, r, _)| r.shard == *i))
+        .map(|i| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(table_error(
+            &readers[0].0,
+            format!(
+                "the sweep has {of} shards: shard {} {} missing",
+                missing.join(", "),
+                if missing.len() == 1 { "is" } else { "are" }
+            ),
+        ));
+    }
+    readers.sort_by_key(|(_, r, _)| r.shard);
+    Ok((header, readers))
+}
+
+/// Copies every shard's rows, checking that they are its runs in order and that each cell a
+/// number belongs in parses as one.
+fn copy_rows(
+    header: &[String],
+    readers: Vec<(PathBuf, ShardRecord, Rows)>,
+    w: &mut TableWriter,
+) -> Result<(), TableError> {
+    let text_columns = ["run", "scene", "status"];
+    for (path, record, records) in readers {
         let mut batch = vec![];
+        let mut next = record.first;
         for rec in records {
             let rec = rec.map_err(|e| table_error(&path, e))?;
+            let line = rec.position().map_or(0, |p| p.line());
+            let at = |m: String| table_error(&path, format!("line {line}: {m}"));
             let run: Option<u64> = rec.get(0).and_then(|s| s.parse().ok());
-            if run != Some(next) {
-                return Err(table_error(
-                    &path,
-                    match run {
-                        Some(r) if r < next => format!("run {r} is in more than one shard"),
-                        Some(r) => format!("runs {next}…{} are in no shard given", r - 1),
-                        None => format!("a row without a run number after run {next}"),
-                    },
-                ));
+            if run != Some(next) || next >= record.end {
+                return Err(at(match run {
+                    Some(r) if r < next => format!("run {r} is there twice"),
+                    Some(r) if r >= record.end => {
+                        format!(
+                            "run {r} is past the shard's runs {}…{}",
+                            record.first,
+                            record.end - 1
+                        )
+                    }
+                    Some(r) => format!("runs {next}…{} are missing", r - 1),
+                    None => format!("a row without a run number after run {next}"),
+                }));
+            }
+            for (h, cell) in header.iter().zip(rec.iter()) {
+                if !text_columns.contains(&h.as_str()) && cell.parse::<f64>().is_err() {
+                    return Err(at(format!("column {h}: `{cell}` is not a number")));
+                }
             }
             next += 1;
             batch.push(rec.iter().map(str::to_string).collect());
@@ -412,7 +580,18 @@ pub fn merge(shards: &[PathBuf], out: &Path, parquet: bool) -> Result<Vec<PathBu
                 batch.clear();
             }
         }
+        if next != record.end {
+            return Err(table_error(
+                &path,
+                format!(
+                    "ends at run {} of the shard's {}…{}: truncated",
+                    next as i64 - 1,
+                    record.first,
+                    record.end - 1
+                ),
+            ));
+        }
         w.write(&batch)?;
     }
-    w.finish()
+    Ok(())
 }

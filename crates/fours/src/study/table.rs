@@ -23,7 +23,9 @@ pub fn cell(v: f64) -> String {
     crate::registry::number_text(v)
 }
 
-/// The CSV table and, optionally, the same rows as Parquet, written chunk by chunk.
+/// The CSV table and, optionally, the same rows as Parquet, written chunk by chunk into
+/// `<file>.partial` and renamed when finished: a table under its own name is complete (a
+/// killed study leaves its rows so far in the `.partial` file).
 pub struct TableWriter {
     path: PathBuf,
     csv: csv::Writer<File>,
@@ -44,7 +46,7 @@ impl TableWriter {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| table_error(dir, e))?;
         }
-        let file = File::create(path).map_err(|e| table_error(path, e))?;
+        let file = File::create(partial(path)).map_err(|e| table_error(path, e))?;
         let mut csv = csv::Writer::from_writer(file);
         csv.write_record(header).map_err(|e| table_error(path, e))?;
         csv.flush().map_err(|e| table_error(path, e))?;
@@ -64,7 +66,7 @@ impl TableWriter {
                 // Row groups of a bounded size: the writer buffers one in memory.
                 .set_max_row_group_row_count(Some(8192))
                 .build();
-            let file = File::create(&p).map_err(|e| table_error(&p, e))?;
+            let file = File::create(partial(&p)).map_err(|e| table_error(&p, e))?;
             let w = ArrowWriter::try_new(file, schema.clone(), Some(props))
                 .map_err(|e| table_error(&p, e))?;
             Some((p, w, schema))
@@ -117,11 +119,32 @@ impl TableWriter {
 
     /// Closes both files; the Parquet file gets its footer (it is unreadable without one).
     pub fn finish(self) -> Result<Vec<PathBuf>, TableError> {
+        let mut csv = self.csv;
+        csv.flush().map_err(|e| table_error(&self.path, e))?;
+        drop(csv);
         let mut written = vec![self.path.clone()];
         if let Some((p, w, _)) = self.parquet {
             w.close().map_err(|e| table_error(&p, e))?;
             written.push(p);
         }
+        for p in &written {
+            std::fs::rename(partial(p), p).map_err(|e| table_error(p, e))?;
+        }
         Ok(written)
     }
+
+    /// Removes what was written: a table that must not exist half (a failed merge).
+    pub fn abandon(self) {
+        let _ = std::fs::remove_file(partial(&self.path));
+        if let Some((p, _, _)) = &self.parquet {
+            let _ = std::fs::remove_file(partial(p));
+        }
+    }
+}
+
+/// `<file>.partial`, where a table is written until it is complete.
+pub fn partial(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".partial");
+    PathBuf::from(name)
 }

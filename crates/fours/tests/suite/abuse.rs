@@ -432,3 +432,124 @@ fn mutated_scenes_are_accepted_or_refused_by_name() {
         "{accepted} accepted, {refused} refused"
     );
 }
+
+/// Defects 2–4: `fours merge` takes exactly one sweep's complete set of finished shards (each
+/// carries its record, `<shard>.json`: the sweep's identity, its index, its runs, whether it
+/// finished), checks every cell a number belongs in, and leaves no table, partial or whole,
+/// after an error.
+#[test]
+fn merge_takes_one_sweeps_complete_set_of_finished_shards_or_nothing() {
+    use super::sweep::grid;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let shard = |name: &str, i: u64, n: u64, extra: &[&str]| {
+        let s = format!("{i}/{n}");
+        let mut args = vec!["--shard", s.as_str()];
+        args.extend(extra);
+        grid(d, name, &args);
+        d.join(format!("{name}.shard-{i}-of-{n}.csv"))
+    };
+    let s: Vec<_> = (0..3).map(|i| shard("g", i, 3, &[])).collect();
+    let out = d.join("merged.csv");
+    let merge = |files: &[&std::path::Path]| {
+        let mut args = vec!["merge".to_string()];
+        args.extend(files.iter().map(|f| f.to_str().unwrap().to_string()));
+        args.extend([
+            "--table".into(),
+            out.to_str().unwrap().into(),
+            "--no-plot".into(),
+        ]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fours(&args)
+    };
+    let refused = |files: &[&std::path::Path], expect: &[&str]| {
+        let o = merge(files);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{files:?}: {}", text(&o));
+        for e in expect {
+            assert!(err.contains(e), "{e:?} not in {err}");
+        }
+        assert!(!out.exists(), "no table after an error: {err}");
+        assert!(
+            !d.join("merged.csv.partial").exists(),
+            "no partial table: {err}"
+        );
+    };
+    // An incomplete set: the last shard missing, or one shard alone.
+    refused(
+        &[&s[0], &s[1]],
+        &["the sweep has 3 shards: shard 2 is missing"],
+    );
+    refused(&[&s[1]], &["shard 0, 2 are missing"]);
+    // A shard twice.
+    refused(&[&s[0], &s[1], &s[1], &s[2]], &["is shard 1 again"]);
+    // A shard of another sweep (another --set): its identity differs.
+    let foreign = shard("h", 1, 3, &["--set", "sampling.eta_s=900"]);
+    refused(
+        &[&s[0], &foreign, &s[2]],
+        &["h.shard-1-of-3.csv", "not shards of one sweep"],
+    );
+    // An interrupted shard: its record says so.
+    let json = |p: &std::path::Path| p.with_extension("json");
+    let unfinished = d.join("u.shard-2-of-3.csv");
+    std::fs::copy(&s[2], &unfinished).unwrap();
+    let record = std::fs::read_to_string(json(&s[2])).unwrap();
+    std::fs::write(
+        json(&unfinished),
+        record.replace("\"finished\": true", "\"finished\": false"),
+    )
+    .unwrap();
+    refused(
+        &[&s[0], &s[1], &unfinished],
+        &["u.shard-2-of-3.csv", "did not finish"],
+    );
+    // Damaged tables: truncated, header only, an extra cell, a bad run number, a word.
+    let table = std::fs::read_to_string(&s[1]).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    let damaged = |name: &str, text: String| {
+        let p = d.join(format!("{name}.shard-1-of-3.csv"));
+        std::fs::write(&p, text).unwrap();
+        std::fs::copy(json(&s[1]), json(&p)).unwrap();
+        p
+    };
+    let cut = damaged("cut", lines[..lines.len() - 1].join("\n") + "\n");
+    refused(
+        &[&s[0], &cut, &s[2]],
+        &["cut.shard-1-of-3.csv", "truncated"],
+    );
+    let head = damaged("head", format!("{}\n", lines[0]));
+    refused(
+        &[&s[0], &head, &s[2]],
+        &["head.shard-1-of-3.csv", "truncated"],
+    );
+    let extra = damaged(
+        "extra",
+        table.replacen(&format!("{}\n", lines[1]), &format!("{},1\n", lines[1]), 1),
+    );
+    refused(&[&s[0], &extra, &s[2]], &["extra.shard-1-of-3.csv"]);
+    let mut renumbered: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    renumbered[2] = renumbered[2].replacen(|c: char| c.is_ascii_digit(), "9", 1);
+    let bad_run = damaged("run", renumbered.join("\n") + "\n");
+    refused(
+        &[&s[0], &bad_run, &s[2]],
+        &["run.shard-1-of-3.csv", "line 3"],
+    );
+    let cells: Vec<&str> = lines[1].split(',').collect();
+    let word_row = format!("{},abc,{}", cells[..2].join(","), cells[3..].join(","));
+    let word = damaged("word", table.replacen(lines[1], &word_row, 1));
+    refused(
+        &[&s[0], &word, &s[2]],
+        &["word.shard-1-of-3.csv", "line 2", "`abc` is not a number"],
+    );
+    // A table without a record is not a shard.
+    let bare = d.join("bare.shard-1-of-3.csv");
+    std::fs::copy(&s[1], &bare).unwrap();
+    refused(
+        &[&s[0], &bare, &s[2]],
+        &["has no shard record", "bare.shard-1-of-3.json"],
+    );
+    // And the complete set merges.
+    let o = merge(&[&s[2], &s[0], &s[1]]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(out.exists() && !d.join("merged.csv.partial").exists());
+}

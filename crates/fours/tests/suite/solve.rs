@@ -232,7 +232,7 @@ fn bad_arguments_name_the_argument_and_the_rule() {
         ),
         (
             &[id, "--free", "plant.kk=1", "--target", "k_lines=0.15"],
-            "--free plant.kk: the scene rejects the guess",
+            "--free plant.kk=1: the scene rejects the guess",
         ),
         (
             &[
@@ -416,9 +416,11 @@ fn ctrl_c_stops_the_search_and_keeps_the_table() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    // Rows go to `<table>.partial` as runs end; the table gets its name when the solve ends.
     let table = dir.path().join("fig-3.7-extended.csv");
+    let partial = dir.path().join("fig-3.7-extended.csv.partial");
     let start = Instant::now();
-    while std::fs::read_to_string(&table).map_or(0, |t| t.lines().count()) < 2 {
+    while std::fs::read_to_string(&partial).map_or(0, |t| t.lines().count()) < 2 {
         assert!(
             start.elapsed() < Duration::from_secs(120),
             "the first run ends"
@@ -436,6 +438,10 @@ fn ctrl_c_stops_the_search_and_keeps_the_table() {
     );
     assert!(out.contains("best       plant.k1 = 1.000000e0"), "{out}");
     let rows = std::fs::read_to_string(&table).unwrap();
+    assert!(
+        !partial.exists(),
+        "renamed once the interrupted solve closed it"
+    );
     let mut lines = rows.lines().skip(1);
     assert!(lines.next().unwrap().ends_with(",ok"), "{rows}");
     assert!(

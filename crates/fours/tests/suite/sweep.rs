@@ -21,7 +21,7 @@ const SIS: &str = "scenes/thesis/fig-6.6-4s-sis-gamma-0.5.toml";
 const PDS1: &str = "scenes/thesis/fig-6.6-pds-d1.toml";
 
 /// A 4 × 3 grid over two keys of the 4S-SIS, into `dir` as `name`.
-fn grid(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
+pub(super) fn grid(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
     let d = dir.to_str().unwrap();
     let mut args = vec![
         "sweep",
@@ -98,10 +98,7 @@ fn merged_shards_equal_the_whole_sweep() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("g.shard-2-of-3.csv") && e.contains("are in no shard"),
-        "{e}"
-    );
+    assert!(e.contains("shard 1 is missing"), "{e}");
 }
 
 #[test]
