@@ -553,3 +553,47 @@ fn merge_takes_one_sweeps_complete_set_of_finished_shards_or_nothing() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(out.exists() && !d.join("merged.csv.partial").exists());
 }
+
+/// Defect 7's other half: SIGTERM (a cluster's scheduler, `kill`) and SIGHUP (a closed
+/// terminal) stop a run as Ctrl-C does: exit 130, the summary of what ran, and a CSV of whole
+/// rows (before, SIGTERM killed it mid-row).
+#[test]
+fn sigterm_stops_a_run_like_ctrl_c() {
+    for signal in ["-TERM", "-HUP"] {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("run.csv");
+        let child = Command::new(env!("CARGO_BIN_EXE_fours"))
+            .args([
+                "run",
+                "scenes/thesis/fig-3.7-extended.toml",
+                "--no-record",
+                "--set",
+                "record.rate=200",
+                "--csv",
+                csv.to_str().unwrap(),
+            ])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        assert!(Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(130), "{signal}: {}", text(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("interrupted at t = "));
+        let rows = std::fs::read_to_string(&csv).unwrap();
+        assert!(
+            rows.ends_with('\n') && rows.lines().count() > 10,
+            "{signal}"
+        );
+        assert!(
+            rows.lines().skip(1).all(|l| l.split(',').count() == 8),
+            "{signal}: whole rows"
+        );
+    }
+}
