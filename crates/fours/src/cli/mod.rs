@@ -48,6 +48,9 @@ enum Command {
         /// default gRPC proxy on this machine).
         #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
         viewer: Option<String>,
+        /// Run even when the estimate is over an hour or 10 GB of outputs.
+        #[arg(long)]
+        force: bool,
     },
     /// Run a scene beside a measured log (its `[measured]`, or --measured): per compared
     /// signal the RMS and largest error, the NRMSE, MATLAB's fit percentage 100 (1 - NRMSE)
@@ -129,6 +132,9 @@ enum Command {
         /// Draw no figures.
         #[arg(long)]
         no_plot: bool,
+        /// Run a grid above 10⁷ runs.
+        #[arg(long)]
+        force: bool,
     },
     /// Find the values of scene keys at which metrics take target values (the inverse of a
     /// sweep), by Levenberg–Marquardt; every run goes into a table.
@@ -237,6 +243,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
         out: PathBuf::from("recordings"),
         no_record: false,
         viewer: None,
+        force: false,
     });
     match command {
         Command::Run {
@@ -247,7 +254,10 @@ pub fn main(plugins: Plugins) -> ExitCode {
             out,
             no_record,
             viewer,
-        } => run::run(&scene, &set, csv, plot, out, !no_record, viewer, &plugins),
+            force,
+        } => run::run(
+            &scene, &set, csv, plot, out, !no_record, viewer, force, &plugins,
+        ),
         Command::Compare {
             scene,
             measured,
@@ -285,8 +295,10 @@ pub fn main(plugins: Plugins) -> ExitCode {
             name,
             parquet,
             no_plot,
+            force,
         } => study::sweep(
-            &scenes, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot, &plugins,
+            &scenes, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot, force,
+            &plugins,
         ),
         Command::Solve {
             scenes,

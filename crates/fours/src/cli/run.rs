@@ -28,6 +28,7 @@ pub(super) fn run(
     out: PathBuf,
     record: bool,
     viewer: Option<String>,
+    force: bool,
     plugins: &Plugins,
 ) -> ExitCode {
     if viewer.is_some() && !record {
@@ -58,6 +59,18 @@ pub(super) fn run(
         viewer,
         interrupt: interrupt_on_ctrl_c(),
     };
+    let estimate = run::estimate(&setup, &opts);
+    if let (Some(why), false) = (estimate.too_much(), force) {
+        return fail(EXIT_INPUT, &format!("{}: {why}", path.display()));
+    }
+    if estimate.worth_saying() {
+        eprintln!(
+            "estimate   {} samples: about {}, {} of outputs",
+            estimate.samples,
+            run::human_seconds(estimate.seconds),
+            run::human_bytes(estimate.bytes)
+        );
+    }
     match run::run(&setup, &opts) {
         Ok(summary) => {
             let _ = run::print_summary(&mut std::io::stdout().lock(), &setup, &summary);

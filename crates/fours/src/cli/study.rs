@@ -25,6 +25,7 @@ pub(super) fn sweep(
     name: Option<String>,
     parquet: bool,
     no_plot: bool,
+    force: bool,
     plugins: &Plugins,
 ) -> ExitCode {
     if metric.iter().any(|m| m == "help") {
@@ -79,6 +80,24 @@ pub(super) fn sweep(
             .map(|v| Vary::parse(v).map_err(SweepError::from))
             .collect::<Result<Vec<_>, _>>()?;
         let shard = shard.as_deref().map(Shard::parse).transpose()?;
+        // The grid's size from the counts, before any value or row is made.
+        let runs = vary.iter().fold(scenes.len() as u128, |n, v| {
+            n.saturating_mul(v.values.len() as u128)
+        });
+        if runs > sweep::MAX_RUNS as u128 && !force {
+            return Err(SweepError::Spec(SpecError::new(
+                "--vary",
+                &vary
+                    .iter()
+                    .map(|v| v.key.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                format!(
+                    "the grid has {runs} runs, above {}: give --force to run it",
+                    sweep::MAX_RUNS
+                ),
+            )));
+        }
         Ok::<_, SweepError>((
             Sweep::new(scenes, set, vary, metric, plugins, &interrupt)?,
             shard,

@@ -34,6 +34,9 @@ pub struct Vary {
     pub values: Vec<f64>,
 }
 
+/// The most values one `--vary` key takes: its values are held in memory (80 MB here).
+pub const MAX_VALUES: u64 = 10_000_000;
+
 impl Vary {
     /// Parses `key=start:stop:count[:log]`: `count` values from `start` to `stop`
     /// (both included), evenly spaced, or evenly on a log scale with `:log`.
@@ -83,6 +86,12 @@ impl Vary {
             return Err(SpecError::vary(
                 spec,
                 format!("{key}: count {count} is below 1 (count >= 1)"),
+            ));
+        }
+        if count > MAX_VALUES {
+            return Err(SpecError::vary(
+                spec,
+                format!("{key}: count {count} is above {MAX_VALUES} values a key"),
             ));
         }
         if start > stop {

@@ -213,7 +213,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
 }
 
 /// The bucket size for the scene's `[record]` rate and row cap.
-fn bucket(setup: &Setup, ts: f64, total: u64) -> u64 {
+pub(super) fn bucket(setup: &Setup, ts: f64, total: u64) -> u64 {
     let record = &setup.input.scene.record;
     let every = MinMaxDecimator::<()>::every_for_rate(record.rate, ts);
     if record.max_rows > 0 {

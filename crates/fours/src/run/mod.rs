@@ -128,6 +128,84 @@ pub struct Summary {
     pub comparison: Option<Comparison>,
 }
 
+/// What a run will cost, before it starts: the figures `fours run` prints for long work and
+/// refuses beyond [`Estimate::too_much`] without `--force`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Estimate {
+    /// Sampling periods.
+    pub samples: u64,
+    /// Its duration at the engine's rate measured on the project's 2-core machines
+    /// (BENCHMARKS.md): the exact engines 2·10⁷ samples/s, the rig 8·10⁴ physics steps/s [s].
+    pub seconds: f64,
+    /// Rows of the CSV (every sample, or two per bucket of `[record] rate`).
+    pub rows: u64,
+    /// The outputs asked for: about 110 B a CSV row and 1 kB a row of both recordings [B].
+    pub bytes: f64,
+}
+
+impl Estimate {
+    /// Work that is worth saying: over 30 s or 1 GB.
+    pub fn worth_saying(&self) -> bool {
+        self.seconds > 30.0 || self.bytes > 1e9
+    }
+    /// Work refused without `--force`: over an hour or 10 GB; why, if so.
+    pub fn too_much(&self) -> Option<String> {
+        (self.seconds > 3600.0 || self.bytes > 1e10).then(|| {
+            format!(
+                "the run would take about {} at the engine's usual rate and write about {} ({} samples, {} rows): give --force to run it, or shorten run.t_end, lower sampling.eta_s or record.rate",
+                human_seconds(self.seconds),
+                human_bytes(self.bytes),
+                self.samples,
+                self.rows
+            )
+        })
+    }
+}
+
+pub fn human_seconds(s: f64) -> String {
+    match s {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s => format!("{:.0} days", s / 86_400.0),
+    }
+}
+
+pub fn human_bytes(b: f64) -> String {
+    match b {
+        b if b < 1e6 => format!("{:.0} kB", b / 1e3),
+        b if b < 1e9 => format!("{:.0} MB", b / 1e6),
+        b => format!("{:.1} GB", b / 1e9),
+    }
+}
+
+/// The estimate of `setup`'s run with `opts`' outputs.
+pub fn estimate(setup: &Setup, opts: &RunOptions) -> Estimate {
+    let samples = setup.samples;
+    let seconds = match &setup.plant {
+        PlantSetup::Rig(c) => samples as f64 * c.steps_per_sample as f64 / 8e4,
+        _ => samples as f64 / 2e7,
+    };
+    let every = driver::bucket(setup, setup.sampler.ts, samples);
+    let rows = if every == 1 {
+        samples + 1
+    } else {
+        2 * (samples + 1).div_ceil(every)
+    };
+    let per_row = if opts.csv.is_some() { 110.0 } else { 0.0 }
+        + if opts.record_dir.is_some() {
+            1000.0
+        } else {
+            0.0
+        };
+    Estimate {
+        samples,
+        seconds,
+        rows,
+        bytes: rows as f64 * per_row,
+    }
+}
+
 /// Runs the scene on the engine its plant asks for; the outputs are complete and flushed
 /// whether it ends, diverges or is interrupted.
 pub fn run(setup: &Setup, opts: &RunOptions) -> Result<Summary, RunError> {

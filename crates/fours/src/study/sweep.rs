@@ -43,6 +43,10 @@ pub struct Sweep {
     pub metrics: Vec<&'static str>,
 }
 
+/// The largest grid a sweep runs without `--force` (its table is about 10 GB at 10⁷ rows of
+/// a scene's twenty metrics).
+pub const MAX_RUNS: u64 = 10_000_000;
+
 /// What a shard of a sweep says of itself, beside its table (`<table>.json`): which sweep it
 /// belongs to, which of its shards it is, and whether it finished.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -597,3 +597,114 @@ fn sigterm_stops_a_run_like_ctrl_c() {
         );
     }
 }
+
+/// Defect 15: work that would take hours or fill the disk is refused before it starts, with
+/// the estimate and the flag that lifts the refusal; a grid's size comes from its counts,
+/// before any value is made (the billion-value key reached 7.2 GB before).
+#[test]
+fn runaway_work_is_estimated_and_refused_before_it_starts() {
+    // Absolute paths: the commands run in an empty folder, which must stay empty.
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/thesis/table-2.3-closed-loop.toml"
+    );
+    let rig = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/rig/fig-4.20-harmonic.toml"
+    );
+    let cases: &[(&[&str], &[&str])] = &[
+        // 9.5·10¹⁰ samples of the exact engine.
+        (
+            &[
+                "run",
+                scene,
+                "--no-record",
+                "--set",
+                "sampling.eta_s=1e5",
+                "--set",
+                "run.t_end=6e6",
+            ],
+            &["would take about 80 min", "95492965855 samples", "--force"],
+        ),
+        // A rig run of 1e9 s.
+        (
+            &["run", rig, "--no-record", "--set", "run.t_end=1e9"],
+            &["would take about 144 days", "--force"],
+        ),
+        // Every sample of 1.6·10⁸ into the CSV: 17.5 GB.
+        (
+            &[
+                "run",
+                scene,
+                "--no-record",
+                "--csv",
+                "x.csv",
+                "--set",
+                "record.rate=0",
+                "--set",
+                "record.max_rows=0",
+                "--set",
+                "run.t_end=1e6",
+            ],
+            &["write about 17.5 GB", "159154944 rows", "--force"],
+        ),
+        (
+            &["sweep", scene, "--vary", "law.kp=0:1:1000000000"],
+            &["law.kp: count 1000000000 is above 10000000 values a key"],
+        ),
+        (
+            &[
+                "sweep",
+                scene,
+                "--vary",
+                "plant.k1=1:2:5000",
+                "--vary",
+                "plant.m1=1:2:5000",
+            ],
+            &["the grid has 25000000 runs, above 10000000: give --force"],
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (args, expect) in cases {
+        let start = std::time::Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_fours"))
+            .args(*args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+        for e in *expect {
+            assert!(err.contains(e), "{args:?}: {e:?} not in {err}");
+        }
+        assert!(start.elapsed().as_secs() < 10, "refused at once: {args:?}");
+        assert!(
+            std::fs::read_dir(dir.path()).unwrap().next().is_none(),
+            "nothing written: {args:?}"
+        );
+    }
+    // --force lifts the refusal: the run starts (and stops at Ctrl-C).
+    let child = Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args([
+            "run",
+            scene,
+            "--no-record",
+            "--force",
+            "--set",
+            "sampling.eta_s=1e5",
+            "--set",
+            "run.t_end=6e6",
+        ])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    ctrl_c(&child);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("estimate   95492965855 samples: about 80 min")
+    );
+}
