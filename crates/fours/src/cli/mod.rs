@@ -159,29 +159,8 @@ enum Command {
     Fit {
         /// The scene file.
         scene: PathBuf,
-        /// The log (CSV), instead of the scene's `[measured] file`.
-        #[arg(long)]
-        measured: Option<PathBuf>,
-        /// key=guess[:min:max], e.g. plant.k1=0.15:0.1:0.2 (repeatable).
-        #[arg(long = "free", value_name = "KEY=GUESS[:MIN:MAX]", required = true)]
-        free: Vec<String>,
-        /// A signal to fit (repeatable; default: every one the log maps).
-        #[arg(long = "signal", value_name = "NAME")]
-        signal: Vec<String>,
-        /// A signal's weight, e.g. x1=2 (repeatable; default 1).
-        #[arg(long = "weight", value_name = "SIGNAL=W")]
-        weight: Vec<String>,
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// The Jacobian's relative difference step [default: 1e-4].
-        #[arg(long)]
-        step: Option<f64>,
-        /// Stop after this many runs [default: 200].
-        #[arg(long)]
-        max_runs: Option<usize>,
-        /// Threads (default: every core).
-        #[arg(long)]
-        jobs: Option<usize>,
+        #[command(flatten)]
+        args: study::FitArgs,
         /// The folder for the fitted scene and the table of runs.
         #[arg(long, default_value = "recordings/fits")]
         out: PathBuf,
@@ -308,32 +287,10 @@ pub fn main(plugins: Plugins) -> ExitCode {
         } => study::solve(&scenes, args, &out, name, &plugins),
         Command::Fit {
             scene,
-            measured,
-            free,
-            signal,
-            weight,
-            set,
-            step,
-            max_runs,
-            jobs,
+            args,
             out,
             name,
-        } => study::fit(
-            &scene,
-            study::FitArgs {
-                measured,
-                free,
-                signal,
-                weight,
-                set,
-                step,
-                max_runs,
-                jobs,
-            },
-            &out,
-            name,
-            &plugins,
-        ),
+        } => study::fit(&scene, args, &out, name, &plugins),
         Command::Merge {
             shards,
             table,

@@ -352,14 +352,30 @@ pub(super) fn solve(
 }
 
 /// `fours fit`'s arguments besides the scene and the outputs.
+#[derive(clap::Args)]
 pub(super) struct FitArgs {
+    /// The log (CSV), instead of the scene's `[measured] file`.
+    #[arg(long)]
     pub measured: Option<PathBuf>,
+    /// key=guess[:min:max], e.g. plant.k1=0.15:0.1:0.2 (repeatable).
+    #[arg(long = "free", value_name = "KEY=GUESS[:MIN:MAX]", required = true)]
     pub free: Vec<String>,
+    /// A signal to fit (repeatable; default: every one the log maps).
+    #[arg(long = "signal", value_name = "NAME")]
     pub signal: Vec<String>,
+    /// A signal's weight, e.g. x1=2 (repeatable; default 1).
+    #[arg(long = "weight", value_name = "SIGNAL=W")]
     pub weight: Vec<String>,
+    #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// The Jacobian's relative difference step [default: 1e-4].
+    #[arg(long)]
     pub step: Option<f64>,
+    /// Stop after this many runs [default: 200].
+    #[arg(long)]
     pub max_runs: Option<usize>,
+    /// Threads (default: every core).
+    #[arg(long)]
     pub jobs: Option<usize>,
 }
 

@@ -1,7 +1,7 @@
 //! The CLI under a hostile but fair user (issue 15): each case as the user meets it, with the
 //! exact command, its exit code and what it leaves on disk.
 
-use super::common::{ctrl_c, fours, text};
+use super::common::{ctrl_c, fours, spawn, text};
 use std::process::{Command, Stdio};
 
 /// `fours list | head -1`: the reader closes the pipe before the list is written. Before, the
@@ -182,13 +182,7 @@ fn a_diverging_rig_run_stops_and_says_where() {
 /// peak of a run stopped before its last tenth is NaN; it printed `inf` and exited 0 before).
 #[test]
 fn ctrl_c_on_a_run_exits_130_with_finite_or_nan_metrics() {
-    let child = Command::new(env!("CARGO_BIN_EXE_fours"))
-        .args(["run", "scenes/thesis/fig-3.7-extended.toml", "--no-record"])
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn(&["run", "scenes/thesis/fig-3.7-extended.toml", "--no-record"]);
     std::thread::sleep(std::time::Duration::from_millis(1500));
     ctrl_c(&child);
     let o = child.wait_with_output().unwrap();
@@ -562,21 +556,15 @@ fn sigterm_stops_a_run_like_ctrl_c() {
     for signal in ["-TERM", "-HUP"] {
         let dir = tempfile::tempdir().unwrap();
         let csv = dir.path().join("run.csv");
-        let child = Command::new(env!("CARGO_BIN_EXE_fours"))
-            .args([
-                "run",
-                "scenes/thesis/fig-3.7-extended.toml",
-                "--no-record",
-                "--set",
-                "record.rate=200",
-                "--csv",
-                csv.to_str().unwrap(),
-            ])
-            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let child = spawn(&[
+            "run",
+            "scenes/thesis/fig-3.7-extended.toml",
+            "--no-record",
+            "--set",
+            "record.rate=200",
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
         std::thread::sleep(std::time::Duration::from_millis(1500));
         assert!(Command::new("kill")
             .args([signal, &child.id().to_string()])
@@ -684,22 +672,16 @@ fn runaway_work_is_estimated_and_refused_before_it_starts() {
         );
     }
     // --force lifts the refusal: the run starts (and stops at Ctrl-C).
-    let child = Command::new(env!("CARGO_BIN_EXE_fours"))
-        .args([
-            "run",
-            scene,
-            "--no-record",
-            "--force",
-            "--set",
-            "sampling.eta_s=1e5",
-            "--set",
-            "run.t_end=6e6",
-        ])
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = spawn(&[
+        "run",
+        scene,
+        "--no-record",
+        "--force",
+        "--set",
+        "sampling.eta_s=1e5",
+        "--set",
+        "run.t_end=6e6",
+    ]);
     std::thread::sleep(std::time::Duration::from_millis(1500));
     ctrl_c(&child);
     let o = child.wait_with_output().unwrap();

@@ -28,6 +28,17 @@ pub fn text(o: &Output) -> String {
     )
 }
 
+/// Starts the CLI from the repository root with its output piped, for a test that signals it.
+pub fn spawn(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_fours"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary starts")
+}
+
 /// Ctrl-C, as a terminal sends it: SIGINT to `child`.
 pub fn ctrl_c(child: &std::process::Child) {
     assert!(Command::new("kill")
