@@ -47,7 +47,7 @@ run_scene() {
 export -f run_scene strip binary_for
 export out bin
 
-find scenes/thesis scenes/rig scenes/examples plugins/*/scenes -name '*.toml' | sort \
+find scenes/thesis scenes/rig scenes/examples scenes/measured plugins/*/scenes -name '*.toml' | sort \
   | xargs -P "$jobs" -I{} bash -c 'run_scene {}'
 
 for f in scenes/sweeps/*.toml; do
