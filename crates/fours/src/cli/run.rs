@@ -147,8 +147,7 @@ pub(super) fn compare(
     let Some(c) = &summary.comparison else {
         return fail(EXIT_RUN, &"the run made no comparison");
     };
-    let rotational =
-        setup.input.scene.plant.rotational || matches!(setup.plant, setup::PlantSetup::Rig(_));
+    let rotational = setup.input.scene.rotational();
     println!(
         "compare    {}: {} of {} time stamps, t = {} .. {} s",
         c.log.display(),

@@ -240,8 +240,7 @@ fn read_measured(path: &Path, scene: &mut Scene) -> Result<Option<Arc<MeasuredLo
         return Ok(None);
     };
     let file = path.parent().unwrap_or(Path::new("")).join(&m.file);
-    let rotational = scene.plant.rotational || scene.plant.kind == PlantKind::Rig;
-    let log = MeasuredLog::read(&file, m, rotational).map_err(Measured::Log)?;
+    let log = MeasuredLog::read(&file, m, scene.rotational()).map_err(Measured::Log)?;
     // A log that ends within the run's last sampling period covers it (a fit moves T_s
     // with ω0); one that ends earlier is short.
     let ts = scene.ts();

@@ -1150,6 +1150,12 @@ impl Scene {
         Some(fours_model::analysis::shock::residual_window(tau, t0, n).1)
     }
 
+    /// Whether angles, angular velocities and torques are the units: `plant.rotational`, and
+    /// the rig always.
+    pub fn rotational(&self) -> bool {
+        self.plant.rotational || self.plant.kind == PlantKind::Rig
+    }
+
     /// The duration τ of a versine base's shock [s]: `base.tau`, or Eq. 6.7 from `base.eta_d`.
     pub fn shock_duration(&self) -> Option<f64> {
         let b = self.base.as_ref().filter(|b| b.kind == BaseKind::Versine)?;

@@ -82,8 +82,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             csv: opts.csv.is_some(),
             ts,
             omega0: setup.omega0,
-            rotational: setup.input.scene.plant.rotational
-                || matches!(setup.plant, crate::setup::PlantSetup::Rig(_)),
+            rotational: setup.input.scene.rotational(),
             start: Instant::now(),
         })
     }
