@@ -186,12 +186,19 @@ pub(super) struct SolveArgs {
     /// at least one per free key, more make it a least-squares fit).
     #[arg(long = "target", value_name = "[SCENE:]METRIC=VALUE")]
     pub target: Vec<String>,
-    /// Override a key in every run (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
     /// A target is met at this relative error (absolute for a target of 0) [default: 1e-6].
     #[arg(long)]
     pub tol: Option<f64>,
+    #[command(flatten)]
+    pub search: SearchArgs,
+}
+
+/// The search's arguments, `solve`'s and `fit`'s alike.
+#[derive(clap::Args)]
+pub(super) struct SearchArgs {
+    /// Override a key in every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// The Jacobian's difference step, relative to each key's value (at least this share of
     /// 1 % of its guess); larger for a metric that moves in steps, like the rig's lock_delay
     /// [default: 1e-4].
@@ -236,11 +243,17 @@ pub(super) fn solve(
             f.scenes.clone(),
             [f.free.clone(), args.free].concat(),
             [f.targets.clone(), args.target].concat(),
-            [f.set.clone(), args.set].concat(),
+            [f.set.clone(), args.search.set].concat(),
             Some(f),
         )
     } else {
-        (scenes.to_vec(), args.free, args.target, args.set, None)
+        (
+            scenes.to_vec(),
+            args.free,
+            args.target,
+            args.search.set,
+            None,
+        )
     };
     let defaults = SolveOptions::default();
     let opts = SolveOptions {
@@ -249,14 +262,16 @@ pub(super) fn solve(
             .or(file.as_ref().and_then(|f| f.tol))
             .unwrap_or(defaults.tol),
         step: args
+            .search
             .step
             .or(file.as_ref().and_then(|f| f.step))
             .unwrap_or(defaults.step),
         max_runs: args
+            .search
             .max_runs
             .or(file.as_ref().and_then(|f| f.max_runs))
             .unwrap_or(defaults.max_runs),
-        jobs: args.jobs.unwrap_or(defaults.jobs).max(1),
+        jobs: args.search.jobs.unwrap_or(defaults.jobs).max(1),
     };
     if !(opts.tol > 0.0 && opts.step > 0.0 && opts.step < 1.0 && opts.max_runs > 0) {
         return fail(
@@ -366,17 +381,8 @@ pub(super) struct FitArgs {
     /// A signal's weight, e.g. x1=2 (repeatable; default 1).
     #[arg(long = "weight", value_name = "SIGNAL=W")]
     pub weight: Vec<String>,
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// The Jacobian's relative difference step [default: 1e-4].
-    #[arg(long)]
-    pub step: Option<f64>,
-    /// Stop after this many runs [default: 200].
-    #[arg(long)]
-    pub max_runs: Option<usize>,
-    /// Threads (default: every core).
-    #[arg(long)]
-    pub jobs: Option<usize>,
+    #[command(flatten)]
+    pub search: SearchArgs,
 }
 
 pub(super) fn fit(
@@ -398,9 +404,9 @@ pub(super) fn fit(
     let defaults = SolveOptions::default();
     let opts = SolveOptions {
         tol: defaults.tol,
-        step: args.step.unwrap_or(defaults.step),
-        max_runs: args.max_runs.unwrap_or(defaults.max_runs),
-        jobs: args.jobs.unwrap_or(defaults.jobs).max(1),
+        step: args.search.step.unwrap_or(defaults.step),
+        max_runs: args.search.max_runs.unwrap_or(defaults.max_runs),
+        jobs: args.search.jobs.unwrap_or(defaults.jobs).max(1),
     };
     if !(opts.step > 0.0 && opts.step < 1.0 && opts.max_runs > 0) {
         return fail(
@@ -411,7 +417,7 @@ pub(super) fn fit(
             ),
         );
     }
-    let mut set = args.set;
+    let mut set = args.search.set;
     if let Some(log) = &args.measured {
         let log = std::env::current_dir().map_or(log.clone(), |d| d.join(log));
         let text = toml_edit::Value::from(log.to_string_lossy().into_owned());
