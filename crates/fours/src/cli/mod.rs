@@ -326,6 +326,14 @@ pub(crate) fn folder_of(file: &Path) -> PathBuf {
     file.parent().map(Path::to_path_buf).unwrap_or_default()
 }
 
+/// `--measured FILE` as the override of the scene's `[measured] file`: the scene reads its
+/// log relative to itself, so the one given on the command line goes in absolute.
+pub(crate) fn measured_override(log: &Path) -> String {
+    let log = std::env::current_dir().map_or(log.to_path_buf(), |d| d.join(log));
+    let text = toml_edit::Value::from(log.to_string_lossy().into_owned());
+    format!("measured.file={text}")
+}
+
 /// `--name NAME` names a file in the output folder: a file name, not a path.
 fn file_name(name: &str) -> Result<(), String> {
     let mut parts = Path::new(name).components();

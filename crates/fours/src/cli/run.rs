@@ -1,6 +1,8 @@
 //! `fours run` and `fours plot`.
 
-use super::{fail, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_RUN};
+use super::{
+    fail, folder_of, interrupt_on_ctrl_c, measured_override, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_RUN,
+};
 use crate::registry::Plugins;
 use crate::run::{self, RunError, RunOptions};
 use crate::{plot, setup};
@@ -113,12 +115,7 @@ pub(super) fn compare(
     with_plot: bool,
     plugins: &Plugins,
 ) -> ExitCode {
-    if let Some(log) = measured {
-        // The scene reads its log relative to itself: give it this one absolute.
-        let log = std::env::current_dir().map_or(log.clone(), |d| d.join(&log));
-        let text = toml_edit::Value::from(log.to_string_lossy().into_owned());
-        set.push(format!("measured.file={text}"));
-    }
+    set.extend(measured.as_deref().map(measured_override));
     let setup = match setup::load(path, &set, plugins) {
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),

@@ -418,11 +418,7 @@ pub(super) fn fit(
         );
     }
     let mut set = args.search.set;
-    if let Some(log) = &args.measured {
-        let log = std::env::current_dir().map_or(log.clone(), |d| d.join(log));
-        let text = toml_edit::Value::from(log.to_string_lossy().into_owned());
-        set.push(format!("measured.file={text}"));
-    }
+    set.extend(args.measured.as_deref().map(super::measured_override));
     let interrupt = interrupt_on_ctrl_c();
     let prepared = (|| {
         let free = args

@@ -143,9 +143,16 @@ fn plugin_names_and_keys_are_checked_by_their_plugins() {
 fn rig_keys_name_the_key_and_the_range() {
     let text = shipped("rig/fig-4.20-harmonic.toml");
     for (set, expect) in [
-        ("rig.air_gap=0", ["rig.air_gap", "0 < air_gap"]),
+        ("plant.m1=0", ["plant.m1", "> 0"]),
+        ("plant.m1=-0.121", ["plant.m1", "> 0"]),
         ("plant.m2=0", ["plant.m2", "> 0"]),
+        ("plant.m2=-0.008", ["plant.m2", "out of range"]),
+        ("plant.k1=0", ["plant.k1", "> 0"]),
+        ("plant.k2=-0.156", ["plant.k2", "> 0"]),
+        ("rig.air_gap=0", ["rig.air_gap", "0 < air_gap"]),
+        ("rig.air_gap=-6e-4", ["rig.air_gap", "0 < air_gap"]),
         ("rig.clamping_torque=0", ["rig.clamping_torque", "> 0"]),
+        // dt = T_s / steps_per_sample: fewer than one step a sample would make dt > T_s.
         (
             "rig.steps_per_sample=0",
             ["rig.steps_per_sample", "1 <= steps_per_sample"],
@@ -175,10 +182,32 @@ fn rig_keys_name_the_key_and_the_range() {
     }
     rejects(
         &text,
+        &["rig.housing_angle=-0.5", "rig.housing_stiffness=0.15"],
+        &["rig.housing_angle", "> 0"],
+    );
+    rejects(
+        &text,
+        &["rig.housing_angle=0.5", "rig.housing_stiffness=0"],
+        &["rig.housing_stiffness", "> 0"],
+    );
+    // Names that do not exist list those that do.
+    rejects(
+        &text,
         &["rig.clutch=\"magic\""],
         &["electromagnetic", "ideal"],
     );
     rejects(&text, &["rig.motor=\"magic\""], &["current_loop", "ideal"]);
+    rejects(
+        &text,
+        &["law.kind=\"magic\""],
+        &["velocity", "surface", "pid", "duty_cycle", "fixed"],
+    );
+    rejects(&text, &["plant.kind=\"magic\""], &["ideal", "rig"]);
+    rejects(
+        &text,
+        &["base.kind=\"magic\"", "base.amplitude=0.1", "base.eta_d=4"],
+        &["harmonic", "versine"],
+    );
     rejects(
         &GOOD.replace("[run]", "[rig]\nclutch = \"ideal\"\n\n[run]"),
         &[],

@@ -540,6 +540,8 @@ fn rig_scenes_run_through_the_same_cli() {
     );
 }
 
+/// Bad rig input end to end: exit 2, the file, the key and the range named, no output left.
+/// Every rule is in `setup/tests.rs`.
 #[test]
 fn rig_keys_are_validated() {
     let text = std::fs::read_to_string(concat!(
@@ -549,21 +551,10 @@ fn rig_keys_are_validated() {
     ))
     .unwrap();
     rejects(&text, &["rig.air_gap=0"], &["rig.air_gap", "0 < air_gap"]);
-    rejects(&text, &["plant.m2=0"], &["plant.m2", "> 0"]);
-    rejects(
-        &text,
-        &["rig.steps_per_sample=0"],
-        &["rig.steps_per_sample"],
-    );
     rejects(
         &text,
         &["rig.clutch=\"magic\""],
         &["electromagnetic", "ideal"],
-    );
-    rejects(
-        &GOOD.replace("[run]", "[rig]\nclutch = \"ideal\"\n\n[run]"),
-        &[],
-        &["rig", "only for plant kind rig"],
     );
 }
 
@@ -608,74 +599,6 @@ fn rig_inertias_can_come_from_geometry() {
             "rig.shaft",
             "one of plant.m2, rig.inertia_ratio and rig.shaft",
         ],
-    );
-}
-
-#[test]
-fn bad_rig_input_names_the_key_and_the_range() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenes/rig/fig-4.20-harmonic.toml"
-    ))
-    .unwrap();
-    for (set, expect) in [
-        ("plant.m1=0", ["plant.m1", "> 0"]),
-        ("plant.m1=-0.121", ["plant.m1", "> 0"]),
-        ("plant.m2=-0.008", ["plant.m2", "out of range"]),
-        ("plant.k1=0", ["plant.k1", "> 0"]),
-        ("plant.k2=-0.156", ["plant.k2", "> 0"]),
-        ("rig.air_gap=-6e-4", ["rig.air_gap", "0 < air_gap"]),
-        ("rig.clamping_torque=0", ["rig.clamping_torque", "> 0"]),
-        // dt = T_s / steps_per_sample: fewer than one step a sample would make dt > T_s.
-        (
-            "rig.steps_per_sample=0",
-            ["rig.steps_per_sample", "1 <= steps_per_sample"],
-        ),
-        (
-            "rig.solver_iterations=0",
-            ["rig.solver_iterations", "1 <= solver_iterations"],
-        ),
-        (
-            "rig.housing_angle=0.5",
-            ["rig.housing_angle", "together with rig.housing_stiffness"],
-        ),
-        (
-            "rig.ring_inner_radius=0.08",
-            [
-                "rig.ring_inner_radius",
-                "0 <= ring_inner_radius < ring_outer_radius",
-            ],
-        ),
-        // 0.33 kg at 0.05…0.3 m: 1.53e-2 kg·m², more than the whole J2 = 0.008.
-        (
-            "rig.ring_outer_radius=0.3",
-            ["rig.ring_outer_radius", "below J2 = 8.0000e-3"],
-        ),
-    ] {
-        rejects(&text, &[set], &expect);
-    }
-    rejects(
-        &text,
-        &["rig.housing_angle=-0.5", "rig.housing_stiffness=0.15"],
-        &["rig.housing_angle", "> 0"],
-    );
-    rejects(
-        &text,
-        &["rig.housing_angle=0.5", "rig.housing_stiffness=0"],
-        &["rig.housing_stiffness", "> 0"],
-    );
-    // Names that do not exist list those that do.
-    rejects(&text, &["rig.motor=\"magic\""], &["current_loop", "ideal"]);
-    rejects(
-        &text,
-        &["law.kind=\"magic\""],
-        &["velocity", "surface", "pid", "duty_cycle", "fixed"],
-    );
-    rejects(&text, &["plant.kind=\"magic\""], &["ideal", "rig"]);
-    rejects(
-        &text,
-        &["base.kind=\"magic\"", "base.amplitude=0.1", "base.eta_d=4"],
-        &["harmonic", "versine"],
     );
 }
 
