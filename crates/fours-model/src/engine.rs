@@ -176,10 +176,12 @@ impl ExactEngine {
             }
         }
         let pairs = disturbance.harmonics.len() + base.as_ref().map_or(0, |b| b.harmonics.len());
+        let tables =
+            disturbance.table.is_some() || base.as_ref().is_some_and(|b| b.table.is_some());
         let args = (plant, disturbance, base, ts, initial, track_energy);
-        Ok(ExactEngine(match pairs {
-            0 => Cores::H0(Core::new(args)),
-            1 => Cores::H1(Core::new(args)),
+        Ok(ExactEngine(match (pairs, tables) {
+            (0, false) => Cores::H0(Core::new(args)),
+            (1, false) => Cores::H1(Core::new(args)),
             _ => Cores::Any(Core::new(args)),
         }))
     }
@@ -258,8 +260,8 @@ struct Core<W: Augmented> {
     /// t_n = n T_s, kept beside n because every sample reads it.
     t: f64,
     active: SwitchState,
-    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …, base pairs]; u_active is u1 (K1), u2 (K2) or
-    /// u1 + u2 = x1 − x0 (Both).
+    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …, base pairs, ramps]; u_active is u1 (K1), u2
+    /// (K2) or u1 + u2 = x1 − x0 (Both).
     w: W,
     /// The held deformation: u2 while K1 is active, u1 while K2 is active.
     held: f64,
@@ -273,7 +275,10 @@ struct Core<W: Augmented> {
     /// A law's switch inside the current period: its instant (∞: none) and state.
     switch_at: f64,
     switch_state: SwitchState,
-    /// min(step_on, base_off, switch_at): the next breakpoint, where a period is split.
+    /// The next knot of a table after t (∞: none).
+    knot_at: f64,
+    /// min(step_on, base_off, switch_at, knot_at): the next breakpoint, where a period is
+    /// split.
     next_break: f64,
     /// Whether there is a base motion (else x0 = ẋ0 = 0 without reading w).
     has_base: bool,
@@ -297,8 +302,10 @@ impl<W: Augmented> Core<W> {
                 .iter()
                 .flat_map(|b| b.harmonics.iter().map(|h| h.omega))
                 .collect(),
+            force_ramp: disturbance.table.is_some(),
+            base_ramp: base.as_ref().is_some_and(|b| b.table.is_some()),
         };
-        let mut w = W::zeros(linear::dim(exo.len()));
+        let mut w = W::zeros(exo.dim());
         w.as_mut()[U] = initial.u1();
         w.as_mut()[V] = initial.v1;
         w.as_mut()[ONE] = 1.0;
@@ -334,10 +341,13 @@ impl<W: Augmented> Core<W> {
             base_offset,
             switch_at: f64::INFINITY,
             switch_state: SwitchState::K1,
-            next_break: step_on.min(base_off),
+            knot_at: f64::INFINITY,
+            next_break: f64::INFINITY,
             has_base: false,
         };
         e.has_base = e.base.is_some();
+        e.knot_at = e.next_knot(0.0);
+        e.next_break = e.breakpoint();
         e.sync_exosystem();
         e.build_kernel();
         e
@@ -417,16 +427,18 @@ impl<W: Augmented> Core<W> {
         }
     }
 
-    /// F = F0 + Σ p_j over the force pairs.
+    /// F = F0 + Σ p_j over the force pairs (+ the force ramp's r).
     #[inline]
     fn forcing_now(&self) -> f64 {
         let w = self.w();
-        // Without base pairs every pair is a force pair (a constant for array storage).
-        let pairs = if !self.has_base {
-            (w.len() - p_index(0)) / 2
-        } else {
-            self.exo.force.len()
-        };
+        // Without base pairs or ramps every pair is a force pair (a constant for array
+        // storage).
+        if self.has_base || self.exo.force_ramp {
+            let ramp = self.exo.force_ramp().map_or(0.0, |r| w[r]);
+            let pairs = self.exo.force.len();
+            return ramp + w[STEP] + (0..pairs).map(|j| w[p_index(j)]).sum::<f64>();
+        }
+        let pairs = (w.len() - p_index(0)) / 2;
         w[STEP] + (0..pairs).map(|j| w[p_index(j)]).sum::<f64>()
     }
 
@@ -466,10 +478,39 @@ impl<W: Augmented> Core<W> {
         let w = self.w.as_mut();
         w[STEP] = level;
         linear::set_pairs(w, 0, &self.disturbance.harmonics, t, true);
+        if let (Some(r), Some(tb)) = (self.exo.force_ramp(), &self.disturbance.table) {
+            (w[r], w[r + 1]) = (tb.value(t), tb.slope(t));
+        }
         if let Some(b) = &self.base {
             let on = self.base_off.is_finite() || b.t_off.is_infinite();
             linear::set_pairs(w, self.exo.force.len(), &b.harmonics, t, on);
+            if let (Some(r), Some(tb)) = (self.exo.base_ramp(), &b.table) {
+                (w[r], w[r + 1]) = if on {
+                    (tb.value(t), tb.slope(t))
+                } else {
+                    (0.0, 0.0)
+                };
+            }
         }
+    }
+
+    /// The first knot of either table after t (∞: none).
+    fn next_knot(&self, t: f64) -> f64 {
+        let force = self.disturbance.table.as_ref().map(|tb| tb.next_knot(t));
+        let base = self
+            .base
+            .as_ref()
+            .and_then(|b| b.table.as_ref())
+            .map(|tb| tb.next_knot(t));
+        force.into_iter().chain(base).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The next breakpoint: min(step_on, base_off, switch_at, knot_at).
+    fn breakpoint(&self) -> f64 {
+        self.step_on
+            .min(self.base_off)
+            .min(self.switch_at)
+            .min(self.knot_at)
     }
 
     /// Applies every breakpoint at or before t: the step switches on, the base motion
@@ -490,7 +531,31 @@ impl<W: Augmented> Core<W> {
                 self.w_mut()[i] = 0.0;
                 self.w_mut()[i + 1] = 0.0;
             }
+            if let Some(r) = self.exo.base_ramp() {
+                (self.w_mut()[r], self.w_mut()[r + 1]) = (0.0, 0.0);
+            }
             self.w_mut()[U] += before;
+        }
+        if self.knot_at <= t {
+            // A table's knot: its ramps restart from the table (a held base's jump of x0
+            // is taken up by the active deformation, as at t_off).
+            let before = self.base_displacement();
+            let on = self.base_off.is_finite()
+                || self.base.as_ref().is_some_and(|b| b.t_off.is_infinite());
+            let w = self.w.as_mut();
+            if let (Some(r), Some(tb)) = (self.exo.force_ramp(), &self.disturbance.table) {
+                (w[r], w[r + 1]) = (tb.value(t), tb.slope(t));
+            }
+            if let (Some(r), Some(tb), true) = (
+                self.exo.base_ramp(),
+                self.base.as_ref().and_then(|b| b.table.as_ref()),
+                on,
+            ) {
+                (w[r], w[r + 1]) = (tb.value(t), tb.slope(t));
+            }
+            let after = self.base_displacement();
+            self.w_mut()[U] += before - after;
+            self.knot_at = self.next_knot(t);
         }
         if self.switch_at <= t {
             self.switch_at = f64::INFINITY;
@@ -498,7 +563,7 @@ impl<W: Augmented> Core<W> {
                 self.switch_to(self.switch_state);
             }
         }
-        self.next_break = self.step_on.min(self.base_off).min(self.switch_at);
+        self.next_break = self.breakpoint();
     }
 
     /// Applies the law's command at a sampling instant: the clutch events of Sec. 4.2.
@@ -649,13 +714,13 @@ impl<W: Augmented> Core<W> {
         // A switch after t_{n+1} (by rounding of t_n + T_s) is the law's to decide again.
         if self.switch_at.is_finite() {
             self.switch_at = f64::INFINITY;
-            self.next_break = self.step_on.min(self.base_off);
+            self.next_break = self.breakpoint();
         }
         r
     }
 
     /// One period with friction or with breakpoints inside it (the step switching on, the
-    /// base motion switching off), split at each.
+    /// base motion switching off, a table's knots), split at each.
     #[inline(never)]
     fn step_general(&mut self) {
         let (t0, t1) = (self.t, self.t + self.ts);
@@ -720,6 +785,9 @@ impl<W: Augmented> Core<W> {
     fn net_force_at_rest(&self, osc: &Oscillator, tau: f64) -> f64 {
         let w = self.w();
         let mut f = w[STEP];
+        if let Some(r) = self.exo.force_ramp() {
+            f += w[r] + w[r + 1] * tau;
+        }
         for (j, om) in self.exo.force.iter().enumerate() {
             let (s, c) = (om * tau).sin_cos();
             f += w[p_index(j)] * c + w[p_index(j) + 1] * s;
@@ -776,6 +844,7 @@ impl<W: Augmented> Core<W> {
             .map(|om| ((om * tau).cos(), (om * tau).sin()))
             .collect();
         linear::rotate(&rot, self.w.as_mut());
+        self.exo.slide_ramps(self.w.as_mut(), tau);
     }
 
     /// Slips with sign σ until the velocity reverses (then ẋ1 = 0) or for `total`;
@@ -1251,6 +1320,7 @@ mod tests {
             offset: 0.3,
             harmonics: vec![],
             t_off: 1.25,
+            table: None,
         };
         let e = ExactEngine::with_base(
             Plant::ideal(1.0, 1.0),

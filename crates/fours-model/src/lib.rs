@@ -34,7 +34,7 @@ mod sampler;
 pub mod thesis;
 
 pub use decimate::MinMaxDecimator;
-pub use disturbance::{BaseMotion, Disturbance, Harmonic, Step};
+pub use disturbance::{BaseMotion, Disturbance, Harmonic, Interpolation, Step, Table};
 pub use engine::{simulate, EnergyBooks, Engine, ExactEngine, Sample};
 pub use law::{
     Decision, DutyCycle, Fixed, Observation, Pid, PsssClosedLoop, PsssOpenLoop, ScheduledSwitch,

@@ -14,6 +14,10 @@
 //! oscillator transition (kept symplectic when undamped, so energy does not drift over 10⁸
 //! steps); the forced columns come from the matrix exponential; work and dissipation over
 //! the step are exact quadratic forms in w(t) (Van Loan's integral).
+//!
+//! A table (a measured forcing or base motion, piecewise linear between knots) adds a ramp
+//! (r, s) after the pairs, ṙ = s, ṡ = 0: F gains r, or x0 gains r and ẋ0 gains s. The
+//! engine sets (r, s) at each knot, so between knots the solution stays exact.
 
 use crate::disturbance::Harmonic;
 use crate::plant::Oscillator;
@@ -39,12 +43,35 @@ pub(crate) struct Exo {
     pub force: Vec<f64>,
     /// Ω_j of the base-displacement harmonics [rad/s].
     pub base: Vec<f64>,
+    /// Whether F carries a ramp (a forcing table).
+    pub force_ramp: bool,
+    /// Whether x0 carries a ramp (a base table).
+    pub base_ramp: bool,
 }
 
 impl Exo {
     /// Number of rotating pairs.
     pub fn len(&self) -> usize {
         self.force.len() + self.base.len()
+    }
+    /// The dimension of w: the pairs, then the ramps.
+    pub fn dim(&self) -> usize {
+        dim(self.len()) + 2 * (self.force_ramp as usize + self.base_ramp as usize)
+    }
+    /// Index of the force ramp's level r; its slope s follows it.
+    pub fn force_ramp(&self) -> Option<usize> {
+        self.force_ramp.then(|| dim(self.len()))
+    }
+    /// Index of the base ramp's level r; its slope s follows it.
+    pub fn base_ramp(&self) -> Option<usize> {
+        self.base_ramp
+            .then(|| dim(self.len()) + 2 * self.force_ramp as usize)
+    }
+    /// r ← r + s τ for every ramp.
+    pub fn slide_ramps(&self, w: &mut [f64], tau: f64) {
+        for r in self.force_ramp().into_iter().chain(self.base_ramp()) {
+            w[r] += w[r + 1] * tau;
+        }
     }
     /// Every Ω in pair order.
     pub fn omegas(&self) -> impl Iterator<Item = f64> + '_ {
@@ -58,16 +85,20 @@ impl Exo {
             .enumerate()
             .map(move |(j, &w)| (p_index(nf + j) + 1, w))
     }
-    /// Σ p_j over the base pairs: x0 without its constant part [m].
+    /// Σ p_j over the base pairs plus the base ramp's r: x0 without its constant part [m].
     #[inline(always)]
     pub fn base_oscillation(&self, w: &[f64]) -> f64 {
         let nf = self.force.len();
-        (0..self.base.len()).map(|j| w[p_index(nf + j)]).sum()
+        let ramp = self.base_ramp().map_or(0.0, |r| w[r]);
+        ramp + (0..self.base.len())
+            .map(|j| w[p_index(nf + j)])
+            .sum::<f64>()
     }
-    /// ẋ0 = Σ Ω_j q_j over the base pairs [m/s].
+    /// ẋ0 = Σ Ω_j q_j over the base pairs plus the base ramp's s [m/s].
     #[inline(always)]
     pub fn base_velocity(&self, w: &[f64]) -> f64 {
-        self.base_rates().map(|(q, om)| om * w[q]).sum()
+        let ramp = self.base_ramp().map_or(0.0, |r| w[r + 1]);
+        ramp + self.base_rates().map(|(q, om)| om * w[q]).sum::<f64>()
     }
 }
 
@@ -99,6 +130,8 @@ pub(crate) struct Propagator {
     vsq: Option<Vec<f64>>,
     /// Work of the base, −∫₀^τ (k u + d (v − ẋ0)) ẋ0 dt = wᵀ B w, only under base excitation.
     work_base: Option<Vec<f64>>,
+    /// Levels of the ramps, each slope after its level.
+    ramps: [Option<usize>; 2],
 }
 
 /// Work of F, ∫(v − ẋ0)² and the work of the base over one propagation.
@@ -111,7 +144,7 @@ pub(crate) struct StepIntegrals {
 
 impl Propagator {
     pub fn new(osc: &Oscillator, sigma: f64, exo: &Exo, tau: f64, energy: bool) -> Self {
-        let n = dim(exo.len());
+        let n = exo.dim();
         let a = generator(osc, sigma, exo);
         let e = (&a * tau).exp();
         let mut row_u: Vec<f64> = (0..n).map(|c| e[(U, c)]).collect();
@@ -132,9 +165,15 @@ impl Propagator {
             for j in 0..exo.force.len() {
                 f[p_index(j)] = 1.0;
             }
+            if let Some(r) = exo.force_ramp() {
+                f[r] = 1.0;
+            }
             let mut b = DVector::zeros(n);
             for (q, w) in exo.base_rates() {
                 b[q] = w;
+            }
+            if let Some(r) = exo.base_ramp() {
+                b[r + 1] = 1.0;
             }
             let mut r = -&b;
             r[V] += 1.0;
@@ -144,7 +183,7 @@ impl Propagator {
                 |x: &DVector<f64>, y: &DVector<f64>| (x * y.transpose() + y * x.transpose()) * 0.5;
             let form = |q: DMatrix<f64>| pack_symmetric(&van_loan(&a, &q, tau), n);
             let vsq = (osc.damping > 0.0).then(|| form(&r * r.transpose()));
-            let work_base = (!exo.base.is_empty()).then(|| {
+            let work_base = (!exo.base.is_empty() || exo.base_ramp).then(|| {
                 let mut ku = DVector::zeros(n);
                 ku[U] = osc.stiffness;
                 form(-sym(&(ku + &r * osc.damping), &b))
@@ -161,13 +200,14 @@ impl Propagator {
             work,
             vsq,
             work_base,
+            ramps: [exo.force_ramp(), exo.base_ramp()],
         }
     }
 
     /// Advances w by τ in place and returns the integrals over the step.
     #[inline]
     pub fn apply(&self, w: &mut [f64]) -> StepIntegrals {
-        advance(
+        let out = advance(
             &self.row_u,
             &self.row_v,
             &self.rot,
@@ -175,7 +215,11 @@ impl Propagator {
             self.vsq.as_deref(),
             self.work_base.as_deref(),
             w,
-        )
+        );
+        for r in self.ramps.into_iter().flatten() {
+            w[r] += w[r + 1] * self.tau;
+        }
+        out
     }
 
     /// The velocity after τ, without changing w.
@@ -317,6 +361,10 @@ pub(crate) struct Unrolled<const H: usize, const D: usize> {
 impl<const H: usize, const D: usize> Unrolled<H, D> {
     fn new(p: &Propagator) -> Self {
         const { assert!(D == 4 + 2 * H) };
+        assert!(
+            p.ramps == [None, None],
+            "a table's ramps need the Vec storage"
+        );
         let square = |q: &Vec<f64>| std::array::from_fn(|r| std::array::from_fn(|c| q[r * D + c]));
         Unrolled {
             row_u: p.row_u[..].try_into().expect("dimension"),
@@ -344,7 +392,7 @@ impl<const H: usize, const D: usize> Unrolled<H, D> {
 
 /// The generator A of ẇ = A w for the subsystem `osc` slipping with sign `sigma`.
 fn generator(osc: &Oscillator, sigma: f64, exo: &Exo) -> DMatrix<f64> {
-    let n = dim(exo.len());
+    let n = exo.dim();
     let m = osc.mass;
     let mut a = DMatrix::zeros(n, n);
     a[(U, V)] = 1.0;
@@ -364,6 +412,15 @@ fn generator(osc: &Oscillator, sigma: f64, exo: &Exo) -> DMatrix<f64> {
     for (q, w) in exo.base_rates() {
         a[(U, q)] = -w;
         a[(V, q)] = osc.damping / m * w;
+    }
+    if let Some(r) = exo.force_ramp() {
+        a[(r, r + 1)] = 1.0;
+        a[(V, r)] = 1.0 / m;
+    }
+    if let Some(r) = exo.base_ramp() {
+        a[(r, r + 1)] = 1.0;
+        a[(U, r + 1)] = -1.0;
+        a[(V, r + 1)] = osc.damping / m;
     }
     a
 }

@@ -143,6 +143,11 @@ impl PsssEngine {
     ) -> Result<Self, ModelError> {
         psss.validate()?;
         base.validate()?;
+        if base.table.is_some() {
+            return Err(ModelError::Unsupported(
+                "follow a base table (the PSSS's base is harmonic or a versine)",
+            ));
+        }
         positive("ts", ts)?;
         for (field, v) in [("x1", initial.x1), ("v1", initial.v1), ("y", initial.y)] {
             if !v.is_finite() {
@@ -156,8 +161,9 @@ impl PsssEngine {
         let exo = Exo {
             force: vec![],
             base: base.harmonics.iter().map(|h| h.omega).collect(),
+            ..Default::default()
         };
-        let mut w = vec![0.0; linear::dim(exo.len())];
+        let mut w = vec![0.0; exo.dim()];
         w[U] = initial.x1 - base.displacement(0.0);
         w[V] = initial.v1;
         w[ONE] = 1.0;
@@ -395,6 +401,7 @@ mod tests {
             offset: 0.0,
             harmonics: vec![],
             t_off: f64::INFINITY,
+            table: None,
         }
     }
 

@@ -9,6 +9,7 @@ mod psss;
 mod reduced_rig;
 mod reference;
 mod shock;
+mod table;
 
 use fours_model::{
     simulate, Decision, Disturbance, ExactEngine, Plant, Sample, State, SwitchingLaw,

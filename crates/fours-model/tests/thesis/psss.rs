@@ -200,6 +200,7 @@ proptest! {
                 offset: 0.0,
                 harmonics: vec![Harmonic { amplitude: amp, omega: TWO_PI / tau, phase }],
                 t_off: f64::INFINITY,
+                table: None,
             }
         };
         // 120 periods over 2τ, τ inside period 60 (not on the grid).

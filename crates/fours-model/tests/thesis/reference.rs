@@ -189,6 +189,7 @@ fn engine_run(c: &Case) -> Vec<(Sample, Decision)> {
             omega: c.omega,
             phase: c.phase,
         }],
+        table: None,
     };
     let init = State {
         x1: c.x1,

@@ -450,6 +450,7 @@ proptest! {
                 offset: 0.0,
                 harmonics: vec![Harmonic { amplitude: amp, omega: TWO_PI / tau, phase }],
                 t_off: f64::INFINITY,
+                table: None,
             }
         };
         // 120 periods over 2τ, with τ inside period 60 (not on the grid).

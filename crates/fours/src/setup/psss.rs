@@ -43,6 +43,7 @@ impl PsssModel {
                 offset: 0.0,
                 harmonics: vec![],
                 t_off: f64::INFINITY,
+                table: None,
             }),
             shock,
         })
