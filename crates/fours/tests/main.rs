@@ -8,4 +8,5 @@ mod suite {
     mod record;
     mod solve;
     mod sweep;
+    mod tables;
 }

@@ -1,6 +1,7 @@
 //! A measured log: a CSV of a rig's (or a logger's) time stamps and signals, the `[measured]`
-//! section that maps its columns onto the run's signals, and the checks that make a bad log
-//! an error naming the file, the line and the column.
+//! section that maps its columns onto the run's signals, the column a `kind = "table"`
+//! disturbance or base follows, and the checks that make a bad log an error naming the file,
+//! the line and the column.
 //!
 //! A header may carry a unit as `name [unit]` (`theta1 [deg]`, `t [ms]`); values are
 //! converted to the scene's units (SI; rad, rad/s on a rotational plant). A column without a
@@ -44,6 +45,10 @@ pub enum Dimension {
     Angle,
     Velocity,
     AngularVelocity,
+    Force,
+    Torque,
+    /// A motor current, the rig's motor turning it into torque.
+    Current,
 }
 
 impl Dimension {
@@ -64,6 +69,9 @@ impl Dimension {
             Dimension::Angle => "an angle (rad, deg)",
             Dimension::Velocity => "a velocity (m/s, mm/s)",
             Dimension::AngularVelocity => "an angular velocity (rad/s, deg/s, rpm)",
+            Dimension::Force => "a force (N, kN)",
+            Dimension::Torque => "a torque (N·m, Nm, mN·m)",
+            Dimension::Current => "a current (A, mA)",
         }
     }
 }
@@ -89,6 +97,15 @@ const UNITS: &[(&str, Dimension, f64)] = &[
         Dimension::AngularVelocity,
         std::f64::consts::TAU / 60.0,
     ),
+    ("N", Dimension::Force, 1.0),
+    ("kN", Dimension::Force, 1e3),
+    ("N·m", Dimension::Torque, 1.0),
+    ("Nm", Dimension::Torque, 1.0),
+    ("N*m", Dimension::Torque, 1.0),
+    ("mN·m", Dimension::Torque, 1e-3),
+    ("mNm", Dimension::Torque, 1e-3),
+    ("A", Dimension::Current, 1.0),
+    ("mA", Dimension::Current, 1e-3),
 ];
 
 /// A bad log: the file, where in it, and what is wrong.
@@ -134,29 +151,11 @@ impl MeasuredLog {
         section: &MeasuredSection,
         rotational: bool,
     ) -> Result<Self, LogError> {
-        let fail = |line: Option<usize>, column: Option<&str>, message: String| LogError {
-            file: file.to_path_buf(),
-            line,
-            column: column.map(str::to_string),
-            message,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .comment(Some(b'#'))
-            .trim(csv::Trim::All)
-            .from_path(file)
-            .map_err(|e| fail(None, None, format!("cannot read the log: {e}")))?;
-        let header = reader
-            .headers()
-            .map_err(|e| fail(None, None, format!("cannot read the log's header: {e}")))?
-            .clone();
-        // name → (index, unit as written).
-        let columns: Vec<(String, Option<String>)> = header.iter().map(split_unit).collect();
-        let header_line = reader.position().line() as usize;
-        let find = |name: &str| columns.iter().position(|(n, _)| n == name);
+        let csv = Csv::open(file)?;
         let mapping: Vec<(String, String)> = if section.signals.is_empty() {
             COMPARABLE
                 .iter()
-                .filter(|s| find(s).is_some())
+                .filter(|s| csv.find(s).is_some())
                 .map(|s| (s.to_string(), s.to_string()))
                 .collect()
         } else {
@@ -167,8 +166,8 @@ impl MeasuredLog {
                 .collect()
         };
         if mapping.is_empty() {
-            return Err(fail(
-                Some(header_line),
+            return Err(csv.fail(
+                Some(csv.header_line),
                 None,
                 format!(
                     "no column to compare: name one in [measured] signals (x1 = \"theta1\"), or give the log columns named {}",
@@ -176,113 +175,30 @@ impl MeasuredLog {
                 ),
             ));
         }
-        let unit_of = |i: usize, dim: Dimension| -> Result<f64, LogError> {
-            let (name, unit) = &columns[i];
-            let Some(u) = unit else { return Ok(1.0) };
-            match UNITS.iter().find(|(n, _, _)| n == u) {
-                Some((_, d, f)) if *d == dim => Ok(*f),
-                Some(_) => Err(fail(
-                    Some(header_line),
-                    Some(name),
-                    format!("unit `{u}` is not {}", dim.name()),
-                )),
-                None => Err(fail(
-                    Some(header_line),
-                    Some(name),
-                    format!(
-                        "unknown unit `{u}`: the units are {}",
-                        UNITS.iter().map(|u| u.0).collect::<Vec<_>>().join(", ")
-                    ),
-                )),
-            }
-        };
-        let column = |name: &str| {
-            find(name).ok_or_else(|| {
-                fail(
-                    Some(header_line),
-                    Some(name),
-                    format!(
-                        "is not a column of the log (its columns: {})",
-                        columns
-                            .iter()
-                            .map(|c| c.0.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })
-        };
-        let ti = column(&section.time)?;
-        let t_factor = unit_of(ti, Dimension::Time)?;
-        let mut picked = vec![];
-        for (signal, col) in &mapping {
-            let i = column(col)?;
-            picked.push((
-                signal.clone(),
-                col.clone(),
-                i,
-                unit_of(i, Dimension::of_signal(signal, rotational))?,
-            ));
-        }
-        let mut t = vec![];
-        let mut values: Vec<Vec<f64>> = vec![vec![]; picked.len()];
-        for record in reader.records() {
-            let record = record.map_err(|e| {
-                let line = e.position().map(|p| p.line() as usize);
-                fail(line, None, e.to_string())
-            })?;
-            let line = record.position().map(|p| p.line() as usize);
-            let number = |i: usize, name: &str| -> Result<f64, LogError> {
-                let text = record.get(i).unwrap_or("");
-                match text.parse::<f64>() {
-                    Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(fail(
-                        line,
-                        Some(name),
-                        format!("`{text}` is not a finite number"),
-                    )),
-                }
-            };
-            let stamp = number(ti, &section.time)? * t_factor;
-            if let Some(&prev) = t.last() {
-                if stamp <= prev {
-                    return Err(fail(
-                        line,
-                        Some(&section.time),
-                        format!("time {stamp} s is not after the line before's {prev} s: time stamps must increase"),
-                    ));
-                }
-            }
-            t.push(stamp);
-            for (k, (_, col, i, f)) in picked.iter().enumerate() {
-                values[k].push(number(*i, col)? * f);
-            }
-        }
-        if t.len() < 2 {
-            return Err(fail(
-                None,
-                None,
-                format!("has {} rows of data: a log needs at least 2", t.len()),
-            ));
-        }
+        let wanted: Vec<(&str, Vec<Dimension>)> = mapping
+            .iter()
+            .map(|(s, c)| (c.as_str(), vec![Dimension::of_signal(s, rotational)]))
+            .collect();
+        let (t, columns) = csv.read(&section.time, &wanted)?;
         let start = section.start.unwrap_or(t[0]);
         if start > t[t.len() - 1] {
-            return Err(fail(
-                None,
-                Some(&section.time),
-                format!(
+            return Err(LogError {
+                file: file.to_path_buf(),
+                line: None,
+                column: Some(section.time.clone()),
+                message: format!(
                     "[measured] start = {start} s is after the log's last time stamp {} s",
                     t[t.len() - 1]
                 ),
-            ));
+            });
         }
         // The run starts at t = 0: stamps before `start` are not compared.
         let first = t.partition_point(|&x| x < start);
         let t: Vec<f64> = t[first..].iter().map(|x| x - start).collect();
-        let signals = picked
+        let signals = mapping
             .into_iter()
-            .zip(values)
-            .map(|((signal, column, _, _), v)| MeasuredSignal {
+            .zip(columns)
+            .map(|((signal, column), (v, _))| MeasuredSignal {
                 signal,
                 column,
                 values: v[first..].to_vec(),
@@ -293,6 +209,228 @@ impl MeasuredLog {
             t,
             signals,
         })
+    }
+}
+
+/// One column of a log as a run's input (`[disturbance]` or `[base] kind = "table"`): its
+/// time stamps and its values in the scene's units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputColumn {
+    pub path: PathBuf,
+    /// Time stamps [s], strictly increasing: the log's, then (`on_run_clock`) the run's.
+    pub t: Vec<f64>,
+    pub values: Vec<f64>,
+    /// What the header's unit says the values are (the first allowed one without a unit).
+    pub dimension: Dimension,
+}
+
+impl InputColumn {
+    /// Reads `column` of `file` against the time column `time`; the column may be any of
+    /// `dimensions`, the first being the scene's unit for a header without one.
+    pub fn read(
+        file: &Path,
+        time: &str,
+        column: &str,
+        dimensions: &[Dimension],
+    ) -> Result<Self, LogError> {
+        let (t, mut columns) = Csv::open(file)?.read(time, &[(column, dimensions.to_vec())])?;
+        let (values, dimension) = columns.remove(0);
+        Ok(InputColumn {
+            path: file.to_path_buf(),
+            t,
+            values,
+            dimension,
+        })
+    }
+
+    /// The stamps on the run's clock: t = log time − start + delay.
+    pub fn on_run_clock(mut self, start: Option<f64>, delay: f64) -> Self {
+        let start = start.unwrap_or(self.t[0]);
+        for t in &mut self.t {
+            *t = *t - start + delay;
+        }
+        self
+    }
+
+    /// The run's time its last sample is at [s].
+    pub fn end(&self) -> f64 {
+        self.t.last().copied().unwrap_or(0.0)
+    }
+}
+
+/// A log's CSV with its header read.
+struct Csv {
+    head: Head,
+    reader: csv::Reader<std::fs::File>,
+}
+
+/// A log's header: the file, each column's name and its unit as written, and its line.
+struct Head {
+    file: PathBuf,
+    columns: Vec<(String, Option<String>)>,
+    header_line: usize,
+}
+
+impl std::ops::Deref for Csv {
+    type Target = Head;
+    fn deref(&self) -> &Head {
+        &self.head
+    }
+}
+
+impl Csv {
+    fn open(file: &Path) -> Result<Self, LogError> {
+        let fail = |message: String| LogError {
+            file: file.to_path_buf(),
+            line: None,
+            column: None,
+            message,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .from_path(file)
+            .map_err(|e| fail(format!("cannot read the log: {e}")))?;
+        let header = reader
+            .headers()
+            .map_err(|e| fail(format!("cannot read the log's header: {e}")))?
+            .clone();
+        let columns = header.iter().map(split_unit).collect();
+        // The reader stands at the line after the header.
+        let header_line = (reader.position().line() as usize).saturating_sub(1).max(1);
+        Ok(Csv {
+            head: Head {
+                file: file.to_path_buf(),
+                columns,
+                header_line,
+            },
+            reader,
+        })
+    }
+}
+
+impl Head {
+    fn fail(&self, line: Option<usize>, column: Option<&str>, message: String) -> LogError {
+        LogError {
+            file: self.file.clone(),
+            line,
+            column: column.map(str::to_string),
+            message,
+        }
+    }
+
+    fn find(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|(n, _)| n == name)
+    }
+
+    /// The index of column `name`, or an error listing the log's columns.
+    fn column(&self, name: &str) -> Result<usize, LogError> {
+        self.find(name).ok_or_else(|| {
+            self.fail(
+                Some(self.header_line),
+                Some(name),
+                format!(
+                    "is not a column of the log (its columns: {})",
+                    self.columns
+                        .iter()
+                        .map(|c| c.0.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        })
+    }
+
+    /// The factor from column i's unit to the scene's, and its dimension: one of `dims`.
+    fn unit(&self, i: usize, dims: &[Dimension]) -> Result<(f64, Dimension), LogError> {
+        let (name, unit) = &self.columns[i];
+        let Some(u) = unit else {
+            return Ok((1.0, dims[0]));
+        };
+        match UNITS.iter().find(|(n, _, _)| n == u) {
+            Some((_, d, f)) if dims.contains(d) => Ok((*f, *d)),
+            Some(_) => Err(self.fail(
+                Some(self.header_line),
+                Some(name),
+                format!(
+                    "unit `{u}` is not {}",
+                    dims.iter()
+                        .map(|d| d.name())
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
+            )),
+            None => Err(self.fail(
+                Some(self.header_line),
+                Some(name),
+                format!(
+                    "unknown unit `{u}`: the units are {}",
+                    UNITS.iter().map(|u| u.0).collect::<Vec<_>>().join(", ")
+                ),
+            )),
+        }
+    }
+}
+
+impl Csv {
+    /// Reads every row: the time stamps [s] (strictly increasing, at least two) and each
+    /// wanted column's values in the scene's units, with the dimension its unit gave.
+    #[allow(clippy::type_complexity)]
+    fn read(
+        self,
+        time: &str,
+        wanted: &[(&str, Vec<Dimension>)],
+    ) -> Result<(Vec<f64>, Vec<(Vec<f64>, Dimension)>), LogError> {
+        let ti = self.column(time)?;
+        let (t_factor, _) = self.unit(ti, &[Dimension::Time])?;
+        let mut picked = vec![];
+        for (col, dims) in wanted {
+            let i = self.column(col)?;
+            let (f, d) = self.unit(i, dims)?;
+            picked.push((*col, i, f, d));
+        }
+        let mut t = vec![];
+        let mut values: Vec<Vec<f64>> = vec![vec![]; picked.len()];
+        let Csv { head, mut reader } = self;
+        for record in reader.records() {
+            let record = record.map_err(|e| {
+                let line = e.position().map(|p| p.line() as usize);
+                head.fail(line, None, e.to_string())
+            })?;
+            let line = record.position().map(|p| p.line() as usize);
+            let number = |i: usize, name: &str| -> Result<f64, LogError> {
+                let text = record.get(i).unwrap_or("");
+                match text.parse::<f64>() {
+                    Ok(v) if v.is_finite() => Ok(v),
+                    _ => {
+                        Err(head.fail(line, Some(name), format!("`{text}` is not a finite number")))
+                    }
+                }
+            };
+            let stamp = number(ti, time)? * t_factor;
+            if let Some(&prev) = t.last() {
+                if stamp <= prev {
+                    return Err(head.fail(
+                        line,
+                        Some(time),
+                        format!("time {stamp} s is not after the line before's {prev} s: time stamps must increase"),
+                    ));
+                }
+            }
+            t.push(stamp);
+            for (k, (col, i, f, _)) in picked.iter().enumerate() {
+                values[k].push(number(*i, col)? * f);
+            }
+        }
+        if t.len() < 2 {
+            return Err(head.fail(
+                None,
+                None,
+                format!("has {} rows of data: a log needs at least 2", t.len()),
+            ));
+        }
+        let dims = picked.iter().map(|p| p.3);
+        Ok((t, values.into_iter().zip(dims).collect()))
     }
 }
 

@@ -11,7 +11,9 @@ mod text;
 
 pub(crate) use files::has_table;
 pub use files::{SolveFile, SweepFile};
-pub use measured::{LogError, MeasuredLog, MeasuredSection, MeasuredSignal, COMPARABLE};
+pub use measured::{
+    Dimension, InputColumn, LogError, MeasuredLog, MeasuredSection, MeasuredSignal, COMPARABLE,
+};
 pub use scene::*;
 pub use specs::{Free, Shard, SpecError, Target, Vary};
 pub(crate) use text::line_of_key;
@@ -62,6 +64,8 @@ pub struct LoadedScene {
     pub elements: Vec<(Arc<dyn ElementPlugin>, Keys)>,
     /// The `[measured]` log, read and checked.
     pub measured: Option<Arc<MeasuredLog>>,
+    /// The columns a `kind = "table"` disturbance and base follow, on the run's clock.
+    pub tables: InputTables,
     /// The engine of `[engine]`, with its keys (none: the exact engine).
     pub engine: Option<(Arc<dyn EnginePlugin>, Keys)>,
     /// Things that are allowed but probably not meant, to print before running.
@@ -170,6 +174,8 @@ pub fn parse(
             message,
         ),
     })?;
+    let tables = read_tables(path, &mut scene)
+        .map_err(|(key, message)| err(line_of_key(&text, &key), Some(key), message))?;
     scene.validate(plugins).map_err(|v| {
         let line = line_of_key(&text, &v.key);
         let from_set = overrides
@@ -206,6 +212,7 @@ pub fn parse(
         scene,
         warnings,
         measured,
+        tables,
     })
 }
 
@@ -226,6 +233,92 @@ fn override_at<'a>(raw: &str, text: &str, overrides: &'a [String], line: usize) 
                 .flatten()
         })
         .map(String::as_str)
+}
+
+/// The columns of a scene's `kind = "table"` disturbance and base.
+#[derive(Clone, Debug, Default)]
+pub struct InputTables {
+    pub disturbance: Option<Arc<InputColumn>>,
+    pub base: Option<Arc<InputColumn>>,
+}
+
+/// Reads the columns of the scene's tables (paths relative to the scene; no `file`: the
+/// `[measured]` log, its time column and start). A run without `run.t_end` (nor a
+/// `[measured]` log) ends with the table, and one with must not outlast it. An error is the
+/// key at fault and the message.
+fn read_tables(path: &Path, scene: &mut Scene) -> Result<InputTables, (String, String)> {
+    let folder = path.parent().unwrap_or(Path::new(""));
+    let rotational = scene.rotational();
+    let rig = scene.plant.kind == PlantKind::Rig;
+    let force = if !rotational {
+        vec![Dimension::Force]
+    } else if rig {
+        vec![Dimension::Torque, Dimension::Current]
+    } else {
+        vec![Dimension::Torque]
+    };
+    let length = vec![if rotational {
+        Dimension::Angle
+    } else {
+        Dimension::Length
+    }];
+    let keys = [
+        (scene.disturbance.kind == DisturbanceKind::Table).then(|| scene.disturbance.table_keys()),
+        scene
+            .base
+            .as_ref()
+            .filter(|b| b.kind == BaseKind::Table)
+            .map(BaseSection::table_keys),
+    ];
+    let mut columns = vec![];
+    for (keys, dims) in keys.into_iter().zip([force, length]) {
+        let Some(k) = keys else {
+            columns.push(None);
+            continue;
+        };
+        let measured = scene.measured.as_ref().filter(|_| k.file.is_none());
+        let (Some(file), Some(column)) = (k.file.or(measured.map(|m| &m.file)), k.column) else {
+            // Validation names what is missing.
+            columns.push(None);
+            continue;
+        };
+        let time = k
+            .time
+            .or(measured.map(|m| &m.time))
+            .map_or("t", |s| s.as_str());
+        let start = k.start.or(measured.and_then(|m| m.start));
+        let table = InputColumn::read(&folder.join(file), time, column, &dims)
+            .map_err(|e| {
+                let at_fault = if e.column.as_ref() == Some(column) || k.file.is_none() {
+                    "column"
+                } else {
+                    "file"
+                };
+                (format!("{}.{at_fault}", k.section), e.to_string())
+            })?
+            .on_run_clock(start, k.delay.unwrap_or(0.0));
+        let ts = scene.ts();
+        match scene.run.t_end {
+            None if scene.shock_window_end().is_none() => scene.run.t_end = Some(table.end()),
+            Some(t) if t > table.end() + ts => {
+                return Err((
+                    "run.t_end".into(),
+                    format!(
+                        "{t} s is longer than the table {} ({}), which ends at t = {} s on the run's clock",
+                        table.path.display(),
+                        k.section,
+                        table.end()
+                    ),
+                ))
+            }
+            _ => {}
+        }
+        columns.push(Some(Arc::new(table)));
+    }
+    Ok(InputTables {
+        disturbance: columns[0].take(),
+        base: columns[1].take(),
+    })
 }
 
 enum Measured {

@@ -8,6 +8,7 @@
 use crate::registry::{KeyError, Keys, LawContext, Laws, Plugins};
 use fours_model::thesis::table_4_1;
 use serde::Deserialize;
+use std::path::PathBuf;
 
 /// A whole scene.
 #[derive(Clone, Debug, Deserialize)]
@@ -70,6 +71,77 @@ pub enum BaseKind {
     /// x0 = x̂0/2 (1 − cos 2πt/τ) for t ≤ τ, 0 after (Eq. 6.6). Keys: amplitude, eta_d or tau,
     /// residual_period.
     Versine,
+    /// x0 follows a column of a log (a measured base motion). Keys: the table keys
+    /// ([`TableKeys`]).
+    Table,
+}
+
+/// `interpolation` of a table.
+#[derive(Copy, Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(rename_all = "snake_case")]
+pub enum TableInterpolation {
+    /// Straight lines between the log's samples.
+    #[default]
+    Linear,
+    /// Each sample held until the next (a zero-order hold).
+    Hold,
+}
+
+/// The keys of a `kind = "table"` disturbance or base, whichever section they are in.
+#[derive(Clone, Copy, Debug)]
+pub struct TableKeys<'a> {
+    /// `disturbance` or `base`.
+    pub section: &'static str,
+    pub file: Option<&'a PathBuf>,
+    pub column: Option<&'a String>,
+    pub time: Option<&'a String>,
+    pub scale: Option<f64>,
+    pub offset: Option<f64>,
+    pub interpolation: Option<TableInterpolation>,
+    pub start: Option<f64>,
+    pub delay: Option<f64>,
+}
+
+impl TableKeys<'_> {
+    /// The key names present, for the other kinds' `only_keys`.
+    fn present(&self) -> [(&'static str, bool); 8] {
+        [
+            ("file", self.file.is_some()),
+            ("column", self.column.is_some()),
+            ("time", self.time.is_some()),
+            ("scale", self.scale.is_some()),
+            ("offset", self.offset.is_some()),
+            ("interpolation", self.interpolation.is_some()),
+            ("start", self.start.is_some()),
+            ("delay", self.delay.is_some()),
+        ]
+    }
+    const NAMES: [&'static str; 8] = [
+        "file",
+        "column",
+        "time",
+        "scale",
+        "offset",
+        "interpolation",
+        "start",
+        "delay",
+    ];
+
+    fn validate(&self, c: &mut Checker, measured: bool) {
+        let s = self.section;
+        if self.file.is_none() && !measured {
+            c.fail(
+                &format!("{s}.file"),
+                "is required for kind table (or a [measured] log, whose column it then follows)"
+                    .into(),
+            );
+        }
+        c.required(&format!("{s}.column"), self.column);
+        c.finite(&format!("{s}.scale"), self.scale.unwrap_or(1.0));
+        c.finite(&format!("{s}.offset"), self.offset.unwrap_or(0.0));
+        c.finite(&format!("{s}.start"), self.start.unwrap_or(0.0));
+        c.finite(&format!("{s}.delay"), self.delay.unwrap_or(0.0));
+    }
 }
 
 /// `[base]`: the base moves, the springs are measured from it: u2 = x2 − x0 (Eq. 6.4); the
@@ -78,8 +150,8 @@ pub enum BaseKind {
 #[serde(deny_unknown_fields)]
 pub struct BaseSection {
     pub kind: BaseKind,
-    /// x̂0 [m], finite > 0.
-    pub amplitude: f64,
+    /// x̂0 [m], finite > 0 (kinds harmonic and versine).
+    pub amplitude: Option<f64>,
     /// η_d: Ω = η_d ω0 (harmonic), τ = T0/η_d (versine, Eq. 6.7) [-], > 0.
     pub eta_d: Option<f64>,
     /// Ω [rad/s], > 0 (harmonic; instead of eta_d).
@@ -88,6 +160,40 @@ pub struct BaseSection {
     pub tau: Option<f64>,
     /// n of Eq. 6.10 (versine), 1 ≤ n ≤ 10⁶ (default 10).
     pub residual_period: Option<u32>,
+    /// Kind table: the log (relative to the scene; default: the `[measured]` log).
+    pub file: Option<PathBuf>,
+    /// Kind table: the column x0 follows [m | rad; a unit in its header is converted].
+    pub column: Option<String>,
+    /// Kind table: the log's time column (default: the `[measured]` one, else `t`).
+    pub time: Option<String>,
+    /// Kind table: x0 = scale · column + offset (default 1).
+    pub scale: Option<f64>,
+    /// Kind table: [m | rad] (default 0).
+    pub offset: Option<f64>,
+    /// Kind table: "linear" or "hold" between the log's samples (default linear).
+    pub interpolation: Option<TableInterpolation>,
+    /// Kind table: the log's time stamp that is the run's t = 0 [s] (default: the
+    /// `[measured]` start for its log, else the first stamp).
+    pub start: Option<f64>,
+    /// Kind table: the table acts this much later [s], any sign (default 0).
+    pub delay: Option<f64>,
+}
+
+impl BaseSection {
+    /// The table keys of kind table.
+    pub fn table_keys(&self) -> TableKeys<'_> {
+        TableKeys {
+            section: "base",
+            file: self.file.as_ref(),
+            column: self.column.as_ref(),
+            time: self.time.as_ref(),
+            scale: self.scale,
+            offset: self.offset,
+            interpolation: self.interpolation,
+            start: self.start,
+            delay: self.delay,
+        }
+    }
 }
 
 /// `[rig]`: how the multibody rig models its elements (Sec. 4.2–4.3).
@@ -390,6 +496,9 @@ pub enum DisturbanceKind {
     Harmonic,
     /// A sum of harmonics. Keys: components (an array of tables with the harmonic's keys).
     Harmonics,
+    /// F or M_d follows a column of a log (a measured motor reference). Keys: the table keys
+    /// ([`TableKeys`]).
+    Table,
 }
 
 /// `[disturbance]`: F(t) or M_d(t), the kind and its keys.
@@ -410,6 +519,41 @@ pub struct DisturbanceSection {
     pub phase: Option<f64>,
     /// The harmonics of kind = "harmonics".
     pub components: Option<Vec<HarmonicSpec>>,
+    /// Kind table: the log (relative to the scene; default: the `[measured]` log).
+    pub file: Option<PathBuf>,
+    /// Kind table: the column F follows [N | N·m; a unit in its header is converted, a
+    /// current `[A]` on the rig by its motor's K_t].
+    pub column: Option<String>,
+    /// Kind table: the log's time column (default: the `[measured]` one, else `t`).
+    pub time: Option<String>,
+    /// Kind table: F = scale · column + offset (default 1).
+    pub scale: Option<f64>,
+    /// Kind table: [N | N·m] (default 0).
+    pub offset: Option<f64>,
+    /// Kind table: "linear" or "hold" between the log's samples (default linear).
+    pub interpolation: Option<TableInterpolation>,
+    /// Kind table: the log's time stamp that is the run's t = 0 [s] (default: the
+    /// `[measured]` start for its log, else the first stamp).
+    pub start: Option<f64>,
+    /// Kind table: the table acts this much later [s], any sign (default 0).
+    pub delay: Option<f64>,
+}
+
+impl DisturbanceSection {
+    /// The table keys of kind table.
+    pub fn table_keys(&self) -> TableKeys<'_> {
+        TableKeys {
+            section: "disturbance",
+            file: self.file.as_ref(),
+            column: self.column.as_ref(),
+            time: self.time.as_ref(),
+            scale: self.scale,
+            offset: self.offset,
+            interpolation: self.interpolation,
+            start: self.start,
+            delay: self.delay,
+        }
+    }
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -838,7 +982,7 @@ impl Scene {
 
     fn validate_disturbance(&self, c: &mut Checker) {
         let d = &self.disturbance;
-        let keys: [(&str, bool); 6] = [
+        let mut keys = vec![
             ("amplitude", d.amplitude.is_some()),
             ("t_on", d.t_on.is_some()),
             ("eta_d", d.eta_d.is_some()),
@@ -846,15 +990,23 @@ impl Scene {
             ("phase", d.phase.is_some()),
             ("components", d.components.is_some()),
         ];
+        keys.extend(d.table_keys().present());
         let own: &[&str] = match d.kind {
             DisturbanceKind::None => &[],
             DisturbanceKind::Step => &["amplitude", "t_on"],
             DisturbanceKind::Harmonic => &["amplitude", "eta_d", "omega", "phase"],
             DisturbanceKind::Harmonics => &["components"],
+            DisturbanceKind::Table => &TableKeys::NAMES,
         };
-        c.only_keys("disturbance", &format!("{:?}", d.kind), &keys, own);
+        c.only_keys(
+            "disturbance",
+            &format!("{:?}", d.kind).to_lowercase(),
+            &keys,
+            own,
+        );
         match d.kind {
             DisturbanceKind::None => {}
+            DisturbanceKind::Table => d.table_keys().validate(c, self.measured.is_some()),
             DisturbanceKind::Step => {
                 if let Some(a) = c.required("disturbance.amplitude", d.amplitude) {
                     c.finite("disturbance.amplitude", a);
@@ -902,10 +1054,32 @@ impl Scene {
                 c.check(key, v, v == 0.0, "0 with a [base] (base excitation needs a massless connection point and no Coulomb friction)");
             }
         }
-        c.positive("base.amplitude", b.amplitude);
+        if b.kind == BaseKind::Table {
+            let keys = [
+                ("amplitude", b.amplitude.is_some()),
+                ("eta_d", b.eta_d.is_some()),
+                ("omega", b.omega.is_some()),
+                ("tau", b.tau.is_some()),
+                ("residual_period", b.residual_period.is_some()),
+            ];
+            c.only_keys("base", "table", &keys, &[]);
+            if self.plant.kind == PlantKind::Psss {
+                c.fail("base.kind", "table is for plant kinds ideal and rig (the PSSS's base is harmonic or a versine)".into());
+            }
+            return b.table_keys().validate(c, self.measured.is_some());
+        }
+        c.only_keys(
+            "base",
+            &format!("{:?}", b.kind).to_lowercase(),
+            &b.table_keys().present(),
+            &[],
+        );
+        if let Some(a) = c.required("base.amplitude", b.amplitude) {
+            c.positive("base.amplitude", a);
+        }
         let other = match b.kind {
             BaseKind::Harmonic => ("omega", b.omega, b.tau.map(|_| "tau")),
-            BaseKind::Versine => ("tau", b.tau, b.omega.map(|_| "omega")),
+            BaseKind::Versine | BaseKind::Table => ("tau", b.tau, b.omega.map(|_| "omega")),
         };
         if let Some(wrong) = other.2 {
             c.fail(
@@ -1128,7 +1302,7 @@ impl Scene {
     /// x2(0) [m | rad]: `initial.x2`, or γ x̂0 (Eq. 6.8).
     pub fn x2_initial(&self) -> f64 {
         match (self.initial.gamma, &self.base) {
-            (Some(g), Some(b)) => g * b.amplitude,
+            (Some(g), Some(b)) => g * b.amplitude.unwrap_or(0.0),
             _ => self.initial.x2,
         }
     }

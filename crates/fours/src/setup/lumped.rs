@@ -1,7 +1,7 @@
 //! The lumped 4S of a scene: the plant of chapters 2 and 4, its forcing and initial state.
 
-use super::{base_of, Shock};
-use crate::input::{DisturbanceKind, Scene};
+use super::{base_of, table_of, Shock};
+use crate::input::{DisturbanceKind, InputTables, PlantKind, Scene};
 use crate::registry::{EngineContext, EnginePlugin, KeyError, Keys};
 use fours_model::{
     BaseMotion, Disturbance, Engine, Harmonic, ModelError, Plant, Sampler, State, Step,
@@ -22,7 +22,7 @@ pub struct Lumped {
 }
 
 impl Lumped {
-    pub fn from_scene(scene: &Scene) -> Result<Self, ModelError> {
+    pub fn from_scene(scene: &Scene, tables: &InputTables) -> Result<Self, ModelError> {
         let p = &scene.plant;
         let plant = Plant {
             m1: scene.m1(),
@@ -52,16 +52,31 @@ impl Lumped {
             amplitude: d.amplitude.unwrap_or(0.0),
             t_on: d.t_on.unwrap_or(0.0),
         });
+        // A current drives the rig's motor: M_d = K_t i (Eq. 4.24).
+        let per_amp = if scene.plant.kind == PlantKind::Rig {
+            fours_rig::DcMotorConfig::dcx32l().kt
+        } else {
+            f64::NAN
+        };
+        let table = tables
+            .disturbance
+            .as_ref()
+            .filter(|_| d.kind == DisturbanceKind::Table)
+            .map(|column| table_of(d.table_keys(), column, per_amp));
         let initial = State {
             x1: scene.initial.x1,
             v1: scene.initial.v1,
             x2: scene.x2_initial(),
         };
-        let (base, shock) = base_of(scene, omega0);
+        let (base, shock) = base_of(scene, tables, omega0);
         Ok(Lumped {
             plant,
             sampler,
-            disturbance: Disturbance { step, harmonics },
+            disturbance: Disturbance {
+                step,
+                harmonics,
+                table,
+            },
             initial,
             samples: sampler.periods_in(scene.t_end()),
             base,

@@ -14,7 +14,7 @@ use crate::input::{self, line_of_key, LoadedScene, PlantKind, SceneError};
 use crate::registry::Plugins;
 use fours_model::analysis::shock::RESIDUAL_PERIOD;
 use fours_model::thesis::natural_period;
-use fours_model::{BaseMotion, ModelError, Sampler, SwitchingLaw};
+use fours_model::{BaseMotion, Interpolation, ModelError, Sampler, SwitchingLaw, Table};
 use fours_rig::RigConfig;
 use std::path::Path;
 
@@ -90,7 +90,7 @@ impl Setup {
                 }
             }
             kind => {
-                let m = Lumped::from_scene(&input.scene).map_err(model)?;
+                let m = Lumped::from_scene(&input.scene, &input.tables).map_err(model)?;
                 let (omega0, sampler, samples, shock) =
                     (m.plant.omega0(), m.sampler, m.samples, m.shock);
                 let plant = if kind == PlantKind::Rig {
@@ -138,25 +138,56 @@ impl Setup {
 }
 
 /// The base motion of the scene's `[base]` and, for a versine, its shock.
-fn base_of(scene: &input::Scene, omega0: f64) -> (Option<BaseMotion>, Option<Shock>) {
+fn base_of(
+    scene: &input::Scene,
+    tables: &input::InputTables,
+    omega0: f64,
+) -> (Option<BaseMotion>, Option<Shock>) {
     let Some(b) = &scene.base else {
         return (None, None);
     };
+    let amplitude = b.amplitude.unwrap_or(f64::NAN);
     match b.kind {
         input::BaseKind::Harmonic => {
             let omega = b.omega.unwrap_or_else(|| b.eta_d.unwrap_or(0.0) * omega0);
-            (Some(BaseMotion::harmonic(b.amplitude, omega)), None)
+            (Some(BaseMotion::harmonic(amplitude, omega)), None)
+        }
+        input::BaseKind::Table => {
+            let column = tables.base.as_ref().expect("read with the scene");
+            let table = table_of(b.table_keys(), column, 1.0);
+            (Some(BaseMotion::table(table)), None)
         }
         input::BaseKind::Versine => {
             let tau = b.tau.unwrap_or_else(|| {
                 fours_model::thesis::shock_duration(natural_period(omega0), b.eta_d.unwrap_or(1.0))
             });
             let shock = Shock {
-                x_hat0: b.amplitude,
+                x_hat0: amplitude,
                 tau,
                 residual_period: b.residual_period.unwrap_or(RESIDUAL_PERIOD),
             };
-            (Some(BaseMotion::versine(b.amplitude, tau)), Some(shock))
+            (Some(BaseMotion::versine(amplitude, tau)), Some(shock))
         }
+    }
+}
+
+/// The model's table of `kind = "table"` keys and the column they name:
+/// y = scale · v · per_amp + offset, `per_amp` turning a current column into torque (the rig
+/// motor's K_t, Eq. 4.24) and 1 otherwise.
+fn table_of(keys: input::TableKeys, column: &input::InputColumn, per_amp: f64) -> Table {
+    let factor = keys.scale.unwrap_or(1.0)
+        * if column.dimension == input::Dimension::Current {
+            per_amp
+        } else {
+            1.0
+        };
+    let offset = keys.offset.unwrap_or(0.0);
+    Table {
+        t: column.t.clone(),
+        y: column.values.iter().map(|v| factor * v + offset).collect(),
+        interpolation: match keys.interpolation.unwrap_or_default() {
+            input::TableInterpolation::Linear => Interpolation::Linear,
+            input::TableInterpolation::Hold => Interpolation::Hold,
+        },
     }
 }

@@ -29,7 +29,7 @@ impl PsssModel {
         };
         psss.validate()?;
         let sampler = scene.sampler(psss.omega0())?;
-        let (base, shock) = base_of(scene, psss.omega0());
+        let (base, shock) = base_of(scene, &Default::default(), psss.omega0());
         Ok(PsssModel {
             psss,
             sampler,

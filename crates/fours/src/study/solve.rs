@@ -15,6 +15,11 @@ use crate::input::{Free, SceneError, SpecError, Target};
 use crate::registry::{describe, Plugins};
 use crate::run::Interrupt;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt, TerminationReason};
+
+/// A fit stops once a step changes its cost, or its estimates, by less than this fraction:
+/// the log's noise makes further digits meaningless (standard errors are rarely below 1e-5
+/// of the values), and MINPACK's default, 30 ε, costs a rig fit twice the runs for them.
+const FIT_TOL: f64 = 1e-7;
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use rayon::prelude::*;
 use std::cell::RefCell;
@@ -356,10 +361,13 @@ impl Solve {
             .enable_steady_tick(std::time::Duration::from_millis(200));
         // The run budget is kept by the book; MINPACK's own count of residual evaluations
         // (a Jacobian counts as none) only has to stay out of its way.
-        let (problem, report) = LevenbergMarquardt::new()
+        let mut lm = LevenbergMarquardt::new()
             .with_patience(opts.max_runs.max(1))
-            .with_stepbound(1.0)
-            .minimize(problem);
+            .with_stepbound(1.0);
+        if self.log.is_some() {
+            lm = lm.with_ftol(FIT_TOL).with_xtol(FIT_TOL);
+        }
+        let (problem, report) = lm.minimize(problem);
         let mut book = problem.book.into_inner();
         book.bar.finish_and_clear();
         // Ctrl-C during the last trial stopped its run without the search asking again.

@@ -422,11 +422,13 @@ fn bad_logs_are_refused_with_file_line_and_column() {
 #[test]
 fn the_rig_is_calibrated_to_its_synthetic_log() {
     // scenes/measured: rig-log-a.csv and rig-log-b.csv are the multibody rig at J1 +7 %,
-    // kθ1 +4 %, M_fc1 −15 % and a 0.8 mm air gap, θ1 quantised to 16384 counts a turn with
-    // 2 counts of noise and one sample of latency (make-logs.py). From the thesis's values
-    // the fit finds J1, kθ1 and M_fc1 within 2 % and 3 standard errors; the air gap, with
-    // clutch 2 holding the shaft the whole run, moves nothing and is reported. Measured:
-    // J1 0.129471 ± 1.4e-5, kθ1 0.156003 ± 1.7e-5, M_fc1 0.0068694 ± 2.6e-6 (2.8 σ), 27 s.
+    // kθ1 +4 %, M_fc1 −15 % and a 0.8 mm air gap driven by a held multi-sine current
+    // reference, θ1 quantised to 16384 counts a turn with 2 counts of noise, every row one
+    // sample late (make-logs.py). The calibration scene's motor follows the log's current.
+    // From the thesis's values the fit finds J1, kθ1 and M_fc1 within 2 % and 3 standard
+    // errors; the air gap, with clutch 2 holding the shaft the whole run, moves nothing and
+    // is reported. Measured: J1 0.1294463 ± 1.8e-5 (1.4 σ), kθ1 0.1559851 ± 1.7e-5 (0.9 σ),
+    // M_fc1 0.0068711 ± 2.6e-6 (2.1 σ), 71 runs in 33 s.
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("fits");
     let o = fours(&[
@@ -461,15 +463,14 @@ fn the_rig_is_calibrated_to_its_synthetic_log() {
         out.contains("warning    rig.air_gap is not determined"),
         "{out}"
     );
-    // The fitted scene against the second log, whose multi-sine it was not fitted to.
+    // The fitted scene against the second log, whose multi-sine it was not fitted to: the
+    // log drives the motor, so naming it is all it takes.
     let fitted = out_dir.join("rig-calibration.fitted.toml");
     let o = fours(&[
         "compare",
         fitted.to_str().unwrap(),
         "--measured",
         "scenes/measured/rig-log-b.csv",
-        "--set",
-        "disturbance.components=[{amplitude=0.025,eta_d=0.5},{amplitude=0.02,eta_d=1.7,phase=0.5},{amplitude=0.01,eta_d=3.7,phase=1.5}]",
         "--no-record",
         "--no-plot",
     ]);
