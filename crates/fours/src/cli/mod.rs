@@ -63,6 +63,15 @@ enum Command {
         /// u1, u2 are compared, with the time in column t.
         #[arg(long)]
         measured: Option<PathBuf>,
+        /// Compare with another run instead of the log: a run's CSV (`run --csv`), its
+        /// .mcap recording, or a scene, run first (its CSV goes to <out>/<name>.against.csv).
+        /// Every signal both have is compared.
+        #[arg(
+            long,
+            conflicts_with = "measured",
+            value_name = "RUN.csv|RUN.mcap|SCENE.toml"
+        )]
+        against: Option<PathBuf>,
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
         /// The folder for the figure and the recordings.
@@ -240,11 +249,20 @@ pub fn main(plugins: Plugins) -> ExitCode {
         Command::Compare {
             scene,
             measured,
+            against,
             set,
             out,
             no_record,
             no_plot,
-        } => run::compare(&scene, measured, set, &out, !no_record, !no_plot, &plugins),
+        } => run::compare(
+            &scene,
+            run::Against::of(measured, against),
+            set,
+            &out,
+            !no_record,
+            !no_plot,
+            &plugins,
+        ),
         Command::Plot {
             csv,
             out,

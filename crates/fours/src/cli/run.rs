@@ -3,6 +3,7 @@
 use super::{
     fail, folder_of, interrupt_on_ctrl_c, measured_override, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_RUN,
 };
+use crate::input::{MeasuredLog, MeasuredSection};
 use crate::registry::Plugins;
 use crate::run::{self, RunError, RunOptions};
 use crate::{plot, setup};
@@ -105,21 +106,93 @@ pub(super) fn run(
     }
 }
 
-/// `fours compare`: the run, its summary, and the comparison with the log.
+/// What `fours compare` compares the run with.
+pub(crate) enum Against {
+    /// The scene's `[measured]` log.
+    Log,
+    /// `--measured FILE`: another log in the scene's `[measured]` mapping.
+    Measured(PathBuf),
+    /// `--against`: a run's CSV or recording, or a scene to run first.
+    Run(PathBuf),
+}
+
+impl Against {
+    pub(crate) fn of(measured: Option<PathBuf>, against: Option<PathBuf>) -> Self {
+        match (measured, against) {
+            (Some(m), _) => Against::Measured(m),
+            (None, Some(a)) => Against::Run(a),
+            (None, None) => Against::Log,
+        }
+    }
+}
+
+/// The other run of `--against`: its file, run first if it is a scene, read as a log of
+/// every signal it has in common with the run (time column `t`).
+fn other_run(
+    other: &Path,
+    rotational: bool,
+    out: &Path,
+    plugins: &Plugins,
+) -> Result<MeasuredLog, (u8, String)> {
+    let file = if other.extension().is_some_and(|e| e == "toml") {
+        let setup = setup::load(other, &[], plugins).map_err(|e| (EXIT_INPUT, e.to_string()))?;
+        std::fs::create_dir_all(out)
+            .map_err(|e| (EXIT_INPUT, format!("cannot create {}: {e}", out.display())))?;
+        let csv = out.join(format!("{}.against.csv", setup.name()));
+        let opts = RunOptions {
+            csv: Some(csv.clone()),
+            progress: true,
+            interrupt: interrupt_on_ctrl_c(),
+            ..RunOptions::default()
+        };
+        match run::run(&setup, &opts) {
+            Ok(s) if s.diverged.is_none() && !s.interrupted => {}
+            Ok(_) => {
+                return Err((
+                    EXIT_RUN,
+                    format!("{}: the run did not finish", other.display()),
+                ))
+            }
+            Err(e) => return Err((EXIT_RUN, format!("{}: {e}", other.display()))),
+        }
+        println!("against    {} (csv {})", other.display(), csv.display());
+        csv
+    } else {
+        other.to_path_buf()
+    };
+    let section = MeasuredSection {
+        file: file.clone(),
+        time: "t".into(),
+        signals: Default::default(),
+        start: None,
+    };
+    MeasuredLog::read(&file, &section, rotational).map_err(|e| (EXIT_INPUT, e.to_string()))
+}
+
+/// `fours compare`: the run, its summary, and the comparison with the log or another run.
 pub(super) fn compare(
     path: &Path,
-    measured: Option<PathBuf>,
+    against: Against,
     mut set: Vec<String>,
     out: &Path,
     record: bool,
     with_plot: bool,
     plugins: &Plugins,
 ) -> ExitCode {
-    set.extend(measured.as_deref().map(measured_override));
-    let setup = match setup::load(path, &set, plugins) {
+    if let Against::Measured(m) = &against {
+        set.push(measured_override(m));
+    }
+    let mut setup = match setup::load(path, &set, plugins) {
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
+    if let Against::Run(other) = &against {
+        let rotational = setup.input.scene.rotational();
+        match other_run(other, rotational, out, plugins) {
+            Ok(log) => setup.input.measured = Some(std::sync::Arc::new(log)),
+            Err((code, e)) => return fail(code, &e),
+        }
+    }
     if setup.input.measured.is_none() {
         return fail(
             EXIT_INPUT,

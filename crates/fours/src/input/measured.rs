@@ -80,6 +80,8 @@ impl Dimension {
 const UNITS: &[(&str, Dimension, f64)] = &[
     ("s", Dimension::Time, 1.0),
     ("ms", Dimension::Time, 1e-3),
+    ("us", Dimension::Time, 1e-6),
+    ("ns", Dimension::Time, 1e-9),
     ("m", Dimension::Length, 1.0),
     ("mm", Dimension::Length, 1e-3),
     ("rad", Dimension::Angle, 1.0),
@@ -151,7 +153,7 @@ impl MeasuredLog {
         section: &MeasuredSection,
         rotational: bool,
     ) -> Result<Self, LogError> {
-        let csv = Csv::open(file)?;
+        let csv = Log::open(file)?;
         let mapping: Vec<(String, String)> = if section.signals.is_empty() {
             COMPARABLE
                 .iter()
@@ -167,7 +169,7 @@ impl MeasuredLog {
         };
         if mapping.is_empty() {
             return Err(csv.fail(
-                Some(csv.header_line),
+                csv.header_line,
                 None,
                 format!(
                     "no column to compare: name one in [measured] signals (x1 = \"theta1\"), or give the log columns named {}",
@@ -233,7 +235,7 @@ impl InputColumn {
         column: &str,
         dimensions: &[Dimension],
     ) -> Result<Self, LogError> {
-        let (t, mut columns) = Csv::open(file)?.read(time, &[(column, dimensions.to_vec())])?;
+        let (t, mut columns) = Log::open(file)?.read(time, &[(column, dimensions.to_vec())])?;
         let (values, dimension) = columns.remove(0);
         Ok(InputColumn {
             path: file.to_path_buf(),
@@ -258,27 +260,43 @@ impl InputColumn {
     }
 }
 
-/// A log's CSV with its header read.
-struct Csv {
+/// A log in memory, whatever its format: its header and its rows, each with its place in
+/// the file (a CSV line; a Parquet row, an MCAP time stamp counted from 1) and its cells.
+struct Log {
     head: Head,
-    reader: csv::Reader<std::fs::File>,
+    rows: Vec<(usize, Vec<Cell>)>,
 }
 
-/// A log's header: the file, each column's name and its unit as written, and its line.
+/// One value of a log as it was written.
+enum Cell {
+    /// A CSV field, parsed when read.
+    Text(String),
+    Number(f64),
+    /// No value here: a Parquet null, an MCAP topic without a message at this time.
+    Missing,
+}
+
+/// A log's header: the file, each column's name and its unit as written, and its line
+/// (a CSV's; 0 for the formats without one).
 struct Head {
     file: PathBuf,
     columns: Vec<(String, Option<String>)>,
-    header_line: usize,
+    header_line: Option<usize>,
+    /// "line" for a CSV, "row" for Parquet and MCAP.
+    place: &'static str,
 }
 
-impl std::ops::Deref for Csv {
+impl std::ops::Deref for Log {
     type Target = Head;
     fn deref(&self) -> &Head {
         &self.head
     }
 }
 
-impl Csv {
+impl Log {
+    /// Reads a log by its extension: `.parquet`, `.mcap` (JSON channels: a column is
+    /// `topic/field`, or `field` where one topic has it; `t` is each message's log time),
+    /// else CSV.
     fn open(file: &Path) -> Result<Self, LogError> {
         let fail = |message: String| LogError {
             file: file.to_path_buf(),
@@ -286,30 +304,186 @@ impl Csv {
             column: None,
             message,
         };
+        match file.extension().and_then(|e| e.to_str()) {
+            Some("parquet") => {
+                Self::parquet(file).map_err(|e| fail(format!("cannot read the Parquet log: {e}")))
+            }
+            Some("mcap") => {
+                Self::mcap(file).map_err(|e| fail(format!("cannot read the MCAP log: {e}")))
+            }
+            _ => Self::csv(file),
+        }
+    }
+
+    fn csv(file: &Path) -> Result<Self, LogError> {
+        let fail = |line: Option<usize>, message: String| LogError {
+            file: file.to_path_buf(),
+            line,
+            column: None,
+            message,
+        };
         let mut reader = csv::ReaderBuilder::new()
             .comment(Some(b'#'))
             .trim(csv::Trim::All)
             .from_path(file)
-            .map_err(|e| fail(format!("cannot read the log: {e}")))?;
+            .map_err(|e| fail(None, format!("cannot read the log: {e}")))?;
         let header = reader
             .headers()
-            .map_err(|e| fail(format!("cannot read the log's header: {e}")))?
+            .map_err(|e| fail(None, format!("cannot read the log's header: {e}")))?
             .clone();
         let columns = header.iter().map(split_unit).collect();
         // The reader stands at the line after the header.
         let header_line = (reader.position().line() as usize).saturating_sub(1).max(1);
-        Ok(Csv {
+        let mut rows = vec![];
+        for record in reader.records() {
+            let record =
+                record.map_err(|e| fail(e.position().map(|p| p.line() as usize), e.to_string()))?;
+            let line = record.position().map_or(0, |p| p.line() as usize);
+            rows.push((
+                line,
+                record.iter().map(|f| Cell::Text(f.to_string())).collect(),
+            ));
+        }
+        Ok(Log {
             head: Head {
                 file: file.to_path_buf(),
                 columns,
-                header_line,
+                header_line: Some(header_line),
+                place: "line",
             },
-            reader,
+            rows,
+        })
+    }
+
+    /// A Parquet file's numeric columns (floats and integers), a header `name [unit]` as in
+    /// a CSV.
+    fn parquet(file: &Path) -> Result<Self, Box<dyn std::error::Error>> {
+        use arrow_array::{cast::AsArray, types, Array};
+        let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+            std::fs::File::open(file)?,
+        )?
+        .build()?;
+        let mut columns = vec![];
+        let mut rows: Vec<(usize, Vec<Cell>)> = vec![];
+        for batch in reader {
+            let batch = batch?;
+            if columns.is_empty() {
+                columns = batch
+                    .schema()
+                    .fields()
+                    .iter()
+                    .map(|f| split_unit(f.name()))
+                    .collect();
+            }
+            let first = rows.len();
+            rows.extend((0..batch.num_rows()).map(|r| (first + r + 1, vec![])));
+            for col in batch.columns() {
+                let value = |r: usize| -> Option<f64> {
+                    if col.is_null(r) {
+                        return None;
+                    }
+                    match col.data_type() {
+                        arrow_schema::DataType::Float64 => {
+                            Some(col.as_primitive::<types::Float64Type>().value(r))
+                        }
+                        arrow_schema::DataType::Float32 => {
+                            Some(col.as_primitive::<types::Float32Type>().value(r) as f64)
+                        }
+                        arrow_schema::DataType::Int64 => {
+                            Some(col.as_primitive::<types::Int64Type>().value(r) as f64)
+                        }
+                        arrow_schema::DataType::Int32 => {
+                            Some(col.as_primitive::<types::Int32Type>().value(r) as f64)
+                        }
+                        arrow_schema::DataType::UInt64 => {
+                            Some(col.as_primitive::<types::UInt64Type>().value(r) as f64)
+                        }
+                        arrow_schema::DataType::UInt32 => {
+                            Some(col.as_primitive::<types::UInt32Type>().value(r) as f64)
+                        }
+                        _ => None,
+                    }
+                };
+                for r in 0..batch.num_rows() {
+                    rows[first + r]
+                        .1
+                        .push(value(r).map_or(Cell::Missing, Cell::Number));
+                }
+            }
+        }
+        Ok(Log {
+            head: Head {
+                file: file.to_path_buf(),
+                columns,
+                header_line: None,
+                place: "row",
+            },
+            rows,
+        })
+    }
+
+    /// An MCAP file's JSON channels: a column per topic and top-level number field,
+    /// `topic/field`, and `t`, the log time [ns]; one row per log time, the messages of
+    /// every topic at it together.
+    fn mcap(file: &Path) -> Result<Self, Box<dyn std::error::Error>> {
+        let bytes = std::fs::read(file)?;
+        let mut columns: Vec<(String, Option<String>)> = vec![("t".into(), Some("ns".into()))];
+        let mut index = std::collections::HashMap::new();
+        let mut by_time: BTreeMap<u64, Vec<(usize, f64)>> = BTreeMap::new();
+        for m in mcap::MessageStream::new(&bytes)? {
+            let m = m?;
+            if m.channel.message_encoding != "json" {
+                continue;
+            }
+            let Ok(serde_json::Value::Object(o)) = serde_json::from_slice(&m.data) else {
+                continue;
+            };
+            let cells = by_time.entry(m.log_time).or_default();
+            for (key, v) in o {
+                let Some(v) = v.as_f64() else { continue };
+                let name = format!("{}/{key}", m.channel.topic);
+                let n = columns.len();
+                let i = *index.entry(name.clone()).or_insert_with(|| {
+                    columns.push(split_unit(&name));
+                    n
+                });
+                cells.push((i, v));
+            }
+        }
+        let rows = by_time
+            .into_iter()
+            .enumerate()
+            .map(|(r, (t, cells))| {
+                let mut row: Vec<Cell> = (0..columns.len()).map(|_| Cell::Missing).collect();
+                row[0] = Cell::Number(t as f64);
+                for (i, v) in cells {
+                    row[i] = Cell::Number(v);
+                }
+                (r + 1, row)
+            })
+            .collect();
+        Ok(Log {
+            head: Head {
+                file: file.to_path_buf(),
+                columns,
+                header_line: None,
+                place: "row",
+            },
+            rows,
         })
     }
 }
 
 impl Head {
+    /// An error at a row's place: a CSV's line, or "row k" in the message.
+    fn at(&self, place: usize, column: Option<&str>, message: String) -> LogError {
+        if self.place == "line" {
+            self.fail(Some(place), column, message)
+        } else {
+            self.fail(None, column, format!("row {place}: {message}"))
+        }
+    }
+
     fn fail(&self, line: Option<usize>, column: Option<&str>, message: String) -> LogError {
         LogError {
             file: self.file.clone(),
@@ -319,15 +493,23 @@ impl Head {
         }
     }
 
+    /// Column `name`, or the one column `topic/name` (an MCAP field one topic has).
     fn find(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|(n, _)| n == name)
+        let exact = self.columns.iter().position(|(n, _)| n == name);
+        let suffix = format!("/{name}");
+        let mut by_field =
+            (0..self.columns.len()).filter(|&i| self.columns[i].0.ends_with(&suffix));
+        exact.or_else(|| match (by_field.next(), by_field.next()) {
+            (Some(i), None) => Some(i),
+            _ => None,
+        })
     }
 
     /// The index of column `name`, or an error listing the log's columns.
     fn column(&self, name: &str) -> Result<usize, LogError> {
         self.find(name).ok_or_else(|| {
             self.fail(
-                Some(self.header_line),
+                self.header_line,
                 Some(name),
                 format!(
                     "is not a column of the log (its columns: {})",
@@ -350,7 +532,7 @@ impl Head {
         match UNITS.iter().find(|(n, _, _)| n == u) {
             Some((_, d, f)) if dims.contains(d) => Ok((*f, *d)),
             Some(_) => Err(self.fail(
-                Some(self.header_line),
+                self.header_line,
                 Some(name),
                 format!(
                     "unit `{u}` is not {}",
@@ -361,7 +543,7 @@ impl Head {
                 ),
             )),
             None => Err(self.fail(
-                Some(self.header_line),
+                self.header_line,
                 Some(name),
                 format!(
                     "unknown unit `{u}`: the units are {}",
@@ -372,12 +554,12 @@ impl Head {
     }
 }
 
-impl Csv {
-    /// Reads every row: the time stamps [s] (strictly increasing, at least two) and each
-    /// wanted column's values in the scene's units, with the dimension its unit gave.
+impl Log {
+    /// The time stamps [s] (strictly increasing, at least two) and each wanted column's
+    /// values in the scene's units, with the dimension its unit gave.
     #[allow(clippy::type_complexity)]
     fn read(
-        self,
+        &self,
         time: &str,
         wanted: &[(&str, Vec<Dimension>)],
     ) -> Result<(Vec<f64>, Vec<(Vec<f64>, Dimension)>), LogError> {
@@ -391,29 +573,29 @@ impl Csv {
         }
         let mut t = vec![];
         let mut values: Vec<Vec<f64>> = vec![vec![]; picked.len()];
-        let Csv { head, mut reader } = self;
-        for record in reader.records() {
-            let record = record.map_err(|e| {
-                let line = e.position().map(|p| p.line() as usize);
-                head.fail(line, None, e.to_string())
-            })?;
-            let line = record.position().map(|p| p.line() as usize);
+        for (place, cells) in &self.rows {
             let number = |i: usize, name: &str| -> Result<f64, LogError> {
-                let text = record.get(i).unwrap_or("");
-                match text.parse::<f64>() {
-                    Ok(v) if v.is_finite() => Ok(v),
-                    _ => {
-                        Err(head.fail(line, Some(name), format!("`{text}` is not a finite number")))
+                let (v, text) = match cells.get(i) {
+                    Some(Cell::Text(text)) => (text.parse::<f64>().ok(), format!("`{text}`")),
+                    Some(Cell::Number(v)) => (Some(*v), format!("{v}")),
+                    Some(Cell::Missing) | None => {
+                        let why =
+                            "has no value here (a null, or no message of its topic at this time)";
+                        return Err(self.at(*place, Some(name), why.into()));
                     }
+                };
+                match v {
+                    Some(v) if v.is_finite() => Ok(v),
+                    _ => Err(self.at(*place, Some(name), format!("{text} is not a finite number"))),
                 }
             };
             let stamp = number(ti, time)? * t_factor;
             if let Some(&prev) = t.last() {
                 if stamp <= prev {
-                    return Err(head.fail(
-                        line,
+                    return Err(self.at(
+                        *place,
                         Some(time),
-                        format!("time {stamp} s is not after the line before's {prev} s: time stamps must increase"),
+                        format!("time {stamp} s is not after the {} before's {prev} s: time stamps must increase", self.place),
                     ));
                 }
             }
@@ -423,7 +605,7 @@ impl Csv {
             }
         }
         if t.len() < 2 {
-            return Err(head.fail(
+            return Err(self.fail(
                 None,
                 None,
                 format!("has {} rows of data: a log needs at least 2", t.len()),

@@ -165,7 +165,8 @@ impl Fit {
 
 /// The shift k (ŷ_{i+k} against y_i) of largest cross-correlation Σ_i y_i ŷ_{i+k} of the
 /// centred signals (MATLAB's `xcorr` and `finddelay`: the plain sum, so a shift loses the
-/// overlap it gives up), |k| up to a tenth of the samples (at most 2000).
+/// overlap it gives up), |k| up to a tenth of the samples (at most 2000); the smallest |k|
+/// of equal ones.
 fn best_lag(y: &[f64], yhat: &[f64]) -> i64 {
     let n = y.len();
     if n < 4 {
@@ -178,7 +179,8 @@ fn best_lag(y: &[f64], yhat: &[f64]) -> i64 {
     let (a, b) = (centred(y), centred(yhat));
     let max = ((n / 10) as i64).min(2000);
     let mut best = (0i64, f64::NEG_INFINITY);
-    for k in -max..=max {
+    // Shifts by growing |k|, so a tie (a constant signal: every sum 0) keeps the smallest.
+    for k in (0..=max).flat_map(|k| [k, -k]).skip(1) {
         let mut c = 0.0;
         for i in 0..n as i64 {
             let j = i + k;

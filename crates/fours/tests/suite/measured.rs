@@ -518,3 +518,143 @@ fn the_recordings_carry_the_log_beside_the_run() {
         rows.len()
     );
 }
+
+#[test]
+fn logs_may_be_parquet_or_mcap() {
+    // The same run as a Parquet file (time in s, position in mm) and as the run's own MCAP
+    // recording (JSON channels, the log time in ns): each compares as the CSV does.
+    use arrow_array::{ArrayRef, Float64Array, RecordBatch};
+    use std::sync::Arc;
+    let dir = tempfile::tempdir().unwrap();
+    let scene = decay_scene(4.0, 0.05, 0.1, 5.0);
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, &scene).unwrap();
+    let rec = dir.path().join("rec");
+    let o = fours(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let rows = truth(dir.path(), &scene);
+    let parquet_path = dir.path().join("log.parquet");
+    let t: ArrayRef = Arc::new(Float64Array::from_iter_values(rows.iter().map(|r| r[0])));
+    let x: ArrayRef = Arc::new(Float64Array::from_iter_values(
+        rows.iter().map(|r| r[1] * 1e3),
+    ));
+    let batch = RecordBatch::try_from_iter([("time [s]", t), ("pos [mm]", x)]).unwrap();
+    let mut w = parquet::arrow::ArrowWriter::try_new(
+        std::fs::File::create(&parquet_path).unwrap(),
+        batch.schema(),
+        None,
+    )
+    .unwrap();
+    w.write(&batch).unwrap();
+    w.close().unwrap();
+    let with_parquet = with_log(&scene, "log.parquet", "x1 = \"pos\"", 0.0);
+    std::fs::write(&path, with_parquet).unwrap();
+    let o = fours(&[
+        "compare",
+        path.to_str().unwrap(),
+        "--no-record",
+        "--no-plot",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let x1 = compare_row(&out, "x1");
+    assert!(x1[1] < 1e-15 && x1[3] > 100.0 - 1e-10, "{out}");
+    // The recording: `x1` is the one topic's field of that name, `t` the log time [ns].
+    let mcap = rec.join("scene.mcap");
+    let o = fours(&[
+        "compare",
+        path.to_str().unwrap(),
+        "--measured",
+        mcap.to_str().unwrap(),
+        "--set",
+        "measured.time=\"t\"",
+        "--set",
+        "measured.signals={x1=\"x1\"}",
+        "--no-record",
+        "--no-plot",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let x1 = compare_row(&out, "x1");
+    // The ns log times move the stamps by < 0.5 ns: |ẋ1| ≤ 0.2 m/s gives < 1e-10 m.
+    assert!(x1[1] < 1e-10 && x1[3] > 100.0 - 1e-6, "{out}");
+    let o = fours(&[
+        "compare",
+        path.to_str().unwrap(),
+        "--measured",
+        mcap.to_str().unwrap(),
+        "--set",
+        "measured.time=\"t\"",
+        "--set",
+        "measured.signals={x1=\"theta\"}",
+        "--no-record",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        err.contains("column `theta`") && err.contains("/signals/displacement/x1"),
+        "{err}"
+    );
+}
+
+#[test]
+fn compare_against_another_run() {
+    // --against a run's CSV, its recording, or a scene run first: every common signal.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = decay_scene(4.0, 0.05, 0.1, 5.0);
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, &scene).unwrap();
+    let csv = dir.path().join("run.csv");
+    let o = fours(&[
+        "run",
+        path.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let out_dir = dir.path().join("out");
+    let compare = |against: &Path| {
+        let o = fours(&[
+            "compare",
+            path.to_str().unwrap(),
+            "--against",
+            against.to_str().unwrap(),
+            "--no-record",
+            "--no-plot",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let out = text(&o);
+        assert!(o.status.success(), "{out}");
+        out
+    };
+    let out = compare(&csv);
+    for signal in ["x1", "v1", "u1"] {
+        let row = compare_row(&out, signal);
+        assert!(row[1] == 0.0 && row[3] == 100.0, "{signal}: {out}");
+    }
+    // x2 = u2 = 0 the whole run: no variance to fit (NaN), and no lag.
+    assert_eq!(compare_row(&out, "x2").last().copied(), Some(0.0), "{out}");
+    // Another scene: k1 4 % stiffer. Its x1 at the run's stamps differs by the phase it
+    // gains, 2 % of ω0 t: ~2 % · 2 · 5 s · 0.1 m ≈ 0.02 m at the end, well off 100 %.
+    let stiffer = dir.path().join("stiffer.toml");
+    std::fs::write(&stiffer, decay_scene(4.16, 0.05, 0.1, 5.0)).unwrap();
+    let out = compare(&stiffer);
+    let x1 = compare_row(&out, "x1");
+    assert!(out_dir.join("stiffer.against.csv").is_file(), "{out}");
+    assert!(x1[3] > 50.0 && x1[3] < 99.0 && x1[1] > 0.005, "{out}");
+    let o = fours(&[
+        "compare",
+        path.to_str().unwrap(),
+        "--against",
+        "nope.csv",
+        "--measured",
+        "log.csv",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
