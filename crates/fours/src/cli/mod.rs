@@ -177,6 +177,30 @@ enum Command {
         #[arg(long)]
         name: Option<String>,
     },
+    /// Identify a plate's subsystem from a measured log as Sec. 4.4.1 does: the regression
+    /// lines of Eq. 4.31 (torque on angle, one line per direction: kθ, M_fc) and the dynamic
+    /// fit M_d = kθ θ1 + J θ̈1 + d θ̇1 + M_fc sgn θ̇1 + b. Units as in a [measured] log.
+    Identify {
+        /// The log: CSV, Parquet or MCAP.
+        log: PathBuf,
+        /// The angle θ1 (or x1) column.
+        #[arg(long)]
+        angle: String,
+        /// The driving torque M_d (or force) column, or the motor current (A).
+        #[arg(long)]
+        torque: String,
+        /// The velocity column (default: central differences of the angle).
+        #[arg(long)]
+        velocity: Option<String>,
+        #[arg(long, default_value = "t")]
+        time: String,
+        /// K_t [N·m/A] for a current column (the DCX32L of Eq. 4.24).
+        #[arg(long, default_value_t = 0.0585)]
+        kt: f64,
+        /// Below this |velocity| a sample is at rest [rad/s | m/s] (encoder noise).
+        #[arg(long, default_value_t = 0.0)]
+        at_rest: f64,
+    },
     /// Join the tables of a sweep's shards (any order) into one, and draw its figures.
     Merge {
         /// The shards' CSV tables.
@@ -309,6 +333,25 @@ pub fn main(plugins: Plugins) -> ExitCode {
             out,
             name,
         } => study::fit(&scene, args, &out, name, &plugins),
+        Command::Identify {
+            log,
+            angle,
+            torque,
+            velocity,
+            time,
+            kt,
+            at_rest,
+        } => study::identify(
+            &log,
+            &crate::study::identify::Columns {
+                time: &time,
+                angle: &angle,
+                velocity: velocity.as_deref(),
+                torque: &torque,
+                kt,
+                at_rest,
+            },
+        ),
         Command::Merge {
             shards,
             table,

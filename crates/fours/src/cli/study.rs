@@ -538,3 +538,34 @@ pub(super) fn sweep_figures(table: &Path) -> ExitCode {
         Err(e) => fail(EXIT_INPUT, &e),
     }
 }
+
+/// `fours identify`: Sec. 4.4.1 on a log; bad input exits with 2.
+pub(super) fn identify(log: &Path, columns: &crate::study::identify::Columns) -> ExitCode {
+    let id = match crate::study::identify::identify(log, columns) {
+        Ok(id) => id,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    for w in &id.warnings {
+        println!("warning    {w}");
+    }
+    println!(
+        "log        {}: {} samples, T_s = {:.6e} s",
+        log.display(),
+        id.samples,
+        id.ts
+    );
+    println!(
+        "{}",
+        crate::run::identification_note(&id.sweep, id.rotational)
+    );
+    if id.sweep.lines().is_none() && id.sweep.dynamic().is_none() {
+        return fail(
+            EXIT_INPUT,
+            &format!(
+                "{}: identifies nothing (it must move both ways)",
+                log.display()
+            ),
+        );
+    }
+    ExitCode::SUCCESS
+}

@@ -214,6 +214,18 @@ impl MeasuredLog {
     }
 }
 
+/// Columns of a log (CSV, Parquet or MCAP) against its time column: the stamps [s] and each
+/// wanted column's values in the scene's units with the dimension its header gave, each
+/// column any of its `Dimension`s (the first for a header without a unit).
+#[allow(clippy::type_complexity)]
+pub fn read_columns(
+    file: &Path,
+    time: &str,
+    wanted: &[(&str, Vec<Dimension>)],
+) -> Result<(Vec<f64>, Vec<(Vec<f64>, Dimension)>), LogError> {
+    Log::open(file)?.read(time, wanted)
+}
+
 /// One column of a log as a run's input (`[disturbance]` or `[base] kind = "table"`): its
 /// time stamps and its values in the scene's units.
 #[derive(Clone, Debug, PartialEq)]
@@ -235,7 +247,7 @@ impl InputColumn {
         column: &str,
         dimensions: &[Dimension],
     ) -> Result<Self, LogError> {
-        let (t, mut columns) = Log::open(file)?.read(time, &[(column, dimensions.to_vec())])?;
+        let (t, mut columns) = read_columns(file, time, &[(column, dimensions.to_vec())])?;
         let (values, dimension) = columns.remove(0);
         Ok(InputColumn {
             path: file.to_path_buf(),

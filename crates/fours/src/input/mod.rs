@@ -12,7 +12,8 @@ mod text;
 pub(crate) use files::has_table;
 pub use files::{SolveFile, SweepFile};
 pub use measured::{
-    Dimension, InputColumn, LogError, MeasuredLog, MeasuredSection, MeasuredSignal, COMPARABLE,
+    read_columns, Dimension, InputColumn, LogError, MeasuredLog, MeasuredSection, MeasuredSignal,
+    COMPARABLE,
 };
 pub use scene::*;
 pub use specs::{Free, Shard, SpecError, Target, Vary};

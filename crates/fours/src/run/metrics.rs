@@ -173,7 +173,7 @@ fn shock_note(c: &ShockCriteria, t_end: f64) -> String {
 
 /// Both identifications in SI units, in the thesis's symbols on a rotational plant (M_d, θ1:
 /// N·m, rad) and the translational ones otherwise (F, x1: N, m).
-fn identification_note(s: &Sweep, rotational: bool) -> String {
+pub(crate) fn identification_note(s: &Sweep, rotational: bool) -> String {
     let [f, x, v, k, fc, m] = if rotational {
         ["M_d", "θ1", "θ̇1", "kθ", "M_fc", "J"]
     } else {

@@ -7,6 +7,7 @@ mod compare;
 mod driver;
 mod lumped;
 mod metrics;
+pub(crate) use metrics::identification_note;
 mod outputs;
 mod psss;
 mod rig;

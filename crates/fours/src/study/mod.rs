@@ -3,6 +3,7 @@
 //! their points through [`SceneSet`] and write one [`table`] each.
 
 pub mod fit;
+pub mod identify;
 pub mod solve;
 pub mod sweep;
 pub mod table;

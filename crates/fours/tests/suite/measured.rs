@@ -658,3 +658,114 @@ fn compare_against_another_run() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }
+
+/// The numbers of a `identify   lines of Eq. 4.31 …` line: the two lines' slopes and
+/// intercepts, kθ, M_fc, then the dynamic fit's kθ, J, d, M_fc.
+fn identify_numbers(out: &str) -> Vec<f64> {
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("identify"))
+        .unwrap_or_else(|| panic!("no identify line in\n{out}"));
+    line.split(|c: char| c.is_whitespace() || c == ',' || c == ';' || c == ':')
+        .filter_map(|w| w.parse::<f64>().ok())
+        .filter(|v| *v != 4.31)
+        .collect()
+}
+
+#[test]
+fn sec_4_4_1_identifies_from_a_log() {
+    // The quasi-static sweep of Sec. 4.4.1 on the exact engine (Table 4.2's subsystem 1),
+    // every sample recorded: its recording, read back as a log, identifies exactly what the
+    // run did. The same sweep logged as a rig would (θ1 quantised to 16384 counts a turn, in
+    // degrees, no velocity column, the motor current in A) keeps the lines within 0.1 % (kθ)
+    // and 0.5 % (M_fc): a count (3.8e-4 rad) is 1e-3 of the sweep's 0.5 rad and the velocity's
+    // sign, all the lines need, survives the central differences. The dynamic fit's θ̈1,
+    // differenced twice from counts, is noise (J comes out near half), which is why the rig
+    // logs the velocity.
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let csv = dir.path().join("run.csv");
+    let scene = "scenes/thesis/sec-4.4.1-identification-subsystem-1.toml";
+    let o = fours(&[
+        "run",
+        scene,
+        "--set",
+        "record.rate=0",
+        "--out",
+        rec.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let run_out = text(&o);
+    assert!(o.status.success(), "{run_out}");
+    let from_run = identify_numbers(&run_out);
+    let mcap = rec.join("sec-4.4.1-identification-subsystem-1.mcap");
+    let o = fours(&[
+        "identify",
+        mcap.to_str().unwrap(),
+        "--angle",
+        "x1",
+        "--velocity",
+        "v1",
+        "--torque",
+        "disturbance",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert_eq!(identify_numbers(&out), from_run, "{out}\n{run_out}");
+    // As the rig logs it.
+    let count = std::f64::consts::TAU / 16384.0;
+    let mut log = String::from("t [s],theta1 [deg],i_m [A]\n");
+    let mut r = csv::Reader::from_path(&csv).unwrap();
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        let (t, x1): (f64, f64) = (rec[0].parse().unwrap(), rec[1].parse().unwrap());
+        let theta = (x1 / count).round() * count;
+        let current = 0.08775 * (0.11 * t).sin() / 0.0585;
+        log += &format!("{t:?},{:?},{current:?}\n", theta.to_degrees());
+    }
+    let log_path = dir.path().join("log.csv");
+    std::fs::write(&log_path, log).unwrap();
+    let o = fours(&[
+        "identify",
+        log_path.to_str().unwrap(),
+        "--angle",
+        "theta1",
+        "--torque",
+        "i_m",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let from_log = identify_numbers(&out);
+    let (k, fc) = (from_run[4], from_run[5]);
+    println!(
+        "run: kθ {k}, M_fc {fc}; log: kθ {}, M_fc {}",
+        from_log[4], from_log[5]
+    );
+    assert!((from_log[4] / k - 1.0).abs() < 1e-3, "{out}\n{run_out}");
+    assert!((from_log[5] / fc - 1.0).abs() < 5e-3, "{out}\n{run_out}");
+    // A log that only moves one way identifies nothing.
+    std::fs::write(&log_path, "t,theta1,M\n0,0,0\n1,0.1,0.01\n2,0.2,0.02\n").unwrap();
+    let o = fours(&[
+        "identify",
+        log_path.to_str().unwrap(),
+        "--angle",
+        "theta1",
+        "--torque",
+        "M",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = fours(&[
+        "identify",
+        log_path.to_str().unwrap(),
+        "--angle",
+        "phi",
+        "--torque",
+        "M",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(
+        o.status.code() == Some(2) && err.contains("column `phi`"),
+        "{err}"
+    );
+}
