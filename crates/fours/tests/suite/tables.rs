@@ -335,3 +335,127 @@ column = "x0"
     write_table(&dir.path().join("x0.csv"), "x0 [mm]", 0.0, |t| t.sin());
     refuses(dir.path(), psss, &[], &["base.kind", "ideal and rig"]);
 }
+
+#[test]
+fn a_fit_finds_the_delay_of_a_logged_forcing() {
+    // The truth: spring 1 alone (ζ1 = 0.05) driven by a two-sine force logged at 100 Hz
+    // and acting 37 ms late; the log: its x1 at every sample. A fit from delay = 0 finds the
+    // 37 ms (a noiseless log: to the search's tolerance).
+    let dir = tempfile::tempdir().unwrap();
+    write_table(&dir.path().join("f.csv"), "F [N]", 0.0, |t| {
+        (1.3 * t).sin() + 0.5 * (3.1 * t + 1.0).sin()
+    });
+    let fixed = "kind = \"fixed\"\nstate = \"k1\"";
+    let with = |delay: f64, measured: &str| {
+        scene_with(
+            fixed,
+            &format!(
+                "[disturbance]\nkind = \"table\"\nfile = \"f.csv\"\ncolumn = \"F\"\ndelay = {delay:?}\n\n[run]\nt_end = 15.0\n{measured}"
+            ),
+        )
+        .replace("k1 = 1.0", "k1 = 4.0\ndamping_ratio1 = 0.05")
+    };
+    let truth = dir.path().join("truth.toml");
+    std::fs::write(&truth, with(0.037, "")).unwrap();
+    let csv = dir.path().join("truth.csv");
+    let o = fours(&[
+        "run",
+        truth.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let guess = dir.path().join("guess.toml");
+    let measured = "\n[measured]\nfile = \"truth.csv\"\nsignals = { x1 = \"x1\" }";
+    std::fs::write(&guess, with(0.0, measured)).unwrap();
+    let o = fours(&[
+        "fit",
+        guess.to_str().unwrap(),
+        "--free",
+        "disturbance.delay=0:-0.2:0.2",
+        "--out",
+        dir.path().join("fits").to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("estimate   disturbance.delay"))
+        .unwrap_or_else(|| panic!("{out}"));
+    let v: f64 = line
+        .split("= ")
+        .nth(1)
+        .unwrap()
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((v - 0.037).abs() < 1e-5, "{line}\n{out}");
+}
+
+#[test]
+fn a_log_drives_the_rigs_base() {
+    // The versine base shock of scenes/rig/base-shock-versine.toml (x̂0 = 0.1 rad, η_d = 4),
+    // clutches held, and the same x0(t) as a 1 kHz table in degrees. The table's own error,
+    // x̂0/2 (Ωh)²/8 ≈ 1e-7 rad, is below what the rig's base drive adds: it sets the base's
+    // speed to θ̇0 at each physics step's end, first order in dt, which puts the base up to
+    // dt max|θ̇0| = 1.008e-3 · 0.22 = 2.2e-4 rad off x0(t) in either run, differently.
+    let dir = tempfile::tempdir().unwrap();
+    let text_ = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/rig/base-shock-versine.toml"
+    ))
+    .unwrap();
+    let law = text_.find("[law]").unwrap();
+    let held = format!(
+        "{}[law]\nkind = \"fixed\"\nstate = \"k1\"\n\n[run]\nt_end = 8.0\n\n[record]\nrate = 0\n",
+        &text_[..law]
+    );
+    let versine = dir.path().join("versine.toml");
+    std::fs::write(&versine, &held).unwrap();
+    let omega0 = (0.15f64 / 0.121).sqrt();
+    let tau = std::f64::consts::TAU / omega0 / 4.0;
+    let omega = std::f64::consts::TAU / tau;
+    let mut table = String::from("t [s],theta0 [deg]\n");
+    for k in 0..=9000 {
+        let t = k as f64 * 1e-3;
+        let x0 = if t <= tau {
+            0.05 * (1.0 - (omega * t).cos())
+        } else {
+            0.0
+        };
+        table += &format!("{t:?},{:?}\n", x0.to_degrees());
+    }
+    std::fs::write(dir.path().join("x0.csv"), table).unwrap();
+    let b = held.find("[base]").unwrap();
+    let e = held[b..].find("[sampling]").unwrap() + b;
+    let tabled = format!(
+        "{}[base]\nkind = \"table\"\nfile = \"x0.csv\"\ncolumn = \"theta0\"\n\n{}",
+        &held[..b],
+        &held[e..]
+    );
+    let table_scene = dir.path().join("table.toml");
+    std::fs::write(&table_scene, tabled).unwrap();
+    let x1_of = |scene: &Path, name: &str| {
+        let csv = dir.path().join(format!("{name}.csv"));
+        let o = fours(&[
+            "run",
+            scene.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        let mut r = csv::Reader::from_path(&csv).unwrap();
+        r.records()
+            .map(|rec| rec.unwrap()[1].parse::<f64>().unwrap())
+            .collect::<Vec<_>>()
+    };
+    let a = x1_of(&versine, "versine");
+    let b = x1_of(&table_scene, "table");
+    let peak = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let d = max_diff(&a, &b);
+    println!("rig base: versine vs table {d:.3e} rad (peak {peak:.3e} rad)");
+    assert!(peak > 0.02, "the base moves the plate: {peak}");
+    assert!(d <= 2.2e-4, "{d}");
+}
