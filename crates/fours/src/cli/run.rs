@@ -165,6 +165,7 @@ fn other_run(
         time: "t".into(),
         signals: Default::default(),
         start: None,
+        offsets: Default::default(),
     };
     MeasuredLog::read(&file, &section, rotational).map_err(|e| (EXIT_INPUT, e.to_string()))
 }

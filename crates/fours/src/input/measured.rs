@@ -31,6 +31,10 @@ pub struct MeasuredSection {
     /// The log's time stamp that is the run's t = 0 [s, in the log's time unit converted]
     /// (default: its first).
     pub start: Option<f64>,
+    /// Each signal's log value at the model's zero, subtracted from the log (an encoder's
+    /// offset) [the scene's units] (default 0).
+    #[serde(default)]
+    pub offsets: BTreeMap<String, f64>,
 }
 
 fn default_time() -> String {
@@ -200,10 +204,13 @@ impl MeasuredLog {
         let signals = mapping
             .into_iter()
             .zip(columns)
-            .map(|((signal, column), (v, _))| MeasuredSignal {
-                signal,
-                column,
-                values: v[first..].to_vec(),
+            .map(|((signal, column), (v, _))| {
+                let offset = section.offsets.get(&signal).copied().unwrap_or(0.0);
+                MeasuredSignal {
+                    values: v[first..].iter().map(|x| x - offset).collect(),
+                    signal,
+                    column,
+                }
             })
             .collect();
         Ok(MeasuredLog {

@@ -210,10 +210,16 @@ pub struct RigSection {
     /// Working air gap δ [m], 0 < δ ≤ 5e-3 (default 0.6e-3, Sec. 4.3.1).
     #[serde(default = "default_gap")]
     pub air_gap: f64,
+    /// Residual magnetic gap δ_r of a seated clutch [m], 0 < δ_r ≤ 1e-3 (default: the
+    /// design's 0.1e-3).
+    pub residual_gap: Option<f64>,
     /// "current_loop" (DC motor with PI current control, Eq. 4.24–4.25) or "ideal" (M_d as
     /// demanded) (default current_loop).
     #[serde(default)]
     pub motor: RigMotor,
+    /// The motor's K_t = K_e [N·m/A] (Eq. 4.24), 0 < K_t ≤ 10 (default: the DCX32L's
+    /// 0.0585); it also turns a current table into torque.
+    pub motor_constant: Option<f64>,
     /// Quantised encoders (16384 and 10000 counts per turn) (default true).
     #[serde(default = "yes")]
     pub encoders: bool,
@@ -775,6 +781,18 @@ impl Scene {
         }
         c.non_negative("record.rate", self.record.rate);
         if let Some(m) = &self.measured {
+            for (signal, v) in &m.offsets {
+                if !super::measured::COMPARABLE.contains(&signal.as_str()) {
+                    c.fail(
+                        &format!("measured.offsets.{signal}"),
+                        format!(
+                            "is not a signal a log can be compared with: {}",
+                            super::measured::COMPARABLE.join(", ")
+                        ),
+                    );
+                }
+                c.finite(&format!("measured.offsets.{signal}"), *v);
+            }
             for signal in m.signals.keys() {
                 if !super::measured::COMPARABLE.contains(&signal.as_str()) {
                     c.fail(
@@ -1196,6 +1214,22 @@ impl Scene {
                     r.air_gap > 0.0 && r.air_gap <= 5e-3,
                     "0 < air_gap <= 5e-3 m",
                 );
+                if let Some(g) = r.residual_gap {
+                    c.check(
+                        "rig.residual_gap",
+                        g,
+                        g > 0.0 && g <= 1e-3,
+                        "0 < residual_gap <= 1e-3 m",
+                    );
+                }
+                if let Some(k) = r.motor_constant {
+                    c.check(
+                        "rig.motor_constant",
+                        k,
+                        k > 0.0 && k <= 10.0,
+                        "0 < motor_constant <= 10 N·m/A",
+                    );
+                }
                 let s = r.steps_per_sample as f64;
                 c.check(
                     "rig.steps_per_sample",

@@ -54,7 +54,7 @@ impl Lumped {
         });
         // A current drives the rig's motor: M_d = K_t i (Eq. 4.24).
         let per_amp = if scene.plant.kind == PlantKind::Rig {
-            fours_rig::DcMotorConfig::dcx32l().kt
+            super::rig::motor_constant(scene)
         } else {
             f64::NAN
         };

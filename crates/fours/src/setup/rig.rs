@@ -34,6 +34,7 @@ pub(super) fn config(scene: &Scene, model: &Lumped) -> RigConfig {
         RigClutch::Electromagnetic => {
             let mut e = EmClutchConfig::design(r.air_gap, table_4_1::DESIGN_FORCE);
             e.clamp_torque = r.clamping_torque;
+            e.residual_gap = r.residual_gap.unwrap_or(e.residual_gap);
             ClutchModel::Electromagnetic(e)
         }
     };
@@ -43,7 +44,11 @@ pub(super) fn config(scene: &Scene, model: &Lumped) -> RigConfig {
     });
     c.motor = match r.motor {
         RigMotor::Ideal => MotorModel::Ideal,
-        RigMotor::CurrentLoop => MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
+        RigMotor::CurrentLoop => MotorModel::CurrentLoop(DcMotorConfig {
+            kt: motor_constant(scene),
+            ke: motor_constant(scene),
+            ..DcMotorConfig::dcx32l()
+        }),
     };
     c.encoders = r.encoders.then(EncoderConfig::default);
     c.ts = model.sampler.ts;
@@ -54,4 +59,13 @@ pub(super) fn config(scene: &Scene, model: &Lumped) -> RigConfig {
     c.base = model.base.clone();
     c.initial = model.initial;
     c
+}
+
+/// The motor's K_t = K_e [N·m/A] (Eq. 4.24): `rig.motor_constant`, or the DCX32L's.
+pub(super) fn motor_constant(scene: &Scene) -> f64 {
+    scene
+        .rig
+        .as_ref()
+        .and_then(|r| r.motor_constant)
+        .unwrap_or(DcMotorConfig::dcx32l().kt)
 }

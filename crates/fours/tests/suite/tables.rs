@@ -459,3 +459,98 @@ fn a_log_drives_the_rigs_base() {
     assert!(peak > 0.02, "the base moves the plate: {peak}");
     assert!(d <= 2.2e-4, "{d}");
 }
+
+#[test]
+fn the_motor_constant_turns_the_current_into_torque() {
+    // With the ideal motor (M_d as demanded), K_t = 2 · 0.0585 on the log's current is the
+    // current scaled by 2: the same run to the last bit.
+    let run = |name: &str, set: &[&str]| {
+        let dir = std::env::temp_dir().join(format!("fours-kt-{}-{name}", std::process::id()));
+        let csv = dir.join("run.csv");
+        let mut args = vec![
+            "run",
+            "scenes/measured/rig-calibration.toml",
+            "--set",
+            "run.t_end=3",
+            "--set",
+            "rig.motor=\"ideal\"",
+            "--csv",
+            csv.to_str().unwrap(),
+        ];
+        for s in set {
+            args.extend(["--set", s]);
+        }
+        let o = fours(&args);
+        assert!(o.status.success(), "{}", text(&o));
+        let rows = std::fs::read_to_string(&csv).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        rows
+    };
+    let by_kt = run("kt", &["rig.motor_constant=0.117"]);
+    let by_scale = run("scale", &["disturbance.scale=2"]);
+    let plain = run("plain", &[]);
+    assert_eq!(by_kt, by_scale);
+    assert_ne!(by_kt, plain);
+}
+
+#[test]
+fn a_fit_finds_an_encoder_offset() {
+    // The log is the run's x1 in mm with 2 mm added (an encoder's zero); `measured.offsets`
+    // takes it off, and a fit of it with k1 from 3.8 finds both (a noiseless log).
+    let dir = tempfile::tempdir().unwrap();
+    let decay = scene_with(
+        "kind = \"fixed\"\nstate = \"k1\"",
+        "[initial]\nx1 = 0.1\n\n[run]\nt_end = 5.0",
+    )
+    .replace("k1 = 1.0", "k1 = 4.0\ndamping_ratio1 = 0.05");
+    let (x, _) = x1(dir.path(), "truth", &decay, &[]);
+    let ts = std::f64::consts::TAU / 2.0 / 500.0;
+    let mut log = String::from("t [s],pos [mm]\n");
+    for (n, x) in x.iter().enumerate() {
+        log += &format!("{:?},{:?}\n", n as f64 * ts, (x + 0.002) * 1e3);
+    }
+    std::fs::write(dir.path().join("log.csv"), log).unwrap();
+    let guess = dir.path().join("guess.toml");
+    std::fs::write(
+        &guess,
+        format!(
+            "{}\n[measured]\nfile = \"log.csv\"\nsignals = {{ x1 = \"pos\" }}\n",
+            decay.replace("k1 = 4.0", "k1 = 3.8")
+        ),
+    )
+    .unwrap();
+    let fits = dir.path().join("fits");
+    let o = fours(&[
+        "fit",
+        guess.to_str().unwrap(),
+        "--free",
+        "measured.offsets.x1=0",
+        "--free",
+        "plant.k1=3.8",
+        "--out",
+        fits.to_str().unwrap(),
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let estimate = |key: &str| -> f64 {
+        let line = out
+            .lines()
+            .find(|l| l.starts_with(&format!("estimate   {key} ")))
+            .unwrap_or_else(|| panic!("{key}: {out}"));
+        line.split("= ")
+            .nth(1)
+            .unwrap()
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!(
+        (estimate("measured.offsets.x1") - 0.002).abs() < 1e-9,
+        "{out}"
+    );
+    assert!((estimate("plant.k1") - 4.0).abs() < 1e-7, "{out}");
+    let fitted = std::fs::read_to_string(fits.join("guess.fitted.toml")).unwrap();
+    assert!(fitted.contains("offsets = { x1 = 0.00"), "{fitted}");
+}
