@@ -6,13 +6,87 @@ use super::{RunError, RunOptions};
 use crate::setup::Setup;
 use fours_model::SwitchState;
 use fours_record::{Cause, Event, Frame, Layout, Level, Pose, Recorders, RunInfo, Target};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Switch events logged one by one; past this a run logs that it stopped logging them.
 const MAX_SWITCH_EVENTS: u64 = 10_000;
 
+/// An advisory lock on an output folder (`<dir>/.fours.lock`), held while a run or a study
+/// writes into it, so two writers never interleave their files: the second gets an error
+/// naming the holder. The OS releases it with the process, even on SIGKILL.
+pub struct FolderLock {
+    _file: std::fs::File,
+}
+
+impl FolderLock {
+    pub const FILE: &'static str = ".fours.lock";
+
+    /// Locks `dir` (created if missing), or says who holds it.
+    pub fn acquire(dir: &Path) -> Result<Self, String> {
+        use std::io::{Read, Seek, Write};
+        std::fs::create_dir_all(dir).map_err(|e| format!("cannot create it: {e}"))?;
+        let path = dir.join(Self::FILE);
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| format!("cannot open its lock {}: {e}", path.display()))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                return Err(format!(
+                    "another fours is writing into this folder ({}); wait for it to finish or choose another --out",
+                    holder.trim()
+                ));
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(format!("cannot lock {}: {e}", path.display()))
+            }
+        }
+        // Who holds it, for the next writer's message; the lock, not the text, excludes.
+        let holder = format!(
+            "pid {}: {}",
+            std::process::id(),
+            std::env::args().collect::<Vec<_>>().join(" ")
+        );
+        let _ = file
+            .set_len(0)
+            .and_then(|_| file.rewind())
+            .and_then(|_| file.write_all(holder.as_bytes()));
+        Ok(FolderLock { _file: file })
+    }
+
+    /// Locks every distinct folder of `dirs` (an empty path is the current folder).
+    pub fn acquire_all<'a>(
+        dirs: impl IntoIterator<Item = &'a Path>,
+    ) -> Result<Vec<Self>, (PathBuf, String)> {
+        let mut seen: Vec<PathBuf> = vec![];
+        let mut locks = vec![];
+        for dir in dirs {
+            let dir = if dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                dir
+            };
+            let _ = std::fs::create_dir_all(dir);
+            let key = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+            if seen.contains(&key) {
+                continue;
+            }
+            locks.push(Self::acquire(dir).map_err(|e| (dir.to_path_buf(), e))?);
+            seen.push(key);
+        }
+        Ok(locks)
+    }
+}
+
 /// Everything a run writes: the CSV, the recordings, and their first error.
 pub(crate) struct Outputs {
+    _locks: Vec<FolderLock>,
     csv: Option<(PathBuf, csv::Writer<std::fs::File>)>,
     recorders: Option<Recorders>,
     pub(crate) rows: u64,
@@ -28,6 +102,13 @@ impl Outputs {
         layout: &Layout,
     ) -> Result<Self, RunError> {
         let loaded = &setup.input;
+        let folders = opts
+            .csv
+            .iter()
+            .map(|p| p.parent().unwrap_or(Path::new("")))
+            .chain(opts.record_dir.as_deref());
+        let locks = FolderLock::acquire_all(folders)
+            .map_err(|(dir, e)| RunError::output(&dir, e))?;
         let csv = match &opts.csv {
             None => None,
             Some(path) => {
@@ -61,6 +142,7 @@ impl Outputs {
             }
         };
         let mut out = Outputs {
+            _locks: locks,
             csv,
             recorders,
             rows: 0,

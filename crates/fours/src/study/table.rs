@@ -27,6 +27,7 @@ pub fn cell(v: f64) -> String {
 /// `<file>.partial` and renamed when finished: a table under its own name is complete (a
 /// killed study leaves its rows so far in the `.partial` file).
 pub struct TableWriter {
+    _lock: crate::run::FolderLock,
     path: PathBuf,
     csv: csv::Writer<File>,
     parquet: Option<(PathBuf, ArrowWriter<File>, Arc<Schema>)>,
@@ -43,9 +44,10 @@ pub(crate) fn table_error(path: &Path, e: impl std::fmt::Display) -> TableError 
 impl TableWriter {
     /// Creates `path` (and `path` with extension `.parquet` when `parquet`).
     pub fn create(path: &Path, header: &[String], parquet: bool) -> Result<Self, TableError> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| table_error(dir, e))?;
-        }
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let lock = crate::run::FolderLock::acquire_all([dir])
+            .map_err(|(dir, e)| table_error(&dir, e))?
+            .remove(0);
         let file = File::create(partial(path)).map_err(|e| table_error(path, e))?;
         let mut csv = csv::Writer::from_writer(file);
         csv.write_record(header).map_err(|e| table_error(path, e))?;
@@ -74,6 +76,7 @@ impl TableWriter {
             None
         };
         Ok(TableWriter {
+            _lock: lock,
             path: path.to_path_buf(),
             csv,
             parquet,

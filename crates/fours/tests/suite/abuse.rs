@@ -690,3 +690,59 @@ fn runaway_work_is_estimated_and_refused_before_it_starts() {
         String::from_utf8_lossy(&o.stderr).contains("estimate   95492965855 samples: about 80 min")
     );
 }
+
+/// Defect 11: two writers into one output folder. Before, both exited 0 and the MCAP was
+/// corrupt; now the folder is locked (`<out>/.fours.lock`, an advisory lock the OS drops with
+/// the process) by the run or study writing into it, and a second writer, run or sweep,
+/// exits 2 naming the holder's pid and command, having written nothing.
+#[test]
+fn a_second_writer_into_an_output_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec");
+    let mut first = spawn(&[
+        "run",
+        "scenes/thesis/fig-3.7-extended.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    // Until the first run holds the lock (its recordings exist once it does).
+    let t0 = std::time::Instant::now();
+    while !out.join("fig-3.7-extended.mcap").exists() {
+        assert!(t0.elapsed().as_secs() < 30, "the first run never started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let second = fours(&[
+        "run",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let sweep = fours(&[
+        "sweep",
+        "scenes/sweeps/fig-6.6-shock-response-spectra.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plot",
+    ]);
+    let holder = format!("pid {}", first.id());
+    ctrl_c(&first);
+    let _ = first.wait();
+    for o in [&second, &sweep] {
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{}", text(o));
+        assert!(
+            err.contains("another fours is writing into this folder") && err.contains(&holder),
+            "{err}"
+        );
+    }
+    assert!(!out.join("table-2.3-closed-loop.mcap").exists());
+    assert!(!out.join("fig-6.6-shock-response-spectra.csv").exists());
+    // The first has gone: the folder is free again.
+    let o = fours(&[
+        "run",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+}
