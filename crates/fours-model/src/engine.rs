@@ -85,6 +85,45 @@ impl Sample {
     pub fn power_resultant(&self) -> f64 {
         self.power_disturbance() - self.power_springs()
     }
+
+    /// The first signal or energy that is not finite, by name (none: every one is).
+    pub fn non_finite(&self) -> Option<&'static str> {
+        let b = &self.books;
+        [
+            ("x1", self.state.x1),
+            ("v1", self.state.v1),
+            ("x2", self.state.x2),
+            ("u1", self.u1),
+            ("u2", self.u2),
+            ("x0", self.x0),
+            ("v0", self.v0),
+            ("disturbance", self.force),
+            ("spring force", self.spring_force),
+            ("kinetic energy", self.kinetic),
+            ("energy of spring 1", self.spring1),
+            ("energy of spring 2", self.spring2),
+            ("work of the disturbance", b.work_disturbance),
+            ("work of the base", b.work_base),
+            ("viscous loss", b.viscous),
+            ("Coulomb loss", b.coulomb),
+            ("clutch loss", b.clutch),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+        .map(|(name, _)| name)
+    }
+
+    /// [`ModelError::NotFinite`] for the quantity `what` of this sample.
+    #[cold]
+    pub fn diverged(&self, what: &'static str) -> ModelError {
+        ModelError::NotFinite {
+            t: self.t,
+            what,
+            x1: self.state.x1,
+            v1: self.state.v1,
+            x2: self.state.x2,
+        }
+    }
 }
 
 /// Slip sign index: σ = −1, +1 (σ = 0 is the frictionless case).
@@ -282,6 +321,8 @@ struct Core<W: Augmented> {
     next_break: f64,
     /// Whether there is a base motion (else x0 = ẋ0 = 0 without reading w).
     has_base: bool,
+    /// (max(k1, k2), m1 + m2): the bound of the energies checked finite each step.
+    energy_scale: (f64, f64),
 }
 
 impl<W: Augmented> Core<W> {
@@ -311,6 +352,7 @@ impl<W: Augmented> Core<W> {
         w.as_mut()[ONE] = 1.0;
         let oscs =
             [SwitchState::K1, SwitchState::K2, SwitchState::Both].map(|s| plant.subsystem(s));
+        let energy_scale = (plant.k1.max(plant.k2), plant.m1 + plant.m2);
         let step_on = match disturbance.step {
             Some(s) if s.t_on > 0.0 => s.t_on,
             _ => f64::INFINITY,
@@ -344,6 +386,7 @@ impl<W: Augmented> Core<W> {
             knot_at: f64::INFINITY,
             next_break: f64::INFINITY,
             has_base: false,
+            energy_scale,
         };
         e.has_base = e.base.is_some();
         e.knot_at = e.next_knot(0.0);
@@ -680,15 +723,32 @@ impl<W: Augmented> Core<W> {
             self.apply_breaks(self.t);
         }
         let w = self.w();
-        if !(w[U].is_finite() && w[V].is_finite() && self.held.is_finite()) {
+        // k_max (u² + held²) + m_max v² bounds twice every energy of the sample, so while it
+        // is finite they are; the books are sums of the same.
+        let (k, m) = self.energy_scale;
+        let bound = k * (w[U] * w[U] + self.held * self.held) + m * w[V] * w[V];
+        if !bound.is_finite() {
             return Err(self.diverged());
+        }
+        if self.track_energy {
+            let b = &self.books;
+            if !(b.work_disturbance + b.work_base + b.viscous + b.coulomb + b.clutch).is_finite() {
+                return Err(self.diverged());
+            }
         }
         Ok(())
     }
 
+    /// The state's divergence, or the first signal or energy that overflowed.
     #[cold]
     fn diverged(&self) -> ModelError {
         let s = self.state();
+        if s.x1.is_finite() && s.v1.is_finite() && s.x2.is_finite() {
+            let sample = self.sample();
+            if let Some(what) = sample.non_finite() {
+                return sample.diverged(what);
+            }
+        }
         ModelError::Diverged {
             t: self.t,
             x1: s.x1,
@@ -895,6 +955,9 @@ where
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
         Core::step(self, command)
     }
+    fn guards_its_signals(&self) -> bool {
+        true
+    }
     fn step_scheduled(
         &mut self,
         command: SwitchState,
@@ -994,31 +1057,64 @@ pub trait Engine: Send {
             Some(switch) => self.step_scheduled(decision.state, switch),
         }
     }
+    /// Whether [`Engine::step`] itself fails for any non-finite signal or energy of the
+    /// next sample, so that [`Engine::run`] need not look at every sample's (the exact
+    /// engine: its energies are bounded by its state's squares).
+    fn guards_its_signals(&self) -> bool {
+        false
+    }
     /// [`simulate`]'s loop, compiled per engine and observer; an engine may run it faster.
+    /// Any non-finite signal or energy ends the run at its sample, before `on_sample` sees it.
     fn run(
         &mut self,
         law: &mut dyn SwitchingLaw,
         samples: u64,
-        mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+        on_sample: impl FnMut(&Sample, &Decision) -> bool,
     ) -> Result<(), ModelError>
     where
         Self: Sized,
     {
-        for k in 0..=samples {
-            let decision = law.decide(&self.observe());
-            if !on_sample(&self.sample(), &decision) || k == samples {
-                break;
-            }
-            self.apply(&decision)?;
+        if self.guards_its_signals() {
+            run_loop::<Self, false>(self, law, samples, on_sample)
+        } else {
+            run_loop::<Self, true>(self, law, samples, on_sample)
         }
-        Ok(())
     }
+}
+
+/// [`Engine::run`]'s loop; `CHECK` looks at every sample's signals and energies (an engine
+/// that guards them itself is spared the work, and its unused signals stay uncomputed).
+#[inline(always)]
+fn run_loop<E: Engine + ?Sized, const CHECK: bool>(
+    engine: &mut E,
+    law: &mut dyn SwitchingLaw,
+    samples: u64,
+    mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+) -> Result<(), ModelError> {
+    for k in 0..=samples {
+        let decision = law.decide(&engine.observe());
+        let sample = engine.sample();
+        // The initial sample too: a guarding engine checks only what its steps make.
+        if CHECK || k == 0 {
+            if let Some(what) = sample.non_finite() {
+                return Err(sample.diverged(what));
+            }
+        }
+        if !on_sample(&sample, &decision) || k == samples {
+            break;
+        }
+        engine.apply(&decision)?;
+    }
+    Ok(())
 }
 
 /// A plugin's engine behind a box runs like any other.
 impl Engine for Box<dyn Engine> {
     fn observe(&self) -> Observation {
         (**self).observe()
+    }
+    fn guards_its_signals(&self) -> bool {
+        (**self).guards_its_signals()
     }
     fn sample(&self) -> Sample {
         (**self).sample()
@@ -1038,6 +1134,9 @@ impl Engine for Box<dyn Engine> {
 impl Engine for ExactEngine {
     fn observe(&self) -> Observation {
         ExactEngine::observe(self)
+    }
+    fn guards_its_signals(&self) -> bool {
+        true
     }
     fn sample(&self) -> Sample {
         ExactEngine::sample(self)

@@ -57,6 +57,15 @@ pub enum ModelError {
     /// The state stopped being finite.
     #[error("the state diverged at t = {t} s: x1 = {x1}, v1 = {v1}, x2 = {x2}")]
     Diverged { t: f64, x1: f64, v1: f64, x2: f64 },
+    /// A signal or energy of a sample stopped being finite (the state may still be: 1e308²).
+    #[error("the run diverged at t = {t} s: its {what} is not finite (x1 = {x1:e}, v1 = {v1:e}, x2 = {x2:e})")]
+    NotFinite {
+        t: f64,
+        what: &'static str,
+        x1: f64,
+        v1: f64,
+        x2: f64,
+    },
     /// An engine asked for something it cannot do.
     #[error("this engine cannot {0}")]
     Unsupported(&'static str),

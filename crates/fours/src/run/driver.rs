@@ -28,7 +28,9 @@ impl Ending {
     pub fn of(result: Result<(), ModelError>) -> Self {
         match result {
             Ok(()) => Ending::Completed,
-            Err(e @ ModelError::Diverged { .. }) => Ending::Diverged(e),
+            Err(e @ (ModelError::Diverged { .. } | ModelError::NotFinite { .. })) => {
+                Ending::Diverged(e)
+            }
             Err(e) => Ending::Failed(e.to_string(), RunError::Model(e)),
         }
     }
@@ -149,8 +151,17 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
     ) -> Result<Summary, RunError> {
         let out = &mut self.out;
         self.decimator.flush(|r| keep(out, r));
+        let diverged = matches!(ending, Ending::Diverged(_));
         let mut m = self.collector.finish(&last);
         metrics(&mut m);
+        if diverged {
+            // What overflowed is not a number, not a figure of the run.
+            for (_, v) in &mut m.0 {
+                if v.is_infinite() {
+                    *v = f64::NAN;
+                }
+            }
+        }
         let comparison = self.comparator.take().map(Comparator::finish);
         if let Some(c) = &comparison {
             for f in &c.signals {

@@ -107,8 +107,8 @@ impl Outputs {
             .iter()
             .map(|p| p.parent().unwrap_or(Path::new("")))
             .chain(opts.record_dir.as_deref());
-        let locks = FolderLock::acquire_all(folders)
-            .map_err(|(dir, e)| RunError::output(&dir, e))?;
+        let locks =
+            FolderLock::acquire_all(folders).map_err(|(dir, e)| RunError::output(&dir, e))?;
         let csv = match &opts.csv {
             None => None,
             Some(path) => {

@@ -151,8 +151,14 @@ fn rig_keys_name_the_key_and_the_range() {
         ("plant.k2=-0.156", ["plant.k2", "> 0"]),
         ("rig.air_gap=0", ["rig.air_gap", "0 < air_gap"]),
         ("rig.air_gap=-6e-4", ["rig.air_gap", "0 < air_gap"]),
-        ("rig.residual_gap=2e-3", ["rig.residual_gap", "0 < residual_gap <= 1e-3"]),
-        ("rig.motor_constant=0", ["rig.motor_constant", "0 < motor_constant"]),
+        (
+            "rig.residual_gap=2e-3",
+            ["rig.residual_gap", "0 < residual_gap <= 1e-3"],
+        ),
+        (
+            "rig.motor_constant=0",
+            ["rig.motor_constant", "0 < motor_constant"],
+        ),
         ("rig.clamping_torque=0", ["rig.clamping_torque", "> 0"]),
         // dt = T_s / steps_per_sample: fewer than one step a sample would make dt > T_s.
         (

@@ -746,3 +746,48 @@ fn a_second_writer_into_an_output_folder_is_refused() {
     ]);
     assert!(o.status.success(), "{}", text(&o));
 }
+
+/// Defect 13 on the exact engine: a force of 1e308 N or an initial state of ±1e308 keeps the
+/// state finite while its energies overflow (1e308² = inf). Before, such runs exited 0 with
+/// inf and NaN energies; now any non-finite signal or energy stops the run at that sample
+/// (exit 1), naming the time, the quantity and the state; the CSV holds the finite samples
+/// before it, and no metric is inf.
+#[test]
+fn an_overflowing_lumped_run_stops_and_says_what_overflowed() {
+    for (set, what) in [
+        ("disturbance.amplitude=1e308", "kinetic energy"),
+        ("initial.x1=1e308", "energy of spring 1"),
+        ("initial.v1=-1e308", "kinetic energy"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("run.csv");
+        let o = fours(&[
+            "run",
+            "scenes/thesis/table-2.3-closed-loop.toml",
+            "--set",
+            set,
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        let out = text(&o);
+        assert_eq!(o.status.code(), Some(1), "{set}: {out}");
+        assert!(
+            out.contains("the run diverged at t = ")
+                && out.contains(&format!("its {what} is not finite")),
+            "{set}: {out}"
+        );
+        let metrics = out.lines().find(|l| l.starts_with("metrics")).unwrap();
+        assert!(!metrics.contains("inf"), "{set}: {metrics}");
+        let rows = std::fs::read_to_string(&csv).unwrap();
+        // A force of 1e308 N overflows after the first period: its first sample stays.
+        let kept = if set.starts_with("disturbance") { 2 } else { 1 };
+        assert_eq!(rows.lines().count(), kept, "{set}: {rows}");
+        assert!(
+            rows.lines()
+                .skip(1)
+                .flat_map(|l| l.split(','))
+                .all(|c| c.parse::<f64>().is_ok_and(f64::is_finite)),
+            "{set}: {rows}"
+        );
+    }
+}

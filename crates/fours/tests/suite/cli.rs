@@ -360,11 +360,15 @@ fn divergence_names_time_and_state_and_keeps_the_output() {
         err.contains("diverged at t =") && err.contains("x1 ="),
         "{err}"
     );
-    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    // Its spring force 1e30 · 1e300 is inf from the start: the run stops at its first
+    // sample, before recording it, and the CSV keeps its header (the samples before a later
+    // divergence stay: abuse::an_overflowing_lumped_run_stops_and_says_what_overflowed).
     assert!(
-        rows >= 2,
-        "the header and the samples before divergence stay"
+        err.contains("at t = 0 s") && err.contains("is not finite"),
+        "{err}"
     );
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert_eq!(rows, 1, "the header stays");
 }
 
 /// Runs the binary in `dir`, so default output folders (recordings/) land there.
