@@ -95,20 +95,74 @@ pub(crate) struct Outputs {
 }
 
 impl Outputs {
-    /// Opens every output before the run starts, so an unwritable path fails first.
+    /// Opens every output before the run starts, so an unwritable path fails first; if one
+    /// cannot be opened, whatever this made (files, its lock, folders it created) is removed.
     pub(crate) fn open(
         setup: &Setup,
         opts: &RunOptions,
         layout: &Layout,
     ) -> Result<Self, RunError> {
-        let loaded = &setup.input;
-        let folders = opts
+        let folders: Vec<&Path> = opts
             .csv
             .iter()
             .map(|p| p.parent().unwrap_or(Path::new("")))
-            .chain(opts.record_dir.as_deref());
-        let locks =
-            FolderLock::acquire_all(folders).map_err(|(dir, e)| RunError::output(&dir, e))?;
+            .chain(opts.record_dir.as_deref())
+            .collect();
+        let before: Vec<(PathBuf, Option<Vec<std::ffi::OsString>>)> = folders
+            .iter()
+            .map(|d| {
+                let d = if d.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    d
+                };
+                let entries = std::fs::read_dir(d)
+                    .ok()
+                    .map(|r| r.filter_map(|e| e.ok().map(|e| e.file_name())).collect());
+                (d.to_path_buf(), entries)
+            })
+            .collect();
+        let mut locks = match FolderLock::acquire_all(folders.iter().copied()) {
+            Ok(locks) => Some(locks),
+            Err((dir, e)) => {
+                // A folder made for nothing goes, if it is still empty.
+                for (dir, entries) in before.iter().rev() {
+                    if entries.is_none() {
+                        let _ = std::fs::remove_dir(dir);
+                    }
+                }
+                return Err(RunError::output(&dir, e));
+            }
+        };
+        Self::open_in(setup, opts, layout, &mut locks).inspect_err(|_| {
+            // The folders are still locked: only this process wrote there, what is new is ours.
+            for (dir, entries) in before.iter().rev() {
+                match entries {
+                    None => {
+                        let _ = std::fs::remove_dir_all(dir);
+                    }
+                    Some(old) => {
+                        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+                            if !old.contains(&e.file_name()) {
+                                let p = e.path();
+                                let _ = std::fs::remove_file(&p)
+                                    .or_else(|_| std::fs::remove_dir_all(&p));
+                            }
+                        }
+                    }
+                }
+            }
+        })
+    }
+
+    /// [`Outputs::open`] in the locked folders; the locks are taken only on success.
+    fn open_in(
+        setup: &Setup,
+        opts: &RunOptions,
+        layout: &Layout,
+        locks: &mut Option<Vec<FolderLock>>,
+    ) -> Result<Self, RunError> {
+        let loaded = &setup.input;
         let csv = match &opts.csv {
             None => None,
             Some(path) => {
@@ -142,7 +196,7 @@ impl Outputs {
             }
         };
         let mut out = Outputs {
-            _locks: locks,
+            _locks: locks.take().unwrap_or_default(),
             csv,
             recorders,
             rows: 0,

@@ -791,3 +791,44 @@ fn an_overflowing_lumped_run_stops_and_says_what_overflowed() {
         );
     }
 }
+
+/// Defect 9: a run whose outputs cannot all be opened leaves none of them. Before, a `.mcap`
+/// path that is a folder left the `.rrd` (119 kB of blueprint and scene), and a viewer URL
+/// that is not one left a 0-byte `.rrd`; now whatever the failed open made, files, the
+/// folder's lock and folders it created, is removed, and what was there before stays.
+#[test]
+fn a_run_that_cannot_open_its_outputs_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rec");
+    std::fs::create_dir_all(out.join("table-2.3-closed-loop.mcap")).unwrap();
+    std::fs::write(out.join("keep.txt"), "the user's").unwrap();
+    let csv = dir.path().join("run.csv");
+    let o = fours(&[
+        "run",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("Is a directory"), "{}", text(&o));
+    let mut left: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["keep.txt", "table-2.3-closed-loop.mcap"]);
+    assert!(!csv.exists());
+    let fresh = dir.path().join("fresh");
+    let o = fours(&[
+        "run",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--out",
+        fresh.to_str().unwrap(),
+        "--viewer",
+        "not a url",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(!fresh.exists(), "the folder it made is gone");
+}
