@@ -16,7 +16,7 @@ mod summary;
 
 pub use compare::{Comparison, Fit};
 pub use metrics::Metrics;
-pub use outputs::FolderLock;
+pub use outputs::OutputLock;
 pub use signals::{comparable_unit, CSV_COLUMNS};
 pub use summary::print_summary;
 

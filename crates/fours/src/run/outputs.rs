@@ -11,35 +11,41 @@ use std::path::{Path, PathBuf};
 /// Switch events logged one by one; past this a run logs that it stopped logging them.
 const MAX_SWITCH_EVENTS: u64 = 10_000;
 
-/// An advisory lock on an output folder (`<dir>/.fours.lock`), held while a run or a study
-/// writes into it, so two writers never interleave their files: the second gets an error
-/// naming the holder. The OS releases it with the process, even on SIGKILL.
-pub struct FolderLock {
+/// An advisory lock on the outputs of one name in a folder (`<dir>/.<name>.lock`, for
+/// `<dir>/<name>.*`), held while a run or a study writes them, so two writers never
+/// interleave one file: the second gets an error naming the holder. Writers of other names
+/// share the folder (a job array's shards, scenes run side by side). The OS releases the
+/// lock with the process, even on SIGKILL.
+pub struct OutputLock {
     _file: std::fs::File,
 }
 
-impl FolderLock {
-    pub const FILE: &'static str = ".fours.lock";
+impl OutputLock {
+    /// The lock file of `name`'s outputs in a folder.
+    pub fn file_name(name: &str) -> String {
+        format!(".{name}.lock")
+    }
 
-    /// Locks `dir` (created if missing), or says who holds it.
-    pub fn acquire(dir: &Path) -> Result<Self, String> {
+    /// Locks `dir`'s outputs named `name` (the folder created if missing), or says who holds
+    /// them.
+    pub fn acquire(dir: &Path, name: &str) -> Result<Self, String> {
         use std::io::{Read, Seek, Write};
         std::fs::create_dir_all(dir).map_err(|e| format!("cannot create it: {e}"))?;
-        let path = dir.join(Self::FILE);
+        let path = dir.join(Self::file_name(name));
         let mut file = std::fs::OpenOptions::new()
             .read(true)
             .write(true)
             .create(true)
             .truncate(false)
             .open(&path)
-            .map_err(|e| format!("cannot open its lock {}: {e}", path.display()))?;
+            .map_err(|e| format!("cannot open the lock {}: {e}", path.display()))?;
         match file.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
                 let mut holder = String::new();
                 let _ = file.read_to_string(&mut holder);
                 return Err(format!(
-                    "another fours is writing into this folder ({}); wait for it to finish or choose another --out",
+                    "another fours is writing {name}.* here ({}); wait for it to finish or choose another --out",
                     holder.trim()
                 ));
             }
@@ -57,36 +63,44 @@ impl FolderLock {
             .set_len(0)
             .and_then(|_| file.rewind())
             .and_then(|_| file.write_all(holder.as_bytes()));
-        Ok(FolderLock { _file: file })
+        Ok(OutputLock { _file: file })
     }
 
-    /// Locks every distinct folder of `dirs` (an empty path is the current folder).
+    /// Locks every distinct (folder, name) of `outputs` (an empty folder is the current one).
     pub fn acquire_all<'a>(
-        dirs: impl IntoIterator<Item = &'a Path>,
+        outputs: impl IntoIterator<Item = (&'a Path, &'a str)>,
     ) -> Result<Vec<Self>, (PathBuf, String)> {
-        let mut seen: Vec<PathBuf> = vec![];
+        let mut seen: Vec<(PathBuf, &str)> = vec![];
         let mut locks = vec![];
-        for dir in dirs {
-            let dir = if dir.as_os_str().is_empty() {
-                Path::new(".")
-            } else {
-                dir
-            };
+        for (dir, name) in outputs {
+            let dir = folder(dir);
             let _ = std::fs::create_dir_all(dir);
-            let key = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+            let key = (
+                dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf()),
+                name,
+            );
             if seen.contains(&key) {
                 continue;
             }
-            locks.push(Self::acquire(dir).map_err(|e| (dir.to_path_buf(), e))?);
+            locks.push(Self::acquire(dir, name).map_err(|e| (dir.to_path_buf(), e))?);
             seen.push(key);
         }
         Ok(locks)
     }
 }
 
+/// An output's folder: `dir`, or the current one for an empty path.
+fn folder(dir: &Path) -> &Path {
+    if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    }
+}
+
 /// Everything a run writes: the CSV, the recordings, and their first error.
 pub(crate) struct Outputs {
-    _locks: Vec<FolderLock>,
+    _locks: Vec<OutputLock>,
     csv: Option<(PathBuf, csv::Writer<std::fs::File>)>,
     recorders: Option<Recorders>,
     pub(crate) rows: u64,
@@ -96,62 +110,68 @@ pub(crate) struct Outputs {
 
 impl Outputs {
     /// Opens every output before the run starts, so an unwritable path fails first; if one
-    /// cannot be opened, whatever this made (files, its lock, folders it created) is removed.
+    /// cannot be opened, whatever this made (its files and locks, folders it created and
+    /// left empty) is removed, and nothing of other names.
     pub(crate) fn open(
         setup: &Setup,
         opts: &RunOptions,
         layout: &Layout,
     ) -> Result<Self, RunError> {
-        let folders: Vec<&Path> = opts
-            .csv
+        let scene = setup.input.name();
+        // (folder, name of the outputs, files of that name this run writes there).
+        let mut outputs: Vec<(&Path, String)> = vec![];
+        if let Some(csv) = &opts.csv {
+            let stem = csv
+                .file_stem()
+                .map_or("run".into(), |s| s.to_string_lossy().into_owned());
+            outputs.push((csv.parent().unwrap_or(Path::new("")), stem));
+        }
+        if let Some(dir) = &opts.record_dir {
+            outputs.push((dir, scene.clone()));
+        }
+        let before: Vec<(PathBuf, &str, Option<Vec<std::ffi::OsString>>)> = outputs
             .iter()
-            .map(|p| p.parent().unwrap_or(Path::new("")))
-            .chain(opts.record_dir.as_deref())
-            .collect();
-        let before: Vec<(PathBuf, Option<Vec<std::ffi::OsString>>)> = folders
-            .iter()
-            .map(|d| {
-                let d = if d.as_os_str().is_empty() {
-                    Path::new(".")
-                } else {
-                    d
-                };
+            .map(|(d, name)| {
+                let d = folder(d);
                 let entries = std::fs::read_dir(d)
                     .ok()
                     .map(|r| r.filter_map(|e| e.ok().map(|e| e.file_name())).collect());
-                (d.to_path_buf(), entries)
+                (d.to_path_buf(), name.as_str(), entries)
             })
             .collect();
-        let mut locks = match FolderLock::acquire_all(folders.iter().copied()) {
+        let made_empty = |before: &[(PathBuf, &str, Option<Vec<std::ffi::OsString>>)]| {
+            for (dir, _, entries) in before.iter().rev() {
+                if entries.is_none() {
+                    let _ = std::fs::remove_dir(dir);
+                }
+            }
+        };
+        let mut locks = match OutputLock::acquire_all(outputs.iter().map(|(d, n)| (*d, n.as_str())))
+        {
             Ok(locks) => Some(locks),
             Err((dir, e)) => {
-                // A folder made for nothing goes, if it is still empty.
-                for (dir, entries) in before.iter().rev() {
-                    if entries.is_none() {
-                        let _ = std::fs::remove_dir(dir);
-                    }
-                }
+                made_empty(&before);
                 return Err(RunError::output(&dir, e));
             }
         };
         Self::open_in(setup, opts, layout, &mut locks).inspect_err(|_| {
-            // The folders are still locked: only this process wrote there, what is new is ours.
-            for (dir, entries) in before.iter().rev() {
-                match entries {
-                    None => {
-                        let _ = std::fs::remove_dir_all(dir);
-                    }
-                    Some(old) => {
-                        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-                            if !old.contains(&e.file_name()) {
-                                let p = e.path();
-                                let _ = std::fs::remove_file(&p)
-                                    .or_else(|_| std::fs::remove_dir_all(&p));
-                            }
-                        }
+            // Still locked: the new files of these names are this run's.
+            for (dir, name, entries) in &before {
+                let lock = OutputLock::file_name(name);
+                for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+                    let file = e.file_name();
+                    let ours = file.to_str().is_some_and(|f| {
+                        f == lock
+                            || f.strip_prefix(*name)
+                                .is_some_and(|rest| rest.starts_with('.'))
+                    });
+                    let new = entries.as_ref().is_none_or(|old| !old.contains(&file));
+                    if ours && new {
+                        let _ = std::fs::remove_file(e.path());
                     }
                 }
             }
+            made_empty(&before);
         })
     }
 
@@ -160,7 +180,7 @@ impl Outputs {
         setup: &Setup,
         opts: &RunOptions,
         layout: &Layout,
-        locks: &mut Option<Vec<FolderLock>>,
+        locks: &mut Option<Vec<OutputLock>>,
     ) -> Result<Self, RunError> {
         let loaded = &setup.input;
         let csv = match &opts.csv {

@@ -27,7 +27,7 @@ pub fn cell(v: f64) -> String {
 /// `<file>.partial` and renamed when finished: a table under its own name is complete (a
 /// killed study leaves its rows so far in the `.partial` file).
 pub struct TableWriter {
-    _lock: crate::run::FolderLock,
+    _lock: crate::run::OutputLock,
     path: PathBuf,
     csv: csv::Writer<File>,
     parquet: Option<(PathBuf, ArrowWriter<File>, Arc<Schema>)>,
@@ -45,7 +45,10 @@ impl TableWriter {
     /// Creates `path` (and `path` with extension `.parquet` when `parquet`).
     pub fn create(path: &Path, header: &[String], parquet: bool) -> Result<Self, TableError> {
         let dir = path.parent().unwrap_or(Path::new(""));
-        let lock = crate::run::FolderLock::acquire_all([dir])
+        let stem = path
+            .file_stem()
+            .map_or("table".into(), |s| s.to_string_lossy().into_owned());
+        let lock = crate::run::OutputLock::acquire_all([(dir, stem.as_str())])
             .map_err(|(dir, e)| table_error(&dir, e))?
             .remove(0);
         let file = File::create(partial(path)).map_err(|e| table_error(path, e))?;

@@ -691,12 +691,14 @@ fn runaway_work_is_estimated_and_refused_before_it_starts() {
     );
 }
 
-/// Defect 11: two writers into one output folder. Before, both exited 0 and the MCAP was
-/// corrupt; now the folder is locked (`<out>/.fours.lock`, an advisory lock the OS drops with
-/// the process) by the run or study writing into it, and a second writer, run or sweep,
-/// exits 2 naming the holder's pid and command, having written nothing.
+/// Defect 11: two writers of the same outputs. Before, two runs into one `--out` both exited
+/// 0 and the MCAP was corrupt; now a run or study locks the outputs of its name in their
+/// folder (`<out>/.<name>.lock`, an advisory lock the OS drops with the process), and a
+/// second writer of that name, run or sweep, exits 2 naming the holder's pid and command,
+/// having written nothing. Outputs of other names share the folder (scenes run side by side,
+/// a job array's shards).
 #[test]
-fn a_second_writer_into_an_output_folder_is_refused() {
+fn a_second_writer_of_the_same_outputs_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rec");
     let mut first = spawn(&[
@@ -711,9 +713,11 @@ fn a_second_writer_into_an_output_folder_is_refused() {
         assert!(t0.elapsed().as_secs() < 30, "the first run never started");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    let second = fours(&[
+    let same = fours(&[
         "run",
-        "scenes/thesis/table-2.3-closed-loop.toml",
+        "scenes/thesis/fig-3.7-extended.toml",
+        "--set",
+        "run.t_end=10",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -722,25 +726,39 @@ fn a_second_writer_into_an_output_folder_is_refused() {
         "scenes/sweeps/fig-6.6-shock-response-spectra.toml",
         "--out",
         out.to_str().unwrap(),
+        "--name",
+        "fig-3.7-extended",
         "--no-plot",
     ]);
+    let other = fours(&[
+        "run",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let holder = format!("pid {}", first.id());
+    let still_running = first.try_wait().unwrap().is_none();
     ctrl_c(&first);
     let _ = first.wait();
-    for o in [&second, &sweep] {
+    assert!(still_running, "the first run was still writing");
+    for o in [&same, &sweep] {
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         assert_eq!(o.status.code(), Some(2), "{}", text(o));
         assert!(
-            err.contains("another fours is writing into this folder") && err.contains(&holder),
+            err.contains("another fours is writing fig-3.7-extended.*") && err.contains(&holder),
             "{err}"
         );
     }
-    assert!(!out.join("table-2.3-closed-loop.mcap").exists());
-    assert!(!out.join("fig-6.6-shock-response-spectra.csv").exists());
-    // The first has gone: the folder is free again.
+    assert!(!out.join("fig-3.7-extended.csv").exists());
+    assert!(!out.join("fig-3.7-extended.csv.partial").exists());
+    assert!(other.status.success(), "{}", text(&other));
+    assert!(out.join("table-2.3-closed-loop.mcap").exists());
+    // The first has gone: its outputs are free again.
     let o = fours(&[
         "run",
-        "scenes/thesis/table-2.3-closed-loop.toml",
+        "scenes/thesis/fig-3.7-extended.toml",
+        "--set",
+        "run.t_end=10",
         "--out",
         out.to_str().unwrap(),
     ]);
