@@ -726,15 +726,11 @@ impl<W: Augmented> Core<W> {
         // k_max (u² + held²) + m_max v² bounds twice every energy of the sample, so while it
         // is finite they are; the books are sums of the same.
         let (k, m) = self.energy_scale;
-        let bound = k * (w[U] * w[U] + self.held * self.held) + m * w[V] * w[V];
+        let b = &self.books;
+        let books = b.work_disturbance + b.work_base + b.viscous + b.coulomb + b.clutch;
+        let bound = k * (w[U] * w[U] + self.held * self.held) + m * w[V] * w[V] + books;
         if !bound.is_finite() {
             return Err(self.diverged());
-        }
-        if self.track_energy {
-            let b = &self.books;
-            if !(b.work_disturbance + b.work_base + b.viscous + b.coulomb + b.clutch).is_finite() {
-                return Err(self.diverged());
-            }
         }
         Ok(())
     }
@@ -1091,11 +1087,15 @@ fn run_loop<E: Engine + ?Sized, const CHECK: bool>(
     samples: u64,
     mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {
+    // The initial sample too: a guarding engine checks only what its steps make.
+    let first = engine.sample();
+    if let Some(what) = first.non_finite() {
+        return Err(first.diverged(what));
+    }
     for k in 0..=samples {
         let decision = law.decide(&engine.observe());
         let sample = engine.sample();
-        // The initial sample too: a guarding engine checks only what its steps make.
-        if CHECK || k == 0 {
+        if CHECK {
             if let Some(what) = sample.non_finite() {
                 return Err(sample.diverged(what));
             }
