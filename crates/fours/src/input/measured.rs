@@ -334,6 +334,23 @@ impl Log {
         }
     }
 
+    /// A log of a format without lines (Parquet, MCAP): errors name the row.
+    fn of_rows(
+        file: &Path,
+        columns: Vec<(String, Option<String>)>,
+        rows: Vec<(usize, Vec<Cell>)>,
+    ) -> Self {
+        Log {
+            head: Head {
+                file: file.to_path_buf(),
+                columns,
+                header_line: None,
+                place: "row",
+            },
+            rows,
+        }
+    }
+
     fn csv(file: &Path) -> Result<Self, LogError> {
         let fail = |line: Option<usize>, message: String| LogError {
             file: file.to_path_buf(),
@@ -430,15 +447,7 @@ impl Log {
                 }
             }
         }
-        Ok(Log {
-            head: Head {
-                file: file.to_path_buf(),
-                columns,
-                header_line: None,
-                place: "row",
-            },
-            rows,
-        })
+        Ok(Log::of_rows(file, columns, rows))
     }
 
     /// An MCAP file's JSON channels: a column per topic and top-level number field,
@@ -481,15 +490,7 @@ impl Log {
                 (r + 1, row)
             })
             .collect();
-        Ok(Log {
-            head: Head {
-                file: file.to_path_buf(),
-                columns,
-                header_line: None,
-                place: "row",
-            },
-            rows,
-        })
+        Ok(Log::of_rows(file, columns, rows))
     }
 }
 

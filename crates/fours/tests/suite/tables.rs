@@ -72,6 +72,12 @@ fn x1(dir: &Path, name: &str, text_: &str, extra: &[&str]) -> (Vec<f64>, f64) {
     (rows.into_iter().map(|r| r.1).collect(), end)
 }
 
+/// A file of the repository, by its path from the root.
+fn repo_file(path: &str) -> String {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    std::fs::read_to_string(Path::new(root).join(path)).unwrap()
+}
+
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
     a.iter()
@@ -157,11 +163,7 @@ fn the_rig_motor_follows_a_current_column_through_k_t() {
     // The calibration scene's current reference, and the same as a torque K_t i in N·m:
     // the rig runs the same.
     let dir = tempfile::tempdir().unwrap();
-    let log = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenes/measured/rig-log-a.csv"
-    ))
-    .unwrap();
+    let log = repo_file("scenes/measured/rig-log-a.csv");
     let mut torque = String::from("t [s],M [N·m]\n");
     for line in log.lines().filter(|l| !l.starts_with('#')).skip(1) {
         let f: Vec<&str> = line.split(',').collect();
@@ -402,11 +404,7 @@ fn a_log_drives_the_rigs_base() {
     // speed to θ̇0 at each physics step's end, first order in dt, which puts the base up to
     // dt max|θ̇0| = 1.008e-3 · 0.22 = 2.2e-4 rad off x0(t) in either run, differently.
     let dir = tempfile::tempdir().unwrap();
-    let text_ = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenes/rig/base-shock-versine.toml"
-    ))
-    .unwrap();
+    let text_ = repo_file("scenes/rig/base-shock-versine.toml");
     let law = text_.find("[law]").unwrap();
     let held = format!(
         "{}[law]\nkind = \"fixed\"\nstate = \"k1\"\n\n[run]\nt_end = 8.0\n\n[record]\nrate = 0\n",
