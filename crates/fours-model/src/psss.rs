@@ -128,6 +128,8 @@ pub struct PsssEngine {
     base_on: bool,
     /// A law's switch inside the current period.
     scheduled: Option<ScheduledSwitch>,
+    /// The next knot of a base table (∞: none).
+    knot_at: f64,
     books: EnergyBooks,
 }
 
@@ -143,11 +145,6 @@ impl PsssEngine {
     ) -> Result<Self, ModelError> {
         psss.validate()?;
         base.validate()?;
-        if base.table.is_some() {
-            return Err(ModelError::Unsupported(
-                "follow a base table (the PSSS's base is harmonic or a versine)",
-            ));
-        }
         positive("ts", ts)?;
         for (field, v) in [("x1", initial.x1), ("v1", initial.v1), ("y", initial.y)] {
             if !v.is_finite() {
@@ -161,6 +158,7 @@ impl PsssEngine {
         let exo = Exo {
             force: vec![],
             base: base.harmonics.iter().map(|h| h.omega).collect(),
+            base_ramp: base.table.is_some(),
             ..Default::default()
         };
         let mut w = vec![0.0; exo.dim()];
@@ -182,8 +180,14 @@ impl PsssEngine {
             offset: 0.0,
             y: initial.y,
             scheduled: None,
+            knot_at: f64::INFINITY,
             books: EnergyBooks::default(),
         };
+        e.knot_at = e
+            .base
+            .table
+            .as_ref()
+            .map_or(f64::INFINITY, |tb| tb.next_knot(0.0));
         e.sync_base();
         e.apply_breaks(0.0);
         Ok(e)
@@ -233,16 +237,29 @@ impl PsssEngine {
         }
     }
 
-    /// The base pairs from their closed form at t (no drift of the rotations).
+    /// The base pairs from their closed form at t (no drift of the rotations), and a table's
+    /// ramp from the table.
     fn sync_base(&mut self) {
         linear::set_pairs(&mut self.w, 0, &self.base.harmonics, self.t, self.base_on);
+        self.set_ramp(self.t);
     }
 
-    /// The next breakpoint after the current instant: the end of the base motion, the
-    /// law's scheduled switch.
+    /// A base table's ramp (r, ṙ) at t, zero once the motion is off.
+    fn set_ramp(&mut self, t: f64) {
+        if let (Some(r), Some(tb)) = (self.exo.base_ramp(), &self.base.table) {
+            (self.w[r], self.w[r + 1]) = if self.base_on {
+                (tb.value(t), tb.slope(t))
+            } else {
+                (0.0, 0.0)
+            };
+        }
+    }
+
+    /// The next breakpoint after the current instant: the end of the base motion, a base
+    /// table's knot, the law's scheduled switch.
     fn next_break(&self) -> f64 {
         let off = if self.base_on {
-            self.base.t_off
+            self.base.t_off.min(self.knot_at)
         } else {
             f64::INFINITY
         };
@@ -257,11 +274,28 @@ impl PsssEngine {
             let before = self.x0();
             self.base_on = false;
             linear::set_pairs(&mut self.w, 0, &self.base.harmonics, t, false);
+            self.set_ramp(t);
             // Closed, u = z − κ c with c = z − y unchanged; open, u = z.
             self.w[U] += before;
             if !self.closed {
                 self.y += before;
             }
+        }
+        if self.base_on && self.knot_at <= t {
+            // A table's knot: its ramp restarts from the table; a held table's jump of x0 is
+            // taken up as at the motion's end.
+            let before = self.x0();
+            self.set_ramp(t);
+            let jump = before - self.x0();
+            self.w[U] += jump;
+            if !self.closed {
+                self.y += jump;
+            }
+            self.knot_at = self
+                .base
+                .table
+                .as_ref()
+                .map_or(f64::INFINITY, |tb| tb.next_knot(t));
         }
         if let Some(s) = self.scheduled.filter(|s| s.t <= t) {
             self.scheduled = None;

@@ -1081,9 +1081,6 @@ impl Scene {
                 ("residual_period", b.residual_period.is_some()),
             ];
             c.only_keys("base", "table", &keys, &[]);
-            if self.plant.kind == PlantKind::Psss {
-                c.fail("base.kind", "table is for plant kinds ideal and rig (the PSSS's base is harmonic or a versine)".into());
-            }
             return b.table_keys().validate(c, self.measured.is_some());
         }
         c.only_keys(

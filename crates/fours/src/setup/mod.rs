@@ -79,7 +79,7 @@ impl Setup {
         let model = |e: ModelError| error(None, None, e.to_string());
         let setup = match input.scene.plant.kind {
             PlantKind::Psss => {
-                let m = PsssModel::from_scene(&input.scene).map_err(model)?;
+                let m = PsssModel::from_scene(&input.scene, &input.tables).map_err(model)?;
                 Setup {
                     omega0: m.psss.omega0(),
                     sampler: m.sampler,

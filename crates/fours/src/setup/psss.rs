@@ -1,7 +1,7 @@
 //! The Parallel Stiffness Switch System of a scene (Fig. 2.2, Sec. 6.3.1).
 
 use super::{base_of, Shock};
-use crate::input::Scene;
+use crate::input::{InputTables, Scene};
 use fours_model::{BaseMotion, ModelError, Psss, PsssState, Sampler};
 
 /// The model objects a `plant.kind = "psss"` scene describes.
@@ -19,7 +19,7 @@ pub struct PsssModel {
 }
 
 impl PsssModel {
-    pub fn from_scene(scene: &Scene) -> Result<Self, ModelError> {
+    pub fn from_scene(scene: &Scene, tables: &InputTables) -> Result<Self, ModelError> {
         let p = &scene.plant;
         let psss = Psss {
             m1: scene.m1(),
@@ -29,7 +29,7 @@ impl PsssModel {
         };
         psss.validate()?;
         let sampler = scene.sampler(psss.omega0())?;
-        let (base, shock) = base_of(scene, &Default::default(), psss.omega0());
+        let (base, shock) = base_of(scene, tables, psss.omega0());
         Ok(PsssModel {
             psss,
             sampler,

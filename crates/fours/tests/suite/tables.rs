@@ -318,24 +318,6 @@ fn bad_tables_are_refused_with_file_line_and_key() {
         &[],
         &["disturbance.file", "not a key of disturbance kind harmonic"],
     );
-    let psss = r#"description = "psss"
-[plant]
-kind = "psss"
-m1 = 1.0
-k1 = 1.0
-kappa = 0.5
-delta_d = 0.1
-[sampling]
-eta_s = 100
-[law]
-kind = "psss_closed"
-[base]
-kind = "table"
-file = "x0.csv"
-column = "x0"
-"#;
-    write_table(&dir.path().join("x0.csv"), "x0 [mm]", 0.0, |t| t.sin());
-    refuses(dir.path(), psss, &[], &["base.kind", "ideal and rig"]);
 }
 
 #[test]
@@ -551,4 +533,33 @@ fn a_fit_finds_an_encoder_offset() {
     assert!((estimate("plant.k1") - 4.0).abs() < 1e-7, "{out}");
     let fitted = std::fs::read_to_string(fits.join("guess.fitted.toml")).unwrap();
     assert!(fitted.contains("offsets = { x1 = 0.00"), "{fitted}");
+}
+
+#[test]
+fn a_log_drives_the_psss_base() {
+    // The PSSS of chapter 6 (κ = 0.5, Δd = 0.1) on x0 = 2 sin(3 t) mm, as a 1 kHz table and
+    // as the harmonic base, its switch held closed (S = [1, 0]) and held open ([0, 1]): the
+    // runs differ by the interpolation's error, (Ωh)²/12 of the response.
+    let dir = tempfile::tempdir().unwrap();
+    write_table(&dir.path().join("x0.csv"), "x0 [mm]", 0.0, |t| {
+        2.0 * (3.0 * t).sin()
+    });
+    let psss = |state: &str, base: &str| {
+        format!(
+            "description = \"psss on a base\"\n[plant]\nkind = \"psss\"\nm1 = 1.0\nk1 = 1.0\nkappa = 0.5\ndelta_d = 0.1\n[sampling]\neta_s = 500\n[law]\nkind = \"fixed\"\nstate = \"{state}\"\n{base}\n[record]\nrate = 0\n"
+        )
+    };
+    let table = "[base]\nkind = \"table\"\nfile = \"x0.csv\"\ncolumn = \"x0\"";
+    let harmonic =
+        "[base]\nkind = \"harmonic\"\namplitude = 0.002\nomega = 3.0\n[run]\nt_end = 20.0";
+    for state in ["k1", "k2"] {
+        let (a, _) = x1(dir.path(), "table", &psss(state, table), &[]);
+        let (b, _) = x1(dir.path(), "harmonic", &psss(state, harmonic), &[]);
+        let peak = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let d = max_diff(&a, &b);
+        let bound = (3.0f64 * 1e-3).powi(2) / 12.0 * peak;
+        println!("psss {state}: table − harmonic {d:.3e}, peak {peak:.3e}, bound {bound:.3e}");
+        assert!(peak > 5e-4, "{state}");
+        assert!(d <= 1.05 * bound, "{state}: {d} vs {bound}");
+    }
 }
