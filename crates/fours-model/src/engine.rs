@@ -518,22 +518,37 @@ impl<W: Augmented> Core<W> {
     fn sync_exosystem(&mut self) {
         let t = self.t;
         let level = self.disturbance.step_level(t);
+        let on = self.base_is_on();
         let w = self.w.as_mut();
         w[STEP] = level;
         linear::set_pairs(w, 0, &self.disturbance.harmonics, t, true);
+        if let Some(b) = &self.base {
+            linear::set_pairs(w, self.exo.force.len(), &b.harmonics, t, on);
+        }
+        self.set_ramps(t);
+    }
+
+    /// Whether the base motion is still on (it switches off at t_off).
+    fn base_is_on(&self) -> bool {
+        self.base_off.is_finite() || self.base.as_ref().is_some_and(|b| b.t_off.is_infinite())
+    }
+
+    /// The tables' ramps (r, ṙ) at t from the tables; a base's is zero once it is off.
+    fn set_ramps(&mut self, t: f64) {
+        let on = self.base_is_on();
+        let w = self.w.as_mut();
         if let (Some(r), Some(tb)) = (self.exo.force_ramp(), &self.disturbance.table) {
             (w[r], w[r + 1]) = (tb.value(t), tb.slope(t));
         }
-        if let Some(b) = &self.base {
-            let on = self.base_off.is_finite() || b.t_off.is_infinite();
-            linear::set_pairs(w, self.exo.force.len(), &b.harmonics, t, on);
-            if let (Some(r), Some(tb)) = (self.exo.base_ramp(), &b.table) {
-                (w[r], w[r + 1]) = if on {
-                    (tb.value(t), tb.slope(t))
-                } else {
-                    (0.0, 0.0)
-                };
-            }
+        if let (Some(r), Some(tb)) = (
+            self.exo.base_ramp(),
+            self.base.as_ref().and_then(|b| b.table.as_ref()),
+        ) {
+            (w[r], w[r + 1]) = if on {
+                (tb.value(t), tb.slope(t))
+            } else {
+                (0.0, 0.0)
+            };
         }
     }
 
@@ -583,19 +598,7 @@ impl<W: Augmented> Core<W> {
             // A table's knot: its ramps restart from the table (a held base's jump of x0
             // is taken up by the active deformation, as at t_off).
             let before = self.base_displacement();
-            let on = self.base_off.is_finite()
-                || self.base.as_ref().is_some_and(|b| b.t_off.is_infinite());
-            let w = self.w.as_mut();
-            if let (Some(r), Some(tb)) = (self.exo.force_ramp(), &self.disturbance.table) {
-                (w[r], w[r + 1]) = (tb.value(t), tb.slope(t));
-            }
-            if let (Some(r), Some(tb), true) = (
-                self.exo.base_ramp(),
-                self.base.as_ref().and_then(|b| b.table.as_ref()),
-                on,
-            ) {
-                (w[r], w[r + 1]) = (tb.value(t), tb.slope(t));
-            }
+            self.set_ramps(t);
             let after = self.base_displacement();
             self.w_mut()[U] += before - after;
             self.knot_at = self.next_knot(t);

@@ -5,7 +5,7 @@ use super::{
 };
 use crate::input::{MeasuredLog, MeasuredSection};
 use crate::registry::Plugins;
-use crate::run::{self, RunError, RunOptions};
+use crate::run::{self, Interrupt, RunError, RunOptions};
 use crate::{plot, setup};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -132,6 +132,7 @@ fn other_run(
     other: &Path,
     rotational: bool,
     out: &Path,
+    interrupt: &Interrupt,
     plugins: &Plugins,
 ) -> Result<MeasuredLog, (u8, String)> {
     let file = if other.extension().is_some_and(|e| e == "toml") {
@@ -142,7 +143,7 @@ fn other_run(
         let opts = RunOptions {
             csv: Some(csv.clone()),
             progress: true,
-            interrupt: interrupt_on_ctrl_c(),
+            interrupt: interrupt.clone(),
             ..RunOptions::default()
         };
         match run::run(&setup, &opts) {
@@ -187,9 +188,11 @@ pub(super) fn compare(
         Ok(s) => s,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
+    // One handler for both runs: ctrlc takes only the first one installed.
+    let interrupt = interrupt_on_ctrl_c();
     if let Against::Run(other) = &against {
         let rotational = setup.input.scene.rotational();
-        match other_run(other, rotational, out, plugins) {
+        match other_run(other, rotational, out, &interrupt, plugins) {
             Ok(log) => setup.input.measured = Some(std::sync::Arc::new(log)),
             Err((code, e)) => return fail(code, &e),
         }
@@ -207,7 +210,7 @@ pub(super) fn compare(
         record_dir: record.then(|| out.to_path_buf()),
         recorders: plugins.recorders.clone(),
         progress: true,
-        interrupt: interrupt_on_ctrl_c(),
+        interrupt,
         ..RunOptions::default()
     };
     let summary = match run::run(&setup, &opts) {
