@@ -276,7 +276,13 @@ fn a_fit_recovers_the_values_that_made_the_log_and_names_what_it_cannot() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(6))]
+    // The same six draws every run: a 3-standard-error bound on 12 estimates fails about 3 %
+    // of random draws of a calibrated fit (the next test checks the calibration itself).
+    #![proptest_config(ProptestConfig {
+        cases: 6,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x4f17),
+        ..ProptestConfig::default()
+    })]
     /// Any true k1 and ζ1 within ±20 % of the guesses is recovered within 2 % and 3 standard
     /// errors from a log with 0.2 mm of noise.
     #[test]
@@ -768,4 +774,61 @@ fn sec_4_4_1_identifies_from_a_log() {
         o.status.code() == Some(2) && err.contains("column `phi`"),
         "{err}"
     );
+}
+
+/// The fit's standard errors are what they say: over 120 logs of 0.2 mm noise (seeds 0…119)
+/// the z-scores (estimate − truth) / standard error of k1 and ζ1 have a mean within 0.3 of 0
+/// (its own standard error is 0.09) and a standard deviation within 0.85…1.15 (that of a
+/// sample of 120 is 0.065). Measured: means 0.089 and 0.105, deviations 1.010 and 1.009.
+#[test]
+fn fit_standard_errors_are_calibrated() {
+    let (k1, zeta) = (4.0, 0.05);
+    let mut z = [vec![], vec![]];
+    let dir = tempfile::tempdir().unwrap();
+    let rows = truth(dir.path(), &decay_scene(k1, zeta, 0.1, 15.0));
+    let path = dir.path().join("s.toml");
+    std::fs::write(
+        &path,
+        with_log(
+            &decay_scene(4.0, 0.05, 0.1, 14.9),
+            "log.csv",
+            "x1 = \"pos\"",
+            0.0,
+        ),
+    )
+    .unwrap();
+    for seed in 0..120u64 {
+        write_log(&dir.path().join("log.csv"), &rows, 0.0, 2e-4, seed, 2);
+        let out_dir = dir.path().join("o");
+        let o = fours(&[
+            "fit",
+            path.to_str().unwrap(),
+            "--free",
+            "plant.k1=4",
+            "--free",
+            "plant.damping_ratio1=0.05",
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let out = text(&o);
+        assert!(o.status.success(), "{out}");
+        for (k, (key, truth)) in [("plant.k1", k1), ("plant.damping_ratio1", zeta)]
+            .into_iter()
+            .enumerate()
+        {
+            let v = number_after(&out, &format!("estimate   {key}"), "= ");
+            let se = number_after(&out, &format!("estimate   {key}"), "± ");
+            z[k].push((v - truth) / se);
+        }
+    }
+    for (key, z) in ["k1", "zeta1"].iter().zip(&z) {
+        let n = z.len() as f64;
+        let mean = z.iter().sum::<f64>() / n;
+        let sd = (z.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        eprintln!("{key}: z-scores mean {mean:.3}, standard deviation {sd:.3}");
+        assert!(
+            mean.abs() < 0.3 && (0.85..1.15).contains(&sd),
+            "{key}: mean {mean}, sd {sd}"
+        );
+    }
 }
