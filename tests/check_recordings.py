@@ -1,8 +1,9 @@
 """Checks recordings with the official readers: rerun-sdk (rrd verify and a dataframe query)
-and the mcap package. Usage: check_recordings.py DIR [KILLED.mcap]: DIR holds <name>.rrd,
-<name>.mcap and <name>.csv written by the same runs; KILLED.mcap is from a run killed with
-SIGKILL. Every <name>.parquet in DIR (a sweep table) is read with pyarrow and compared
-with <name>.csv cell by cell."""
+and the mcap package. Usage: check_recordings.py DIR [KILLED [LIVE.rrd]]: DIR holds <name>.rrd,
+<name>.mcap and <name>.csv written by the same runs. Each folder in KILLED is a run killed
+with SIGKILL and then finished by `fours repair`: its <name>.rrd, <name>.mcap and run.csv,
+with the files as the kill left them in before/. Every <name>.parquet in DIR (a sweep table)
+is read with pyarrow and compared with <name>.csv cell by cell."""
 
 import csv
 import json
@@ -21,7 +22,9 @@ def read_csv(path):
     return {round(float(r["t"]) * 1e9): r for r in rows}
 
 
-def check_rrd(rrd, rows, verify=True):
+def check_rrd(rrd, rows, verify=True, missing=0):
+    """x1 of every row of the .rrd equals the CSV's at the same time; all but `missing` of
+    the CSV's rows are in the .rrd."""
     if verify:
         subprocess.run([str(pathlib.Path(sys.executable).with_name("rerun")), "rrd", "verify", str(rrd)], check=True, capture_output=True)
     with rr.server.Server(host="127.0.0.1", datasets={"runs": [str(rrd)]}) as srv:
@@ -38,11 +41,14 @@ def check_rrd(rrd, rows, verify=True):
             continue
         ns = t.value if hasattr(t, "value") else int(t.total_seconds() * 1e9) if hasattr(t, "total_seconds") else int(t)
         row = rows.get(ns)
+        if row is None and missing:
+            continue  # a killed run's CSV behind its .rrd
         assert row is not None, f"{rrd}: no CSV row at t = {ns} ns"
         x = v[0] if isinstance(v, list) else v
         assert abs(x - float(row["x1"])) <= 1e-9 * max(1.0, abs(x)), f"{rrd}: x1 {x} != {row['x1']}"
         compared += 1
-    assert compared == len(rows), f"{rrd}: compared {compared} of {len(rows)} rows"
+    assert len(rows) - missing <= compared <= len(rows), f"{rrd}: compared {compared} of {len(rows)} rows"
+    assert compared > 0, f"{rrd}: no rows compared"
     return compared
 
 
@@ -76,8 +82,8 @@ def check_mcap(path, rows):
     return sum(counts.values())
 
 
-def check_killed(path):
-    """A run killed with SIGKILL: the reader gets every message up to the last complete chunk."""
+def streamed_messages(path):
+    """The messages the streaming reader gets to before a killed file's cut."""
     from mcap.reader import NonSeekingReader
 
     messages = 0
@@ -85,10 +91,36 @@ def check_killed(path):
         try:
             for _schema, _channel, _message in NonSeekingReader(f).iter_messages(log_time_order=False):
                 messages += 1
-        except Exception as e:  # the cut-off chunk
-            print(f"  {path.name}: reading stopped at the cut: {type(e).__name__}")
-    assert messages > 1000, f"{path}: only {messages} messages before the cut"
+        except Exception:  # the cut-off chunk
+            pass
     return messages
+
+
+def check_repaired(folder):
+    """A killed run finished by `fours repair`: the .rrd verifies, the MCAP has its summary
+    and every message the killed file had, the CSV every whole line of the killed one, and
+    the .rrd's x1 values equal the CSV's (which a kill can leave up to one flush behind)."""
+    before = folder / "before"
+    rrd = next(folder.glob("*.rrd"))
+    mcap = rrd.with_suffix(".mcap")
+    killed = streamed_messages(before / mcap.name)
+    with open(mcap, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        attachments = list(reader.iter_attachments())
+        metadata = list(reader.iter_metadata())
+    assert summary is not None, f"{mcap}: no summary"
+    assert summary.statistics.message_count == killed > 1000, (summary.statistics.message_count, killed)
+    assert attachments and metadata, f"{mcap}: attachments or metadata lost"
+    partial = (before / "run.csv.partial").read_bytes()
+    whole = partial[: partial.rfind(b"\n") + 1]
+    assert (folder / "run.csv").read_bytes() == whole, f"{folder}: the CSV is not the killed one's whole lines"
+    assert not (folder / "run.csv.partial").exists()
+    rows = read_csv(folder / "run.csv")
+    # The CSV is written row by row, the .rrd every 4096 rows: a kill during a flush leaves
+    # it up to two flushes behind.
+    n = check_rrd(rrd, rows, missing=2 * 4096)
+    return killed, len(rows), n
 
 
 def check_sweep(parquet):
@@ -120,9 +152,10 @@ def main(folder, killed=None, live=None):
         print(f"ok live stream: {n} x1 values received by the viewer match the CSV")
         checked += 1
     if killed:
-        n = check_killed(pathlib.Path(killed))
-        print(f"ok killed run: {n} MCAP messages readable")
-        checked += 1
+        for case in sorted(p for p in pathlib.Path(killed).iterdir() if p.is_dir()):
+            messages, rows, values = check_repaired(case)
+            print(f"ok killed and repaired {case.name}: {messages} MCAP messages, {rows} CSV rows, {values} .rrd x1 values match, rrd verified")
+            checked += 1
     for rrd in sorted(p for p in folder.glob("*.rrd") if p.with_suffix(".csv").exists()):
         rows = read_csv(rrd.with_suffix(".csv"))
         n_rrd = check_rrd(rrd, rows)

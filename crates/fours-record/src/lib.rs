@@ -8,7 +8,9 @@
 
 mod mcap_out;
 pub mod read;
+pub mod repair;
 mod rerun_out;
+mod rrd_file;
 pub use rerun_out::{SAMPLE, SIM_TIME};
 
 pub use mcap_out::McapRecorder;
@@ -319,9 +321,11 @@ impl Recorders {
         self.0.iter_mut().try_for_each(|r| r.series(s))
     }
 
-    /// Writes everything still buffered and closes every file.
+    /// Writes everything still buffered and closes every file, each one even when another
+    /// fails; the first error is returned.
     pub fn finish(self) -> Result<Vec<PathBuf>, RecordError> {
-        self.0.into_iter().map(|r| r.finish()).collect()
+        let closed: Vec<_> = self.0.into_iter().map(|r| r.finish()).collect();
+        closed.into_iter().collect()
     }
 }
 

@@ -14,7 +14,7 @@ pub struct ReadError {
 }
 
 impl ReadError {
-    fn new(path: &Path, e: impl Into<Cause>) -> Self {
+    pub(crate) fn new(path: &Path, e: impl Into<Cause>) -> Self {
         ReadError {
             path: path.to_path_buf(),
             source: e.into(),
@@ -22,7 +22,8 @@ impl ReadError {
     }
 }
 
-/// Calls `f` on every message of an MCAP file, in file order.
+/// Calls `f` on every message of an MCAP file, in file order; a message that cannot be read
+/// (a killed run's unfinished chunk) is an error.
 fn for_each_message(
     path: &Path,
     mut f: impl FnMut(&mcap::Message) -> Result<(), Cause>,
@@ -69,18 +70,20 @@ fn is_entity(blueprint: bool, chunk: &Chunk, entity: &str) -> bool {
 pub type SignalMessage = (String, u64, serde_json::Map<String, serde_json::Value>);
 
 /// Every message of every `/signals/<group>` channel of an MCAP file, in file order: the
-/// group's name, the log time [ns] and the decoded JSON object.
-pub fn mcap_signals(path: &Path) -> Result<Vec<SignalMessage>, ReadError> {
+/// group's name, the log time [ns] and the decoded JSON object; with the first reading error
+/// if there was one (what came before it is kept, as of a killed run).
+pub fn mcap_signals(path: &Path) -> (Vec<SignalMessage>, Option<ReadError>) {
     let mut out = vec![];
-    for_each_message(path, |m| {
+    let err = for_each_message(path, |m| {
         if let Some(group) = m.channel.topic.strip_prefix("/signals/") {
             if let serde_json::Value::Object(o) = serde_json::from_slice(&m.data)? {
                 out.push((group.to_string(), m.log_time, o));
             }
         }
         Ok(())
-    })?;
-    Ok(out)
+    })
+    .err();
+    (out, err)
 }
 
 /// Message counts per topic of an MCAP file.
@@ -198,4 +201,42 @@ pub fn rrd_entities(path: &Path) -> Result<BTreeSet<String>, ReadError> {
         }
     });
     err.map_or(Ok(out), Err)
+}
+
+/// Whether an `.rrd` file ends with Rerun's stream footer, where `rerun rrd verify` finds its
+/// manifests (a killed run's file does not).
+pub fn rrd_is_finished(path: &Path) -> Result<bool, ReadError> {
+    use re_log_encoding::{Decodable, StreamFooter};
+    use std::io::{Read, Seek, SeekFrom};
+    let mut file = std::fs::File::open(path).map_err(|e| ReadError::new(path, e))?;
+    let n = StreamFooter::ENCODED_SIZE_BYTES as u64;
+    if file.metadata().map_err(|e| ReadError::new(path, e))?.len() < n {
+        return Ok(false);
+    }
+    let mut tail = vec![0; n as usize];
+    file.seek(SeekFrom::End(-(n as i64)))
+        .and_then(|_| file.read_exact(&mut tail))
+        .map_err(|e| ReadError::new(path, e))?;
+    Ok(StreamFooter::from_rrd_bytes(&tail).is_ok())
+}
+
+/// The message count of an MCAP file's summary, or `None` when it has none (a killed run's).
+pub fn mcap_summary_messages(path: &Path) -> Result<Option<u64>, ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| ReadError::new(path, e))?;
+    let summary = mcap::Summary::read(&bytes).ok().flatten();
+    Ok(summary.and_then(|s| s.stats).map(|s| s.message_count))
+}
+
+/// The messages of an MCAP file that its streaming reader gets to, and whether it stopped
+/// at an unreadable record (a killed run's unfinished chunk) before the end.
+pub fn mcap_readable_messages(path: &Path) -> Result<(u64, bool), ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| ReadError::new(path, e))?;
+    let mut n = 0;
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| ReadError::new(path, e))? {
+        if m.is_err() {
+            return Ok((n, true));
+        }
+        n += 1;
+    }
+    Ok((n, false))
 }

@@ -2,6 +2,7 @@
 //! signal under `/signals/<group>/<name>`, events under `/events`, bodies under `/rig`, the
 //! scene under `/scene`, and a blueprint of time-series views.
 
+use crate::rrd_file::RrdFile;
 use crate::{
     scene_markdown, Event, Frame, Layout, Level, Pose, RecordError, Recorder, RunInfo, Series,
     FLUSH_EVERY,
@@ -11,7 +12,7 @@ use rerun::blueprint::{
     TextDocumentView, TextLogView, TimeSeriesView, Vertical,
 };
 use rerun::external::re_uri::RedapUri;
-use rerun::sink::{FileSink, GrpcSink, LogSink};
+use rerun::sink::{GrpcSink, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
 use std::path::{Path, PathBuf};
 
@@ -22,6 +23,7 @@ pub const SAMPLE: &str = "sample";
 
 pub struct RerunRecorder {
     path: PathBuf,
+    file: RrdFile,
     rec: RecordingStream,
     layout: Layout,
     n: Vec<i64>,
@@ -41,11 +43,10 @@ impl RerunRecorder {
         layout: &Layout,
         viewer: Option<&str>,
     ) -> Result<Self, RecordError> {
-        // Fail on an unwritable path now, not in the sink's thread later.
-        std::fs::File::create(path).map_err(|e| RecordError::open(path, e))?;
+        let file = RrdFile::create(path).map_err(|e| RecordError::open(path, e))?;
         let builder = RecordingStreamBuilder::new("fours").recording_name(info.scene_name.clone());
         let rec = match viewer {
-            None => builder.save(path),
+            None => builder.set_sinks(vec![Box::new(file.clone()) as Box<dyn LogSink>]),
             Some(url) => {
                 let bad = |m: String| RecordError::open(Path::new(url), m);
                 let uri: RedapUri = url
@@ -56,9 +57,8 @@ impl RerunRecorder {
                         "not a viewer's proxy URL (rerun+http://HOST:PORT/proxy)".into(),
                     ));
                 };
-                let file = FileSink::new(path).map_err(|e| RecordError::open(path, e))?;
                 let sinks: Vec<Box<dyn LogSink>> =
-                    vec![Box::new(file), Box::new(GrpcSink::new(proxy))];
+                    vec![Box::new(file.clone()), Box::new(GrpcSink::new(proxy))];
                 builder.set_sinks(sinks)
             }
         }
@@ -109,6 +109,7 @@ impl RerunRecorder {
             .map_err(w)?;
         Ok(RerunRecorder {
             path: path.to_path_buf(),
+            file,
             rec,
             layout: layout.clone(),
             n: Vec::with_capacity(FLUSH_EVERY),
@@ -194,9 +195,16 @@ impl RerunRecorder {
         self.t.clear();
         self.values.iter_mut().for_each(Vec::clear);
         self.bodies.iter_mut().for_each(Vec::clear);
-        self.rec
-            .flush_blocking()
-            .map_err(|e| RecordError::write(&self.path, e))
+        self.sync()
+    }
+
+    /// Flushes the stream into the file; a write error comes with its cause.
+    fn sync(&self) -> Result<(), RecordError> {
+        let flushed = self.rec.flush_blocking();
+        if let Some(e) = self.file.take_error() {
+            return Err(RecordError::write(&self.path, e));
+        }
+        flushed.map_err(|e| RecordError::write(&self.path, e))
     }
 
     /// The buffered body poses, row by row.
@@ -204,21 +212,26 @@ impl RerunRecorder {
         (0..self.n.len()).map(|r| self.bodies.iter().map(|col| col[r]).collect())
     }
 
-    /// Flushes the buffered rows and the phase-plane trajectory, and closes the stream.
+    /// Flushes the buffered rows and the phase-plane trajectory, and closes the file with
+    /// its footer, after a write error too (the file then ends with its last whole message).
     fn close(mut self) -> Result<PathBuf, RecordError> {
-        self.flush()?;
-        if !self.trajectory.is_empty() {
+        let written = self.flush().and_then(|()| {
+            if self.trajectory.is_empty() {
+                return Ok(());
+            }
             // Static, so the phase-plane view shows the whole trajectory at any time.
             let strip = rerun::LineStrips2D::new([std::mem::take(&mut self.trajectory)]);
             self.rec
                 .log_static("phase/trajectory", &strip)
                 .map_err(|e| RecordError::write(&self.path, e))?;
-        }
-        self.rec
-            .flush_blocking()
-            .map_err(|e| RecordError::write(&self.path, e))?;
+            self.sync()
+        });
         drop(self.rec);
-        Ok(self.path)
+        let closed = self
+            .file
+            .close()
+            .map_err(|e| RecordError::write(self.file.path(), e));
+        written.and(closed).map(|()| self.path)
     }
 }
 

@@ -98,6 +98,14 @@ enum Command {
         #[arg(long)]
         rotational: bool,
     },
+    /// Rewrite what a killed run left (SIGKILL, a crash) into finished files: an .rrd gets its
+    /// footer, an MCAP its summary, each holding every whole record; a CSV (or a table's
+    /// .partial) loses its partial last row and takes its own name.
+    Repair {
+        /// The .rrd, .mcap, .csv or .partial files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
     /// Validate a scene without running it.
     Check {
         scene: PathBuf,
@@ -370,6 +378,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
             }
             Err(e) => fail(EXIT_INPUT, &e),
         },
+        Command::Repair { files } => run::repair(&files),
         Command::Check { scene, set } => lists::check(&scene, &set, &plugins),
         Command::List { dir } => lists::list(dir, &plugins),
         Command::Laws => lists::laws(&plugins),

@@ -13,14 +13,43 @@ use std::process::ExitCode;
 /// Draws the figures and lists them; bad input or an unwritable folder exits with 2.
 pub(super) fn plot(csv: &Path, out: &Path, title: &str, rotational: bool) -> Result<(), ExitCode> {
     match plot::plot_csv(csv, out, title, rotational) {
-        Ok(files) => {
-            for f in files {
+        Ok(plotted) => {
+            if let Some(cut) = plotted.cut {
+                eprintln!(
+                    "warning: {}: drawn up to its last whole record; left out: {cut} (a killed run's file: `fours repair` closes it)",
+                    csv.display()
+                );
+            }
+            for f in plotted.files {
                 println!("figure     {}", f.display());
             }
             Ok(())
         }
         Err(e) => Err(fail(EXIT_INPUT, &e)),
     }
+}
+
+/// Repairs each file and says what it kept; a file that cannot be repaired exits with 2
+/// (after the others are done).
+pub(super) fn repair(files: &[PathBuf]) -> ExitCode {
+    let mut code = ExitCode::SUCCESS;
+    for f in files {
+        match run::repair(f) {
+            Ok(r) => {
+                let cut = r
+                    .cut
+                    .map_or("read to its end".into(), |c| format!("cut off: {c}"));
+                println!(
+                    "repaired   {}: {} {} kept; {cut}",
+                    r.file.display(),
+                    r.kept,
+                    r.what
+                );
+            }
+            Err(e) => code = fail(EXIT_INPUT, &format!("cannot repair {e}")),
+        }
+    }
+    code
 }
 
 pub(super) fn run(
@@ -101,6 +130,7 @@ pub(super) fn run(
             EXIT_INPUT,
             &format!("cannot write {}: {source}", path.display()),
         ),
+        Err(e @ RunError::Stopped { .. }) => fail(EXIT_RUN, &format!("cannot write {e}")),
         Err(e @ RunError::Rig(_)) => fail(EXIT_RUN, &format!("{}: {e}", path.display())),
         Err(e) => fail(EXIT_INPUT, &format!("{}: {e}", path.display())),
     }

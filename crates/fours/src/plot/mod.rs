@@ -53,7 +53,7 @@ type Row = [f64; 6];
 
 struct CsvRows {
     path: PathBuf,
-    reader: csv::Reader<std::fs::File>,
+    reader: csv::Reader<std::io::Take<std::fs::File>>,
     columns: [usize; 6],
     record: csv::StringRecord,
 }
@@ -65,11 +65,13 @@ impl CsvRows {
             line,
             message,
         };
-        let file = std::fs::File::open(path).map_err(|source| PlotError::Read {
+        let read = |source| PlotError::Read {
             path: path.to_path_buf(),
             source,
-        })?;
-        let mut reader = csv::ReaderBuilder::new().from_reader(file);
+        };
+        let mut file = std::fs::File::open(path).map_err(read)?;
+        let (whole, _) = whole_lines(&mut file).map_err(read)?;
+        let mut reader = csv::ReaderBuilder::new().from_reader(std::io::Read::take(file, whole));
         let headers = reader
             .headers()
             .map_err(|e| format(Some(1), e.to_string()))?
@@ -117,6 +119,23 @@ impl CsvRows {
         }
         Ok(Some(row))
     }
+}
+
+/// The length of the file's whole lines (up to its last newline, or all of a file without
+/// one) and the bytes after them: a killed run's partial last row. Leaves the file at its start.
+fn whole_lines(file: &mut std::fs::File) -> std::io::Result<(u64, u64)> {
+    use std::io::{Read, Seek, SeekFrom};
+    const TAIL: u64 = 1 << 16;
+    let len = file.metadata()?.len();
+    let from = len.saturating_sub(TAIL);
+    file.seek(SeekFrom::Start(from))?;
+    let mut tail = vec![];
+    file.read_to_end(&mut tail)?;
+    file.seek(SeekFrom::Start(0))?;
+    Ok(match tail.iter().rposition(|&b| b == b'\n') {
+        Some(i) => (from + i as u64 + 1, len - from - i as u64 - 1),
+        None => (len, 0),
+    })
 }
 
 /// The extremes of one series within one time bucket, as (t, value).
@@ -277,6 +296,8 @@ struct Data {
     s1: Vec<(f64, f64)>,
     phase: Vec<(f64, f64)>,
     start: Option<(f64, f64)>,
+    /// What was left out of a killed run's file.
+    cut: Option<String>,
 }
 
 /// The rows of a run's CSV, or of its MCAP recording (the `/signals/displacement`,
@@ -286,15 +307,36 @@ enum Source {
     Rows(Vec<Row>),
 }
 
+/// A source's rows and what was cut off its end (a killed run's unfinished tail).
+struct Opened {
+    source: Source,
+    cut: Option<String>,
+}
+
 impl Source {
-    fn open(path: &Path) -> Result<Self, PlotError> {
+    fn open(path: &Path) -> Result<Opened, PlotError> {
+        let rows = |(rows, cut)| Opened {
+            source: Source::Rows(rows),
+            cut,
+        };
         if path.extension().is_some_and(|e| e == "mcap") {
-            return mcap_rows(path).map(Source::Rows);
+            return mcap_rows(path).map(rows);
         }
         if path.extension().is_some_and(|e| e == "rrd") {
-            return rrd_rows(path).map(Source::Rows);
+            return rrd_rows(path).map(rows);
         }
-        Ok(Source::Csv(path.to_path_buf()))
+        let mut file = std::fs::File::open(path).map_err(|source| PlotError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let (_, tail) = whole_lines(&mut file).map_err(|source| PlotError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(Opened {
+            source: Source::Csv(path.to_path_buf()),
+            cut: (tail > 0).then(|| format!("a partial last row of {tail} bytes")),
+        })
     }
 
     /// One pass over the rows.
@@ -311,14 +353,16 @@ impl Source {
     }
 }
 
-/// The rows of an .rrd recording: the scalar entities joined on the `sample` timeline.
-fn rrd_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
+/// The rows of an .rrd recording: the scalar entities joined on the `sample` timeline; and
+/// the decoding error a killed run's tail stopped it at.
+fn rrd_rows(path: &Path) -> Result<(Vec<Row>, Option<String>), PlotError> {
     let format = |message: String| PlotError::Format {
         path: path.to_path_buf(),
         line: None,
         message,
     };
     let mut rows: std::collections::BTreeMap<i64, Row> = Default::default();
+    let mut cut = None;
     for (k, entity) in [
         "displacement/x1",
         "velocity/v1",
@@ -330,8 +374,10 @@ fn rrd_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
     .enumerate()
     {
         let (values, err) = fours_record::read::rrd_scalars(path, &format!("signals/{entity}"));
-        if let (Some(e), true) = (err, values.is_empty()) {
-            return Err(format(e.source.to_string()));
+        match (err, values.is_empty()) {
+            (Some(e), true) => return Err(format(e.source.to_string())),
+            (Some(e), false) => cut = Some(e.source.to_string()),
+            (None, _) => {}
         }
         for (n, v) in values {
             rows.entry(n).or_insert([f64::NAN; 6])[k + 1] = v;
@@ -348,16 +394,21 @@ fn rrd_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
             "no /signals/displacement/x1 entity: not a recording of fours".into(),
         ));
     }
-    Ok(rows.into_values().collect())
+    Ok((rows.into_values().collect(), cut))
 }
 
-fn mcap_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
+/// The rows of an MCAP recording, and the error a killed run's tail stopped reading at.
+fn mcap_rows(path: &Path) -> Result<(Vec<Row>, Option<String>), PlotError> {
     let format = |message: String| PlotError::Format {
         path: path.to_path_buf(),
         line: None,
         message,
     };
-    let messages = fours_record::read::mcap_signals(path).map_err(|e| format(e.to_string()))?;
+    let (messages, err) = fours_record::read::mcap_signals(path);
+    let cut = match (err, messages.is_empty()) {
+        (Some(e), true) => return Err(format(e.source.to_string())),
+        (e, _) => e.map(|e| e.source.to_string()),
+    };
     let mut rows: std::collections::BTreeMap<u64, Row> = Default::default();
     let num = |m: &serde_json::Map<String, serde_json::Value>, k: &str| {
         m.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN)
@@ -382,7 +433,7 @@ fn mcap_rows(path: &Path) -> Result<Vec<Row>, PlotError> {
             "no /signals/displacement messages: not a recording of fours".into(),
         ));
     }
-    Ok(rows.into_values().collect())
+    Ok((rows.into_values().collect(), cut))
 }
 
 /// Whether an MCAP recording is of a rotational scene (from the scene it carries).
@@ -408,7 +459,7 @@ pub fn mcap_is_rotational(path: &Path) -> bool {
 
 fn read(path: &Path) -> Result<Data, PlotError> {
     let csv = path;
-    let source = Source::open(path)?;
+    let Opened { source, cut } = Source::open(path)?;
     // Pass 1: validate every row and find the time span.
     let (mut n, mut t0, mut t1) = (0u64, f64::INFINITY, f64::NEG_INFINITY);
     for r in source.rows()? {
@@ -463,6 +514,7 @@ fn read(path: &Path) -> Result<Data, PlotError> {
         s1: steps(&s1.points()),
         phase: phase.points(),
         start,
+        cut,
     })
 }
 
@@ -768,6 +820,13 @@ pub(crate) fn register_font() {
     });
 }
 
+/// The figures drawn, and what was left out of a killed run's file (its partial last row,
+/// or its recording's unfinished tail): everything before it is drawn.
+pub struct Plotted {
+    pub files: Vec<PathBuf>,
+    pub cut: Option<String>,
+}
+
 /// Draws `<stem>-signals` and `<stem>-phase` as PNG and SVG into `out_dir` (created if
 /// missing) and returns the files written.
 pub fn plot_csv(
@@ -775,7 +834,7 @@ pub fn plot_csv(
     out_dir: &Path,
     title: &str,
     rotational: bool,
-) -> Result<Vec<PathBuf>, PlotError> {
+) -> Result<Plotted, PlotError> {
     register_font();
     let data = read(csv)?;
     let names = Names::new(rotational);
@@ -783,10 +842,14 @@ pub fn plot_csv(
         path: out_dir.to_path_buf(),
         message: e.to_string(),
     })?;
-    let stem = csv
+    // A killed run's `<name>.csv.partial` draws as `<name>`.
+    let name = csv
+        .file_name()
+        .map_or("run".into(), |n| n.to_string_lossy().into_owned());
+    let name = name.strip_suffix(".partial").unwrap_or(&name);
+    let stem = Path::new(name)
         .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "run".into());
+        .map_or("run".into(), |s| s.to_string_lossy().into_owned());
     let mut written = vec![];
     for (fig, size) in [(Figure::Signals, SIGNALS_SIZE), (Figure::Phase, PHASE_SIZE)] {
         let kind = match fig {
@@ -804,7 +867,10 @@ pub fn plot_csv(
         drop(root);
         written.push(svg);
     }
-    Ok(written)
+    Ok(Plotted {
+        files: written,
+        cut: data.cut,
+    })
 }
 
 #[cfg(test)]

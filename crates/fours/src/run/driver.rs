@@ -201,7 +201,10 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             self.out.event(n, t, Level::Info, note.clone());
         }
         let rows = self.out.rows;
-        let recordings = self.out.finish()?;
+        let recordings = self.out.finish().map_err(|e| match e {
+            RunError::Output { path, source } => RunError::Stopped { path, source, t },
+            e => e,
+        })?;
         if let Some(e) = failed {
             return Err(e);
         }

@@ -10,13 +10,15 @@ mod metrics;
 pub(crate) use metrics::identification_note;
 mod outputs;
 mod psss;
+mod repair;
 mod rig;
 mod signals;
 mod summary;
 
 pub use compare::{Comparison, Fit};
 pub use metrics::Metrics;
-pub use outputs::OutputLock;
+pub use outputs::{partial, OutputLock};
+pub use repair::repair;
 pub use signals::{comparable_unit, CSV_COLUMNS};
 pub use summary::print_summary;
 
@@ -83,6 +85,14 @@ pub enum RunError {
     /// An output that cannot be written, with the error underneath.
     #[error("{}: {source}", path.display())]
     Output { path: PathBuf, source: Cause },
+    /// An output that failed while the run wrote it (a full disk): the run stopped at `t` [s]
+    /// and closed every output, the one that failed up to its last whole record.
+    #[error("{}: {source}; the run stopped at t = {t:.3} s and closed its outputs", path.display())]
+    Stopped {
+        path: PathBuf,
+        source: Cause,
+        t: f64,
+    },
     #[error("the rig: {0}")]
     Rig(#[from] fours_rig::RigError),
     /// A plugin rejected its keys.
@@ -132,7 +142,7 @@ pub struct Summary {
 
 /// What a run will cost, before it starts: the figures `fours run` prints for long work and
 /// refuses beyond [`Estimate::too_much`] without `--force`.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
     /// Sampling periods.
     pub samples: u64,
@@ -143,6 +153,9 @@ pub struct Estimate {
     pub rows: u64,
     /// The outputs asked for: about 110 B a CSV row and 1 kB a row of both recordings [B].
     pub bytes: f64,
+    /// The least free space of the folders written into, with that folder, less the reserve
+    /// a recording run holds back to close its recordings on a full disk [B].
+    pub free: Option<(PathBuf, f64)>,
 }
 
 impl Estimate {
@@ -152,6 +165,15 @@ impl Estimate {
     }
     /// Work refused without `--force`: over an hour or 10 GB; why, if so.
     pub fn too_much(&self) -> Option<String> {
+        if let Some((dir, free)) = self.free.as_ref().filter(|(_, f)| self.bytes > *f) {
+            return Some(format!(
+                "the run would write about {} ({} rows) but {} has {} free: give --force to run it anyway (a full disk stops the run, keeping what it wrote), or free space, choose another --out, or lower record.rate",
+                human_bytes(self.bytes),
+                self.rows,
+                dir.display(),
+                human_bytes(*free)
+            ));
+        }
         (self.seconds > 3600.0 || self.bytes > 1e10).then(|| {
             format!(
                 "the run would take about {} at the engine's usual rate and write about {} ({} samples, {} rows): give --force to run it, or shorten run.t_end, lower sampling.eta_s or record.rate",
@@ -200,11 +222,45 @@ pub fn estimate(setup: &Setup, opts: &RunOptions) -> Estimate {
         } else {
             0.0
         };
+    let folders = opts
+        .csv
+        .iter()
+        .map(|c| c.parent().unwrap_or(Path::new("")).to_path_buf())
+        .chain(opts.record_dir.clone());
+    let reserve = if opts.record_dir.is_some() {
+        outputs::RESERVE_BYTES as f64
+    } else {
+        0.0
+    };
+    let free = folders
+        .filter_map(|d| free_bytes(&d).map(|f| (d, (f - reserve).max(0.0))))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
     Estimate {
         samples,
         seconds,
         rows,
         bytes: rows as f64 * per_row,
+        free,
+    }
+}
+
+/// The space free to this user on the disk of `dir` (or of its nearest existing ancestor,
+/// for a folder the run will create) [B].
+fn free_bytes(dir: &Path) -> Option<f64> {
+    #[cfg(unix)]
+    {
+        let abs = std::path::absolute(dir).ok()?;
+        let existing = abs.ancestors().find(|a| a.is_dir())?;
+        let c = std::ffi::CString::new(existing.as_os_str().as_encoded_bytes()).ok()?;
+        // SAFETY: a NUL-terminated path and a zeroed out-struct the call fills.
+        let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+        (unsafe { libc::statvfs(c.as_ptr(), &mut st) } == 0)
+            .then(|| st.f_bavail as f64 * st.f_frsize as f64)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        None
     }
 }
 

@@ -17,8 +17,18 @@ const MAX_SWITCH_EVENTS: u64 = 10_000;
 /// share the folder (a job array's shards, scenes run side by side). The OS releases the
 /// lock with the process, even on SIGKILL.
 pub struct OutputLock {
-    _file: std::fs::File,
+    file: std::fs::File,
+    /// The length of the holder's text, before the reserve.
+    holder: u64,
 }
+
+/// Where the holder's text ends in a lock file; the disk reserve comes after it.
+const HOLDER_BYTES: u64 = 4096;
+
+/// Disk space a run holds in its lock file while it writes, freed when a write fails so that
+/// the recordings can still be closed on a full disk (the `.rrd`'s footer and the MCAP's last
+/// chunk and summary fit in it).
+pub(super) const RESERVE_BYTES: i64 = 8 << 20;
 
 impl OutputLock {
     /// The lock file of `name`'s outputs in a folder.
@@ -42,11 +52,12 @@ impl OutputLock {
         match file.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
-                let mut holder = String::new();
-                let _ = file.read_to_string(&mut holder);
+                let mut holder = vec![];
+                let _ = (&mut file).take(HOLDER_BYTES).read_to_end(&mut holder);
+                let holder = String::from_utf8_lossy(&holder);
                 return Err(format!(
                     "another fours is writing {name}.* here ({}); wait for it to finish or choose another --out",
-                    holder.trim()
+                    holder.trim_end_matches('\0').trim()
                 ));
             }
             Err(std::fs::TryLockError::Error(e)) => {
@@ -54,16 +65,48 @@ impl OutputLock {
             }
         }
         // Who holds it, for the next writer's message; the lock, not the text, excludes.
-        let holder = format!(
+        let mut holder = format!(
             "pid {}: {}",
             std::process::id(),
             std::env::args().collect::<Vec<_>>().join(" ")
         );
+        let mut end = holder.len().min(HOLDER_BYTES as usize - 1);
+        while !holder.is_char_boundary(end) {
+            end -= 1;
+        }
+        holder.truncate(end);
         let _ = file
             .set_len(0)
             .and_then(|_| file.rewind())
             .and_then(|_| file.write_all(holder.as_bytes()));
-        Ok(OutputLock { _file: file })
+        Ok(OutputLock {
+            file,
+            holder: holder.len() as u64,
+        })
+    }
+
+    /// Holds [`RESERVE_BYTES`] of disk in the lock file (best effort: on a disk without them
+    /// the run goes on without a reserve).
+    fn reserve(&self) {
+        #[cfg(unix)]
+        {
+            use std::os::fd::AsRawFd;
+            // SAFETY: a valid open descriptor; the call only allocates blocks of this file.
+            unsafe {
+                libc::posix_fallocate(
+                    self.file.as_raw_fd(),
+                    HOLDER_BYTES as libc::off_t,
+                    RESERVE_BYTES as libc::off_t,
+                );
+            }
+        }
+    }
+
+    /// Frees the reserve: the lock file keeps only its holder's text.
+    fn release(&self) {
+        if self.file.metadata().is_ok_and(|m| m.len() > self.holder) {
+            let _ = self.file.set_len(self.holder);
+        }
     }
 
     /// Locks every distinct (folder, name) of `outputs` (an empty folder is the current one).
@@ -89,6 +132,20 @@ impl OutputLock {
     }
 }
 
+impl Drop for OutputLock {
+    fn drop(&mut self) {
+        self.release();
+    }
+}
+
+/// `<file>.partial`, where a table or a run's CSV is written until it is complete and then
+/// renamed: a file under its own name is whole.
+pub fn partial(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".partial");
+    PathBuf::from(name)
+}
+
 /// An output's folder: `dir`, or the current one for an empty path.
 fn folder(dir: &Path) -> &Path {
     if dir.as_os_str().is_empty() {
@@ -100,8 +157,9 @@ fn folder(dir: &Path) -> &Path {
 
 /// Everything a run writes: the CSV, the recordings, and their first error.
 pub(crate) struct Outputs {
-    _locks: Vec<OutputLock>,
-    csv: Option<(PathBuf, csv::Writer<std::fs::File>)>,
+    locks: Vec<OutputLock>,
+    /// The CSV's name and its writer into `<name>.partial` (`None` once a write failed).
+    csv: Option<(PathBuf, Option<csv::Writer<std::fs::File>>)>,
     recorders: Option<Recorders>,
     pub(crate) rows: u64,
     switch_events: u64,
@@ -190,10 +248,10 @@ impl Outputs {
                 if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
                     std::fs::create_dir_all(dir).map_err(|e| out(e.into()))?;
                 }
-                let file = std::fs::File::create(path).map_err(|e| out(e.into()))?;
+                let file = std::fs::File::create(partial(path)).map_err(|e| out(e.into()))?;
                 let mut w = csv::Writer::from_writer(file);
                 w.write_record(CSV_COLUMNS).map_err(|e| out(e.into()))?;
-                Some((path.clone(), w))
+                Some((path.clone(), Some(w)))
             }
         };
         let recorders = match &opts.record_dir {
@@ -216,13 +274,16 @@ impl Outputs {
             }
         };
         let mut out = Outputs {
-            _locks: locks.take().unwrap_or_default(),
+            locks: locks.take().unwrap_or_default(),
             csv,
             recorders,
             rows: 0,
             switch_events: 0,
             error: None,
         };
+        if out.recorders.is_some() {
+            out.locks.iter().for_each(OutputLock::reserve);
+        }
         for w in &loaded.warnings {
             out.event(0, 0.0, Level::Warning, w.clone());
         }
@@ -253,7 +314,7 @@ impl Outputs {
             return;
         }
         self.rows += 1;
-        if let Some((path, w)) = &mut self.csv {
+        if let Some((path, Some(w))) = &mut self.csv {
             let rec = csv.map(|v| v.to_string());
             let [s1, s2] = bits.map(|b| b.to_string());
             if let Err(e) = w.write_record(
@@ -261,7 +322,8 @@ impl Outputs {
                     .map(String::as_str)
                     .chain([s1.as_str(), s2.as_str()]),
             ) {
-                self.error = Some(RunError::output(path, e));
+                self.error = Some(RunError::output(&partial(path), e));
+                self.csv = None;
             }
         }
         if let Some(rec) = &mut self.recorders {
@@ -315,16 +377,32 @@ impl Outputs {
         }
     }
 
+    /// Closes every output, after a write error too: the CSV is renamed to its name when
+    /// every row of it was written (a CSV that failed stays `.partial`), and each recording is
+    /// closed. The first error is returned.
     pub(crate) fn finish(self) -> Result<Vec<PathBuf>, RunError> {
-        if let Some(e) = self.error {
-            return Err(e);
+        if self.error.is_some() {
+            // Perhaps a full disk: the reserve is what the recordings close into.
+            self.locks.iter().for_each(OutputLock::release);
         }
-        if let Some((path, mut w)) = self.csv {
-            w.flush().map_err(|e| RunError::output(&path, e))?;
+        let mut first = self.error;
+        if let Some((path, Some(mut w))) = self.csv {
+            let part = partial(&path);
+            let done = w
+                .flush()
+                .and_then(|()| std::fs::rename(&part, &path))
+                .map_err(|e| RunError::output(&part, e));
+            if let Err(e) = done {
+                first.get_or_insert(e);
+            }
         }
-        match self.recorders {
-            Some(r) => Ok(r.finish()?),
+        let recordings = match self.recorders {
+            Some(r) => r.finish().map_err(RunError::from),
             None => Ok(vec![]),
+        };
+        match (first, recordings) {
+            (Some(e), _) | (None, Err(e)) => Err(e),
+            (None, Ok(files)) => Ok(files),
         }
     }
 }

@@ -10,6 +10,8 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+pub use crate::run::partial;
+
 /// A table that cannot be written, and why.
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {message}", path.display())]
@@ -53,8 +55,11 @@ impl TableWriter {
             .remove(0);
         let file = File::create(partial(path)).map_err(|e| table_error(path, e))?;
         let mut csv = csv::Writer::from_writer(file);
-        csv.write_record(header).map_err(|e| table_error(path, e))?;
-        csv.flush().map_err(|e| table_error(path, e))?;
+        if let Err(e) = csv.write_record(header).and_then(|()| Ok(csv.flush()?)) {
+            // Not even the header: a table that never started leaves nothing.
+            let _ = std::fs::remove_file(partial(path));
+            return Err(table_error(path, e));
+        }
         let parquet = if parquet {
             let p = path.with_extension("parquet");
             let fields: Vec<Field> = header
@@ -71,9 +76,16 @@ impl TableWriter {
                 // Row groups of a bounded size: the writer buffers one in memory.
                 .set_max_row_group_row_count(Some(8192))
                 .build();
-            let file = File::create(partial(&p)).map_err(|e| table_error(&p, e))?;
-            let w = ArrowWriter::try_new(file, schema.clone(), Some(props))
-                .map_err(|e| table_error(&p, e))?;
+            let w = File::create(partial(&p))
+                .map_err(|e| table_error(&p, e))
+                .and_then(|f| {
+                    ArrowWriter::try_new(f, schema.clone(), Some(props))
+                        .map_err(|e| table_error(&p, e))
+                })
+                .inspect_err(|_| {
+                    let _ = std::fs::remove_file(partial(path));
+                    let _ = std::fs::remove_file(partial(&p));
+                })?;
             Some((p, w, schema))
         } else {
             None
@@ -146,11 +158,4 @@ impl TableWriter {
             let _ = std::fs::remove_file(partial(p));
         }
     }
-}
-
-/// `<file>.partial`, where a table is written until it is complete.
-pub fn partial(path: &Path) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(".partial");
-    PathBuf::from(name)
 }

@@ -2,6 +2,7 @@
 //! exact command, its exit code and what it leaves on disk.
 
 use super::common::{ctrl_c, fours, spawn, text};
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 /// `fours list | head -1`: the reader closes the pipe before the list is written. Before, the
@@ -327,51 +328,69 @@ fn an_endless_file_is_refused_before_it_fills_memory() {
     }
 }
 
-/// A seeded mutation test over every shipped scene (600 cases, about 2 s): lines deleted, duplicated, swapped for
-/// another type, numbers made extreme, the text truncated, a byte made invalid UTF-8. `fours
-/// check` must exit 0 or 2, never panic or hang, and an exit 2 must name the file.
-#[test]
-fn mutated_scenes_are_accepted_or_refused_by_name() {
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-    let mut scenes = vec![];
-    for dir in [
-        "scenes/thesis",
-        "scenes/rig",
-        "scenes/examples",
-        "scenes/measured",
-    ] {
-        for e in std::fs::read_dir(format!("{root}/{dir}")).unwrap() {
-            let p = e.unwrap().path();
-            if p.extension().is_some_and(|x| x == "toml") {
-                scenes.push(p);
+/// Seeded mutations of the shipped scenes: lines deleted, duplicated, swapped for another
+/// type, numbers made extreme, the text truncated, a byte made invalid UTF-8. The same cases
+/// every run, written into a folder that also holds the measured scenes' logs.
+struct Mutations {
+    scenes: Vec<std::path::PathBuf>,
+    dir: tempfile::TempDir,
+    state: u64,
+}
+
+impl Mutations {
+    fn new(seed: u64) -> Self {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        let mut scenes = vec![];
+        for dir in [
+            "scenes/thesis",
+            "scenes/rig",
+            "scenes/examples",
+            "scenes/measured",
+        ] {
+            for e in std::fs::read_dir(format!("{root}/{dir}")).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "toml") {
+                    scenes.push(p);
+                }
             }
         }
+        scenes.sort();
+        let dir = tempfile::tempdir().unwrap();
+        // The measured scenes' logs, beside the mutated copies as beside the scenes.
+        for log in [
+            "rig-log-a.csv",
+            "rig-log-b.csv",
+            "reference-a.csv",
+            "reference-b.csv",
+        ] {
+            std::fs::copy(
+                format!("{root}/scenes/measured/{log}"),
+                dir.path().join(log),
+            )
+            .unwrap();
+        }
+        Mutations {
+            scenes,
+            dir,
+            state: seed,
+        }
     }
-    scenes.sort();
-    let dir = tempfile::tempdir().unwrap();
-    // The measured scenes' logs, beside the mutated copies as beside the scenes.
-    for log in ["rig-log-a.csv", "rig-log-b.csv"] {
-        std::fs::copy(
-            format!("{root}/scenes/measured/{log}"),
-            dir.path().join(log),
-        )
-        .unwrap();
+
+    fn next(&mut self, n: usize) -> usize {
+        self.state = self.state.wrapping_mul(6364136223846793005).wrapping_add(1);
+        ((self.state >> 33) as usize) % n.max(1)
     }
-    // A fixed LCG: the same cases every run.
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut next = |n: usize| {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
-        ((state >> 33) as usize) % n.max(1)
-    };
-    let extremes = [
-        "1e308", "-1e308", "0", "-0.0", "nan", "inf", "1e-320", "\"text\"", "[1, 2]", "true",
-    ];
-    let (mut accepted, mut refused) = (0, 0);
-    for case in 0..600 {
-        let scene = &scenes[next(scenes.len())];
-        let text = std::fs::read_to_string(scene).unwrap();
+
+    /// Case `case`: the scene mutated and the file it is written to.
+    fn case(&mut self, case: usize) -> (std::path::PathBuf, std::path::PathBuf) {
+        const EXTREMES: [&str; 10] = [
+            "1e308", "-1e308", "0", "-0.0", "nan", "inf", "1e-320", "\"text\"", "[1, 2]", "true",
+        ];
+        let pick = self.next(self.scenes.len());
+        let scene = self.scenes[pick].clone();
+        let text = std::fs::read_to_string(&scene).unwrap();
         let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-        let i = next(lines.len());
+        let i = self.next(lines.len());
         let mut bytes = match case % 6 {
             0 => {
                 lines.remove(i);
@@ -385,21 +404,33 @@ fn mutated_scenes_are_accepted_or_refused_by_name() {
             2 | 3 => {
                 // A value swapped for an extreme or another type.
                 if let Some((k, _)) = lines[i].split_once('=') {
-                    lines[i] = format!("{k}= {}", extremes[next(extremes.len())]);
+                    lines[i] = format!("{k}= {}", EXTREMES[self.next(EXTREMES.len())]);
                 }
                 lines.join("\n").into_bytes()
             }
-            4 => text.as_bytes()[..next(text.len())].to_vec(),
+            4 => text.as_bytes()[..self.next(text.len())].to_vec(),
             _ => {
                 let mut b = text.into_bytes();
-                let j = next(b.len());
+                let j = self.next(b.len());
                 b[j] = 0xff;
                 b
             }
         };
         bytes.push(b'\n');
-        let path = dir.path().join(format!("mutated-{case}.toml"));
+        let path = self.dir.path().join(format!("mutated-{case}.toml"));
         std::fs::write(&path, &bytes).unwrap();
+        (scene, path)
+    }
+}
+
+/// The mutation test of `fours check` (600 cases, about 2 s): every case exits 0 or 2, never
+/// panics or hangs, and an exit 2 names the file.
+#[test]
+fn mutated_scenes_are_accepted_or_refused_by_name() {
+    let mut mutations = Mutations::new(0x2545_f491_4f6c_dd1d);
+    let (mut accepted, mut refused) = (0, 0);
+    for case in 0..600 {
+        let (scene, path) = mutations.case(case);
         let o = fours(&["check", path.to_str().unwrap()]);
         let _ = std::fs::remove_file(&path);
         let err = String::from_utf8_lossy(&o.stderr);
@@ -425,6 +456,58 @@ fn mutated_scenes_are_accepted_or_refused_by_name() {
         refused > 100 && accepted > 10,
         "{accepted} accepted, {refused} refused"
     );
+}
+
+/// The mutation test of `fours run` (160 cases, each run for at most 0.3 s of scene time,
+/// about 15 s): every case exits 0, 1 (a divergence or a failure it reports) or 2, never
+/// panics, never runs past 30 s, and an exit 1 or 2 names the file.
+#[test]
+fn mutated_scenes_run_or_are_refused_by_name() {
+    let mut mutations = Mutations::new(0x9e37_79b9_7f4a_7c15);
+    let mut codes = std::collections::BTreeMap::new();
+    for case in 0..160 {
+        let (scene, path) = mutations.case(case);
+        let start = std::time::Instant::now();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fours"))
+            .args(["run", path.to_str().unwrap(), "--no-record"])
+            .args(["--set", "run.t_end=0.3"])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if start.elapsed().as_secs() > 30 {
+                let _ = child.kill();
+                panic!("case {case} ({}) hangs", scene.display());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        };
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        let _ = std::fs::remove_file(&path);
+        assert!(
+            !err.contains("panicked"),
+            "case {case} ({}): {err}",
+            scene.display()
+        );
+        match status.code() {
+            Some(0) => {}
+            Some(1 | 2) => assert!(
+                err.contains(&format!("mutated-{case}.toml")),
+                "case {case} ({}): the error names the file: {err}",
+                scene.display()
+            ),
+            c => panic!("case {case} ({}): exit {c:?}: {err}", scene.display()),
+        }
+        *codes.entry(status.code()).or_insert(0) += 1;
+    }
+    eprintln!("mutated runs by exit code: {codes:?}");
+    assert!(codes.get(&Some(0)).is_some_and(|&n| n > 20), "{codes:?}");
+    assert!(codes.get(&Some(2)).is_some_and(|&n| n > 20), "{codes:?}");
 }
 
 /// Defects 2–4: `fours merge` takes exactly one sweep's complete set of finished shards (each
@@ -837,7 +920,7 @@ fn a_run_that_cannot_open_its_outputs_leaves_nothing() {
         .collect();
     left.sort();
     assert_eq!(left, ["keep.txt", "table-2.3-closed-loop.mcap"]);
-    assert!(!csv.exists());
+    assert!(!csv.exists() && !dir.path().join("run.csv.partial").exists());
     let fresh = dir.path().join("fresh");
     let o = fours(&[
         "run",
@@ -849,4 +932,118 @@ fn a_run_that_cannot_open_its_outputs_leaves_nothing() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(!fresh.exists(), "the folder it made is gone");
+}
+
+/// A small disk of its own (a tmpfs, unmounted on drop), where the machine allows mounting
+/// one (as root, as in CI); `None` elsewhere.
+struct SmallDisk(tempfile::TempDir);
+
+impl SmallDisk {
+    fn mount(size: &str) -> Option<Self> {
+        let dir = tempfile::tempdir().ok()?;
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(dir.path())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then_some(SmallDisk(dir))
+    }
+
+    fn path(&self, name: &str) -> String {
+        self.0.path().join(name).to_string_lossy().into_owned()
+    }
+
+    /// Fills what is left with a file, until the disk says it is full.
+    fn fill(&self) {
+        use std::io::Write;
+        let mut f = std::fs::File::create(self.0.path().join("filler")).unwrap();
+        let block = vec![0u8; 1 << 16];
+        while f.write_all(&block).is_ok() {}
+        let _ = f.write_all(&[0]);
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg("-l").arg(self.0.path()).status();
+    }
+}
+
+/// Defect 10: a full disk stops a run with "No space left on device" and the file, exit 1,
+/// and the recordings are still closed (the run held back space for that); a run that would
+/// not fit is refused before it starts; a CSV that could not be written whole stays
+/// `.partial`; a sweep whose table cannot be started leaves nothing.
+#[test]
+fn a_full_disk_stops_the_run_names_the_cause_and_closes_the_recordings() {
+    let Some(disk) = SmallDisk::mount("12m") else {
+        eprintln!("skipped: this machine does not let the test mount a small tmpfs (not root)");
+        return;
+    };
+    let out = disk.path("rec");
+    let fig = "scenes/thesis/fig-3.7-extended.toml";
+    let o = fours(&["run", fig, "--out", &out]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("free: give --force"), "{}", text(&o));
+    assert!(!Path::new(&out).join("fig-3.7-extended.rrd").exists());
+
+    let o = fours(&["run", fig, "--out", &out, "--force"]);
+    let err = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    assert!(
+        err.contains("fig-3.7-extended."),
+        "the file is named: {err}"
+    );
+    assert!(err.contains("closed its outputs"), "{err}");
+    let rrd = Path::new(&out).join("fig-3.7-extended.rrd");
+    let mcap = Path::new(&out).join("fig-3.7-extended.mcap");
+    assert!(fours_record::read::rrd_is_finished(&rrd).unwrap(), "{err}");
+    let (readable, cut) = fours_record::read::mcap_readable_messages(&mcap).unwrap();
+    assert!(!cut && readable > 1000, "{readable} messages, cut: {cut}");
+    assert_eq!(
+        fours_record::read::mcap_summary_messages(&mcap).unwrap(),
+        Some(readable)
+    );
+
+    let csv = disk.path("x.csv");
+    let o = fours(&[
+        "run",
+        fig,
+        "--no-record",
+        "--csv",
+        &csv,
+        "--set",
+        "record.rate=0",
+        "--force",
+    ]);
+    let err = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("x.csv.partial: No space left on device"),
+        "{err}"
+    );
+    assert!(
+        !Path::new(&csv).exists(),
+        "a CSV not written whole keeps no whole name"
+    );
+
+    disk.fill();
+    let o = fours(&[
+        "sweep",
+        "scenes/sweeps/fig-6.6-shock-response-spectra.toml",
+        "--out",
+        &disk.path("sweep"),
+        "--no-plot",
+    ]);
+    let err = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    let left: Vec<_> = std::fs::read_dir(disk.path("sweep"))
+        .map(|r| r.map(|e| e.unwrap().file_name()).collect())
+        .unwrap_or_default();
+    assert!(
+        left.iter().all(|f| f.to_string_lossy().ends_with(".lock")),
+        "{left:?}"
+    );
 }

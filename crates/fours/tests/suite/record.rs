@@ -60,8 +60,9 @@ fn mcap_and_rrd_agree_with_the_csv() {
         &["--set", "run.t_end=10", "--set", "record.rate=50"],
     );
     assert!(rows.len() > 100);
-    let msgs: Vec<_> = fours_record::read::mcap_signals(&mcap)
-        .unwrap()
+    let (msgs, err) = fours_record::read::mcap_signals(&mcap);
+    assert!(err.is_none(), "{err:?}");
+    let msgs: Vec<_> = msgs
         .into_iter()
         .filter(|(g, _, _)| g == "displacement")
         .collect();
@@ -275,4 +276,180 @@ fn the_recording_ends_with_the_summarys_analyses() {
     let o = run(&["run", scene, "--no-record"]);
     let printed = String::from_utf8_lossy(&o.stdout);
     assert!(printed.lines().any(|l| l == last), "{printed}");
+}
+
+/// A fixed LCG: the same "random" moments and offsets every run.
+struct Lcg(u64);
+
+impl Lcg {
+    fn below(&mut self, n: u64) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 33) % n.max(1)
+    }
+}
+
+/// What a killed run's files hold before `fours repair`: the `.rrd`'s x1 values, the MCAP's
+/// readable messages, the CSV's whole lines (bytes).
+struct Killed {
+    rrd: Vec<(i64, f64)>,
+    mcap: u64,
+    csv: Vec<u8>,
+}
+
+impl Killed {
+    fn read(rrd: &Path, mcap: &Path, csv: &Path) -> Self {
+        let (values, _) = fours_record::read::rrd_scalars(rrd, "signals/displacement/x1");
+        let (messages, _) = fours_record::read::mcap_readable_messages(mcap).unwrap();
+        let mut bytes = std::fs::read(csv).unwrap();
+        bytes.truncate(bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1));
+        Killed {
+            rrd: values,
+            mcap: messages,
+            csv: bytes,
+        }
+    }
+}
+
+/// Repairs the three files and checks that each is finished and holds every whole record
+/// the killed file had; the CSV's `.partial` takes its own name.
+fn assert_repaired(rrd: &Path, mcap: &Path, csv_partial: &Path) {
+    let before = Killed::read(rrd, mcap, csv_partial);
+    let o = run(&[
+        "repair",
+        rrd.to_str().unwrap(),
+        mcap.to_str().unwrap(),
+        csv_partial.to_str().unwrap(),
+    ]);
+    let text = super::common::text(&o);
+    assert!(o.status.success(), "{text}");
+    assert_eq!(text.matches("repaired   ").count(), 3, "{text}");
+    assert!(fours_record::read::rrd_is_finished(rrd).unwrap(), "{text}");
+    let (after, err) = fours_record::read::rrd_scalars(rrd, "signals/displacement/x1");
+    assert!(err.is_none(), "{err:?}");
+    assert_eq!(after, before.rrd, "the .rrd keeps every x1 value it had");
+    assert_eq!(
+        fours_record::read::mcap_summary_messages(mcap).unwrap(),
+        Some(before.mcap),
+        "the MCAP's summary counts every message the killed file had"
+    );
+    let whole = csv_partial.with_extension("");
+    assert!(!csv_partial.exists(), "{text}");
+    assert_eq!(std::fs::read(&whole).unwrap(), before.csv, "{text}");
+}
+
+/// SIGKILL at seeded moments of a long lumped run and of a rig run: `fours plot` draws the
+/// killed CSV and MCAP with a warning, and `fours repair` finishes all three files.
+#[test]
+fn repair_finishes_what_a_kill_left_at_any_moment() {
+    let mut lcg = Lcg(0x5eed_4f5);
+    let lumped = [
+        "run",
+        "scenes/thesis/fig-3.7-extended.toml",
+        "--set",
+        "record.rate=50",
+    ];
+    let rig = [
+        "run",
+        "scenes/rig/fig-4.20-harmonic.toml",
+        "--set",
+        "run.t_end=2000",
+    ];
+    for (k, (args, name)) in [
+        (&lumped, "fig-3.7-extended"),
+        (&lumped, "fig-3.7-extended"),
+        (&lumped, "fig-3.7-extended"),
+        (&rig, "fig-4.20-harmonic"),
+        (&rig, "fig-4.20-harmonic"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path().to_str().unwrap();
+        let csv = dir.path().join("run.csv");
+        let mut child = fours()
+            .args(args)
+            .args(["--out", d, "--csv", csv.to_str().unwrap(), "--force"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let mcap = dir.path().join(format!("{name}.mcap"));
+        let rrd = dir.path().join(format!("{name}.rrd"));
+        let start = Instant::now();
+        while std::fs::metadata(&mcap).map(|m| m.len()).unwrap_or(0) < 100_000 {
+            assert!(start.elapsed() < Duration::from_secs(60), "the run writes");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let wait = 100 + lcg.below(2400);
+        std::thread::sleep(Duration::from_millis(wait));
+        child.kill().unwrap(); // SIGKILL
+        assert!(child.wait().unwrap().code().is_none(), "killed");
+        let partial = dir.path().join("run.csv.partial");
+        assert!(
+            partial.exists() && !csv.exists(),
+            "a killed run's CSV is .partial"
+        );
+        assert!(!fours_record::read::rrd_is_finished(&rrd).unwrap());
+        if k == 0 {
+            for file in [&partial, &mcap] {
+                let figs = dir.path().join("figs");
+                let o = run(&[
+                    "plot",
+                    file.to_str().unwrap(),
+                    "--out",
+                    figs.to_str().unwrap(),
+                ]);
+                let text = super::common::text(&o);
+                assert!(o.status.success(), "{text}");
+                assert!(text.contains("drawn up to its last whole record"), "{text}");
+                let stem = if file == &partial { "run" } else { name };
+                assert!(figs.join(format!("{stem}-signals.png")).exists(), "{text}");
+            }
+        }
+        eprintln!("kill {k}: {name} after {wait} ms");
+        assert_repaired(&rrd, &mcap, &partial);
+    }
+}
+
+/// A finished run's files cut at seeded byte offsets, as a kill at any moment of the write
+/// would leave them: each repair keeps every whole record before the cut.
+#[test]
+fn repair_keeps_every_whole_record_before_any_cut() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let csv = dir.path().join("run.csv");
+    let o = run(&[
+        "run",
+        TABLE_2_3,
+        "--set",
+        "run.t_end=20",
+        "--set",
+        "record.rate=200",
+        "--out",
+        d,
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", super::common::text(&o));
+    let name = Path::new(TABLE_2_3).file_stem().unwrap().to_str().unwrap();
+    let files =
+        ["rrd", "mcap"].map(|e| std::fs::read(dir.path().join(format!("{name}.{e}"))).unwrap());
+    let table = std::fs::read(&csv).unwrap();
+    let mut lcg = Lcg(0xc0ffee);
+    for case in 0..12 {
+        let cut = dir.path().join(format!("cut{case}"));
+        std::fs::create_dir(&cut).unwrap();
+        let [rrd, mcap] = ["rrd", "mcap"].map(|e| cut.join(format!("{name}.{e}")));
+        let partial = cut.join("run.csv.partial");
+        for (path, bytes) in [(&rrd, &files[0]), (&mcap, &files[1]), (&partial, &table)] {
+            // Past the file's own header, so that there is something to keep.
+            let at = 1024 + lcg.below(bytes.len() as u64 - 1024) as usize;
+            std::fs::write(path, &bytes[..at]).unwrap();
+        }
+        assert_repaired(&rrd, &mcap, &partial);
+    }
 }
