@@ -123,6 +123,12 @@ enum Command {
         /// grid, the last key varying fastest).
         #[arg(long = "vary", value_name = "KEY=START:STOP:COUNT[:log]")]
         vary: Vec<String>,
+        /// A named variant of the scenes, run beside them (the baseline) as the outermost
+        /// dimension of the grid: "NAME: key=value[; key=value]", e.g. "gap-0.4:
+        /// rig.air_gap=0.4e-3" (repeatable). The table gets a `variant` column and, per
+        /// metric, its difference (_diff) and ratio (_ratio) to the baseline at that point.
+        #[arg(long = "variant", value_name = "NAME: KEY=VALUE[; KEY=VALUE]")]
+        variant: Vec<String>,
         /// A metric to tabulate (repeatable or comma-separated; default: all the scene
         /// reports). `fours sweep --vary x=0:0:1 --metric help` lists them.
         #[arg(long = "metric", value_name = "NAME")]
@@ -315,6 +321,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
         }
         Command::Sweep {
             scenes,
+            variant,
             vary,
             metric,
             set,
@@ -326,8 +333,8 @@ pub fn main(plugins: Plugins) -> ExitCode {
             no_plot,
             force,
         } => study::sweep(
-            &scenes, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot, force,
-            &plugins,
+            &scenes, &variant, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot,
+            force, &plugins,
         ),
         Command::Solve {
             scenes,

@@ -4,7 +4,7 @@ use super::{
     fail, file_name, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_NOT_OK,
     EXIT_RUN,
 };
-use crate::input::{Free, Shard, SolveFile, SpecError, SweepFile, Target, Vary};
+use crate::input::{Free, Shard, SolveFile, SpecError, SweepFile, Target, Variant, Vary};
 use crate::plot;
 use crate::registry::{Plugins, METRICS};
 use crate::study::fit::Fit;
@@ -16,6 +16,7 @@ use std::process::ExitCode;
 #[allow(clippy::too_many_arguments)]
 pub(super) fn sweep(
     scenes: &[PathBuf],
+    variants: &[String],
     vary: &[String],
     metric: &[String],
     set: Vec<String>,
@@ -39,11 +40,13 @@ pub(super) fn sweep(
         [one] => crate::input::read_text(one).unwrap_or_default(),
         _ => String::new(),
     };
+    let mut file_variants = vec![];
     let (scenes, vary, metric, set, name) = if SweepFile::is_sweep(&text) {
         let f = match SweepFile::load(&scenes[0]) {
             Ok(f) => f,
             Err(e) => return fail(EXIT_INPUT, &e),
         };
+        file_variants = f.sweep.variants().expect("checked by SweepFile::load");
         let s = f.sweep;
         (
             s.scenes,
@@ -80,10 +83,17 @@ pub(super) fn sweep(
             .map(|v| Vary::parse(v).map_err(SweepError::from))
             .collect::<Result<Vec<_>, _>>()?;
         let shard = shard.as_deref().map(Shard::parse).transpose()?;
+        let mut all_variants = file_variants;
+        for v in variants {
+            all_variants.push(Variant::parse(v)?);
+        }
         // The grid's size from the counts, before any value or row is made.
-        let runs = vary.iter().fold(scenes.len() as u128, |n, v| {
-            n.saturating_mul(v.values.len() as u128)
-        });
+        let variants_count = all_variants.len() as u128 + u128::from(!all_variants.is_empty());
+        let runs = vary
+            .iter()
+            .fold(scenes.len() as u128 * variants_count.max(1), |n, v| {
+                n.saturating_mul(v.values.len() as u128)
+            });
         if runs > sweep::MAX_RUNS as u128 && !force {
             return Err(SweepError::Spec(SpecError::new(
                 "--vary",
@@ -99,7 +109,7 @@ pub(super) fn sweep(
             )));
         }
         Ok::<_, SweepError>((
-            Sweep::new(scenes, set, vary, metric, plugins, &interrupt)?,
+            Sweep::new(scenes, set, all_variants, vary, metric, plugins, &interrupt)?,
             shard,
         ))
     })();
@@ -137,8 +147,12 @@ pub(super) fn sweep(
         Ok(r) => r,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
+    let variants = match sweep.variants() {
+        [_] => String::new(),
+        v => format!("{} variants, ", v.len()),
+    };
     println!(
-        "sweep      runs {}…{} of {len} ({} keys, {} metrics) on {jobs} threads in {:.3} s ({:.3} ms a run)",
+        "sweep      runs {}…{} of {len} ({variants}{} keys, {} metrics) on {jobs} threads in {:.3} s ({:.3} ms a run)",
         range.start,
         range.end.saturating_sub(1),
         sweep.vary.len(),

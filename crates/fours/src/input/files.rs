@@ -1,7 +1,7 @@
 //! Sweep and solve files: an experiment or a question over many runs as one file, its scene
 //! paths relative to it.
 
-use super::{Free, SceneError, Target, Vary};
+use super::{Free, SceneError, Target, Variant, Vary};
 use std::path::{Path, PathBuf};
 
 /// A sweep file: an experiment of chapter 6 (or a design study) as a whole sweep, so a
@@ -24,6 +24,27 @@ pub struct SweepSpec {
     pub vary: Vec<String>,
     #[serde(default)]
     pub metrics: Vec<String>,
+    /// `[[sweep.variants]]`: named variants of the scenes, beside them.
+    #[serde(default)]
+    pub variants: Vec<VariantSpec>,
+}
+
+/// `[[sweep.variants]]`: a variant's name and its overrides (`key=value`).
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariantSpec {
+    pub name: String,
+    pub set: Vec<String>,
+}
+
+impl SweepSpec {
+    /// The file's variants, checked.
+    pub fn variants(&self) -> Result<Vec<Variant>, super::SpecError> {
+        self.variants
+            .iter()
+            .map(|v| Variant::new(&v.name, v.set.clone()))
+            .collect()
+    }
 }
 
 impl SweepFile {
@@ -47,6 +68,9 @@ impl SweepFile {
         for v in &f.sweep.vary {
             Vary::parse(v).map_err(|e| file_error(path, Some("sweep.vary"), e.to_string()))?;
         }
+        f.sweep
+            .variants()
+            .map_err(|e| file_error(path, Some("sweep.variants"), e.to_string()))?;
         Ok(f)
     }
 }

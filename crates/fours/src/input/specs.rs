@@ -26,6 +26,76 @@ impl SpecError {
     }
 }
 
+/// A named variant of a sweep's scenes, run beside them (the baseline) as the outermost
+/// dimension of the grid: `--variant "NAME: key=value; key=value"`, or a
+/// `[[sweep.variants]]` table with `name` and `set`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variant {
+    pub name: String,
+    /// Overrides on top of the sweep's `--set`, as `key=value`.
+    pub set: Vec<String>,
+}
+
+impl Variant {
+    /// The name of the scenes as they are, when variants are given.
+    pub const BASELINE: &'static str = "baseline";
+
+    /// A variant of this name and these overrides, checked: a name of letters, digits and
+    /// `.-_+`, not `baseline`; at least one `key=value`.
+    pub fn new(name: &str, set: Vec<String>) -> Result<Self, SpecError> {
+        let name = name.trim();
+        let bad = |m: String| SpecError::new("--variant", name, m);
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || ".-_+".contains(c))
+        {
+            return Err(bad(format!(
+                "`{name}`: a variant's name is letters, digits and . - _ + (e.g. gap-0.4)"
+            )));
+        }
+        if name == Self::BASELINE {
+            return Err(bad(
+                "`baseline` is the scenes as they are; name the variant otherwise".into(),
+            ));
+        }
+        if set.is_empty() {
+            return Err(bad("give at least one key=value".into()));
+        }
+        let mut out = vec![];
+        for o in set {
+            let o = o.trim();
+            match o.split_once('=') {
+                Some((k, v)) if !k.trim().is_empty() && !v.trim().is_empty() => {
+                    out.push(format!("{}={}", k.trim(), v.trim()))
+                }
+                _ => return Err(bad(format!("`{o}` is not key=value"))),
+            }
+        }
+        Ok(Variant {
+            name: name.into(),
+            set: out,
+        })
+    }
+
+    /// `NAME: key=value; key=value`.
+    pub fn parse(spec: &str) -> Result<Self, SpecError> {
+        let Some((name, set)) = spec.split_once(':') else {
+            return Err(SpecError::new(
+                "--variant",
+                spec,
+                "give NAME: key=value[; key=value], e.g. \"gap-0.4: rig.air_gap=0.4e-3\"",
+            ));
+        };
+        let set = set
+            .split(';')
+            .filter(|o| !o.trim().is_empty())
+            .map(str::to_string)
+            .collect();
+        Self::new(name, set)
+    }
+}
+
 /// One varied key and its values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Vary {

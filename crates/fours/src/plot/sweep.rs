@@ -1,5 +1,5 @@
 //! Figures of a sweep table (PNG and SVG): a line plot per metric for one varied key (a
-//! line per scene), a heatmap per metric and scene for two.
+//! line per variant and scene), a heatmap per metric, variant and scene for two.
 //!
 //! The table is read twice, streaming: the first pass finds each key's distinct values, the
 //! second averages the metric into bins along each axis (at most [`LINE_BINS`] points a line,
@@ -157,7 +157,8 @@ impl Cells {
 }
 
 struct Columns {
-    scene: Option<usize>,
+    /// The `variant` and `scene` columns: together they tell a table's groups apart.
+    group: Vec<usize>,
     keys: Vec<(usize, String)>,
     metrics: Vec<(usize, String)>,
 }
@@ -185,19 +186,25 @@ fn columns(path: &Path, r: &mut csv::Reader<std::fs::File>) -> Result<Columns, P
         return Err(table_error(path, "its first column is not `run`"));
     }
     let mut c = Columns {
-        scene: None,
+        group: vec![],
         keys: vec![],
         metrics: vec![],
     };
     for (i, name) in h.iter().enumerate().skip(1) {
         match name {
-            "scene" => c.scene = Some(i),
+            "variant" | "scene" => c.group.push(i),
             "status" => {}
             n if n.contains('.') => c.keys.push((i, n.to_string())),
             n => c.metrics.push((i, n.to_string())),
         }
     }
     Ok(c)
+}
+
+/// The row's group: its variant and scene, as the figures label them.
+fn group_of(cols: &Columns, rec: &csv::StringRecord) -> String {
+    let parts: Vec<&str> = cols.group.iter().filter_map(|&i| rec.get(i)).collect();
+    parts.join(", ")
 }
 
 fn number(rec: &csv::StringRecord, i: usize) -> f64 {
@@ -251,11 +258,7 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
         for (k, (i, _)) in cols.keys.iter().enumerate() {
             sets[k].insert(Key(number(&rec, *i)));
         }
-        let s = cols
-            .scene
-            .and_then(|i| rec.get(i))
-            .unwrap_or("")
-            .to_string();
+        let s = group_of(&cols, &rec);
         if !scenes.contains(&s) {
             scenes.push(s);
         }
@@ -303,8 +306,8 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
     let mut r = reader(table)?;
     for rec in r.records() {
         let rec = rec.map_err(|e| table_error(table, e))?;
-        let s = cols.scene.and_then(|i| rec.get(i)).unwrap_or("");
-        let Some(si) = scenes.iter().position(|x| x == s) else {
+        let s = group_of(&cols, &rec);
+        let Some(si) = scenes.iter().position(|x| *x == s) else {
             continue;
         };
         let bin = |k: usize| axes[k].bin(number(&rec, cols.keys[k].0));
@@ -366,7 +369,7 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
                 for (g, c) in cells.iter().enumerate() {
                     let s = &scenes[g];
                     let name = if scenes.len() > 1 {
-                        format!("{stem}-{s}-{metric}")
+                        format!("{stem}-{}-{metric}", s.replace(", ", "-"))
                     } else {
                         format!("{stem}-{metric}")
                     };

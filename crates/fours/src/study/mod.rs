@@ -131,8 +131,21 @@ impl SceneSet {
         keys: &[&str],
         values: &[f64],
     ) -> Result<Setup, SceneError> {
+        self.load_with(i, &[], keys, values)
+    }
+
+    /// Scene `i` with the `--set` overrides, then `extra` (a variant's), then `keys` set to
+    /// `values`.
+    pub(crate) fn load_with(
+        &self,
+        i: usize,
+        extra: &[String],
+        keys: &[&str],
+        values: &[f64],
+    ) -> Result<Setup, SceneError> {
         let f = &self.files[i];
         let mut overrides = self.set.clone();
+        overrides.extend_from_slice(extra);
         overrides.extend(
             keys.iter()
                 .zip(values)
@@ -149,11 +162,22 @@ impl SceneSet {
         keys: &[&str],
         values: &[f64],
     ) -> (Option<Summary>, RunStatus) {
+        self.run_with(i, &[], keys, values)
+    }
+
+    /// [`SceneSet::run`] with a variant's overrides `extra`.
+    pub(crate) fn run_with(
+        &self,
+        i: usize,
+        extra: &[String],
+        keys: &[&str],
+        values: &[f64],
+    ) -> (Option<Summary>, RunStatus) {
         let opts = RunOptions {
             interrupt: self.interrupt.clone(),
             ..RunOptions::default()
         };
-        match self.load(i, keys, values) {
+        match self.load_with(i, extra, keys, values) {
             Err(e) => (None, RunStatus::Invalid(e.to_string())),
             Ok(setup) => match run::run(&setup, &opts) {
                 Err(e) => (None, RunStatus::Failed(e.to_string())),

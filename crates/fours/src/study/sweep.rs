@@ -2,15 +2,16 @@
 //! with a row per run (the varied values and the run's metrics), and `fours merge` of the
 //! tables of a sweep split into shards.
 //!
-//! The grid's order is fixed: scenes outermost, then the `--vary` keys in the order given,
-//! the last varying fastest. Run `i` of the grid is always the same run, so the table does
+//! The grid's order is fixed: variants outermost (the baseline first), then scenes, then the
+//! `--vary` keys in the order given, the last varying fastest. Run `i` of the grid is always the same run, so the table does
 //! not depend on the thread count, and shard `i/N` is the contiguous slice
 //! [⌊i·len/N⌋, ⌊(i+1)·len/N⌋) of it. Runs go in chunks: a chunk runs in parallel, its rows
-//! are written in order, so memory holds one chunk, not the grid.
+//! are written in order, so memory holds one chunk, not the grid (with variants, also the
+//! baseline's metrics at each point, which the variants' rows are compared with).
 
 use super::table::{cell, table_error, TableError, TableWriter};
 use super::{RunStatus, SceneSet};
-use crate::input::{BaseKind, LoadedScene, PlantKind, SceneError, Shard, SpecError, Vary};
+use crate::input::{BaseKind, LoadedScene, PlantKind, SceneError, Shard, SpecError, Variant, Vary};
 use crate::registry::{describe, metric_named, metric_names, Plugins, METRICS};
 use crate::run::Interrupt;
 use crate::setup::Setup;
@@ -36,9 +37,11 @@ pub enum SweepError {
     Table(#[from] TableError),
 }
 
-/// A sweep: scenes × the grid of the varied keys, and the metrics to tabulate.
+/// A sweep: variants × scenes × the grid of the varied keys, and the metrics to tabulate.
 pub struct Sweep {
     scenes: SceneSet,
+    /// The baseline (no overrides) and the named variants; just the baseline without them.
+    variants: Vec<Variant>,
     pub vary: Vec<Vary>,
     pub metrics: Vec<&'static str>,
 }
@@ -134,11 +137,27 @@ impl Sweep {
     pub fn new(
         scenes: &[PathBuf],
         set: Vec<String>,
+        variants: Vec<Variant>,
         vary: Vec<Vary>,
         metrics: &[String],
         plugins: &Plugins,
         interrupt: &Interrupt,
     ) -> Result<Self, SweepError> {
+        for (i, v) in variants.iter().enumerate() {
+            if variants[..i].iter().any(|w| w.name == v.name) {
+                return Err(SpecError::new(
+                    "--variant",
+                    &v.name,
+                    format!("{} is named twice", v.name),
+                )
+                .into());
+            }
+        }
+        let baseline = Variant {
+            name: Variant::BASELINE.into(),
+            set: vec![],
+        };
+        let variants = std::iter::once(baseline).chain(variants).collect();
         for (i, v) in vary.iter().enumerate() {
             if vary[..i].iter().any(|w| w.key == v.key) {
                 return Err(
@@ -148,9 +167,40 @@ impl Sweep {
         }
         let mut sweep = Sweep {
             scenes: SceneSet::read(scenes, set, plugins, interrupt)?,
+            variants,
             vary,
             metrics: vec![],
         };
+        // A variant's key the scene does not have, or a value it rejects, or one the grid
+        // varies (which would silently win over the variant's).
+        for v in &sweep.variants[1..] {
+            let keys = v
+                .set
+                .iter()
+                .filter_map(|o| o.split_once('='))
+                .map(|(k, _)| k);
+            if let Some(k) = keys
+                .into_iter()
+                .find(|k| sweep.vary.iter().any(|w| w.key == *k))
+            {
+                return Err(SpecError::new(
+                    "--variant",
+                    &v.name,
+                    format!("sets {k}, which the grid varies: vary it, or set it in the variant, not both"),
+                )
+                .into());
+            }
+            for s in 0..sweep.scenes.len() {
+                if let Err(e) = sweep.scenes.load_with(s, &v.set, &[], &[]) {
+                    return Err(SpecError::new(
+                        "--variant",
+                        &v.name,
+                        format!("the scene rejects it: {e}"),
+                    )
+                    .into());
+                }
+            }
+        }
         // A key the scene does not have, or a range its validation rejects, shows at a corner.
         for s in 0..sweep.scenes.len() {
             for corner in 0..(1u64 << sweep.vary.len().min(16)) {
@@ -226,6 +276,11 @@ impl Sweep {
 
     /// Runs in the grid.
     pub fn len(&self) -> u64 {
+        self.variants.len() as u64 * self.points()
+    }
+
+    /// Points of one variant's grid: scenes × the varied keys' values.
+    fn points(&self) -> u64 {
         self.scenes.len() as u64
             * self
                 .vary
@@ -234,18 +289,29 @@ impl Sweep {
                 .product::<u64>()
     }
 
-    /// The scene and the varied values of run `i`.
-    fn point(&self, i: u64) -> (usize, Vec<f64>) {
-        let mut rest = i;
+    /// The baseline and the variants, in the grid's order.
+    pub fn variants(&self) -> &[Variant] {
+        &self.variants
+    }
+
+    /// Whether the sweep has variants beside the baseline.
+    pub fn has_variants(&self) -> bool {
+        self.variants.len() > 1
+    }
+
+    /// The variant, the scene and the varied values of run `i`.
+    fn point(&self, i: u64) -> (usize, usize, Vec<f64>) {
+        let mut rest = i % self.points();
         let mut values = vec![0.0; self.vary.len()];
         for (k, v) in self.vary.iter().enumerate().rev() {
             let n = v.values.len() as u64;
             values[k] = v.values[(rest % n) as usize];
             rest /= n;
         }
-        (rest as usize, values)
+        ((i / self.points()) as usize, rest as usize, values)
     }
 
+    /// The baseline's scene at `values` (variants are checked in [`Sweep::new`]).
     fn load(&self, scene: usize, values: &[f64]) -> Result<Setup, SceneError> {
         self.scenes.load(scene, &self.keys(), values)
     }
@@ -254,8 +320,6 @@ impl Sweep {
         self.vary.iter().map(|v| v.key.as_str()).collect()
     }
 
-    /// The table's columns: `run`, `scene` (with several scenes), the keys, the metrics,
-    /// `status`.
     /// The sweep's identity, which its shards carry: a hash of the program and its revision,
     /// the scenes' texts, the overrides, the grid (keys and every value's bits) and the
     /// metrics, as 16 hex digits.
@@ -266,6 +330,9 @@ impl Sweep {
             crate::GIT_REVISION,
             self.scenes.identity_text()
         );
+        for v in &self.variants[1..] {
+            s += &format!("--variant {}: {}\n", v.name, v.set.join("; "));
+        }
         for v in &self.vary {
             s += &format!("--vary {}", v.key);
             for x in &v.values {
@@ -277,13 +344,26 @@ impl Sweep {
         format!("{:016x}", fnv1a(s.as_bytes()))
     }
 
+    /// The table's columns: `run`, `variant` (with variants), `scene` (with several
+    /// scenes), the keys, the metrics (with variants each followed by `<metric>_diff`, its
+    /// difference to the baseline at the same point, and `<metric>_ratio`, its ratio to it),
+    /// `status`.
     pub fn header(&self) -> Vec<String> {
         let mut h = vec!["run".to_string()];
+        if self.has_variants() {
+            h.push("variant".into());
+        }
         if self.scenes.len() > 1 {
             h.push("scene".into());
         }
         h.extend(self.vary.iter().map(|v| v.key.clone()));
-        h.extend(self.metrics.iter().map(|m| m.to_string()));
+        for m in &self.metrics {
+            h.push(m.to_string());
+            if self.has_variants() {
+                h.push(format!("{m}_diff"));
+                h.push(format!("{m}_ratio"));
+            }
+        }
         h.push("status".into());
         h
     }
@@ -295,8 +375,9 @@ impl Sweep {
         if self.scenes.interrupt.is_set() {
             return None;
         }
-        let (scene, values) = self.point(i);
-        let (summary, status) = self.scenes.run(scene, &self.keys(), &values);
+        let (variant, scene, values) = self.point(i);
+        let extra = &self.variants[variant].set;
+        let (summary, status) = self.scenes.run_with(scene, extra, &self.keys(), &values);
         let metrics = self
             .metrics
             .iter()
@@ -309,9 +390,11 @@ impl Sweep {
             .collect();
         Some(RunRow {
             run: i,
+            variant,
             scene,
             values,
             metrics,
+            baseline: None,
             status,
         })
     }
@@ -321,22 +404,70 @@ impl Sweep {
 #[derive(Clone, Debug)]
 pub struct RunRow {
     pub run: u64,
+    variant: usize,
     scene: usize,
     pub values: Vec<f64>,
     pub metrics: Vec<f64>,
+    /// The baseline's metrics at the same point (with variants).
+    baseline: Option<Vec<f64>>,
     pub status: RunStatus,
 }
 
 impl RunRow {
     fn record(&self, sweep: &Sweep) -> Vec<String> {
         let mut r = vec![self.run.to_string()];
+        if sweep.has_variants() {
+            r.push(sweep.variants[self.variant].name.clone());
+        }
         if sweep.scenes.len() > 1 {
             r.push(sweep.scenes.name(self.scene).to_string());
         }
         r.extend(self.values.iter().map(|v| cell(*v)));
-        r.extend(self.metrics.iter().map(|v| cell(*v)));
+        for (k, m) in self.metrics.iter().enumerate() {
+            r.push(cell(*m));
+            if sweep.has_variants() {
+                let b = self.baseline.as_ref().map_or(f64::NAN, |b| b[k]);
+                r.push(cell(m - b));
+                r.push(cell(m / b));
+            }
+        }
         r.push(self.status.to_string());
         r
+    }
+}
+
+/// The baseline's metrics at each point a sweep's variant rows are compared with: from the
+/// baseline's own rows, or run for that when a shard holds variant rows only.
+#[derive(Default)]
+struct Baselines(std::collections::HashMap<u64, Vec<f64>>);
+
+impl Baselines {
+    /// Gives each row of the chunk the baseline at its point.
+    fn attach(&mut self, sweep: &Sweep, pool: &rayon::ThreadPool, rows: &mut [RunRow]) {
+        if !sweep.has_variants() {
+            return;
+        }
+        let points = sweep.points();
+        for r in rows.iter().filter(|r| r.variant == 0) {
+            self.0.insert(r.run, r.metrics.clone());
+        }
+        let mut missing: Vec<u64> = rows
+            .iter()
+            .map(|r| r.run % points)
+            .filter(|p| !self.0.contains_key(p))
+            .collect();
+        missing.sort_unstable();
+        missing.dedup();
+        let ran: Vec<(u64, Vec<f64>)> = pool.install(|| {
+            missing
+                .into_par_iter()
+                .filter_map(|p| sweep.run(p).map(|r| (p, r.metrics)))
+                .collect()
+        });
+        self.0.extend(ran);
+        for r in rows {
+            r.baseline = self.0.get(&(r.run % points)).cloned();
+        }
     }
 }
 
@@ -392,6 +523,7 @@ pub fn execute(
         b
     });
     let start = Instant::now();
+    let mut baselines = Baselines::default();
     let (mut runs, mut not_ok, mut interrupted) = (0u64, 0u64, false);
     let mut at = range.start;
     while at < range.end {
@@ -400,7 +532,7 @@ pub fn execute(
             break;
         }
         let end = (at + CHUNK).min(range.end);
-        let rows: Vec<RunRow> = pool.install(|| {
+        let mut rows: Vec<RunRow> = pool.install(|| {
             (at..end)
                 .into_par_iter()
                 .filter_map(|i| {
@@ -412,6 +544,7 @@ pub fn execute(
                 })
                 .collect()
         });
+        baselines.attach(sweep, &pool, &mut rows);
         runs += rows.len() as u64;
         not_ok += rows.iter().filter(|r| !r.status.is_ok()).count() as u64;
         let records: Vec<Vec<String>> = rows.iter().map(|r| r.record(sweep)).collect();
@@ -549,7 +682,7 @@ fn copy_rows(
     readers: Vec<(PathBuf, ShardRecord, Rows)>,
     w: &mut TableWriter,
 ) -> Result<(), TableError> {
-    let text_columns = ["run", "scene", "status"];
+    let text_columns = ["run", "variant", "scene", "status"];
     for (path, record, records) in readers {
         let mut batch = vec![];
         let mut next = record.first;

@@ -66,7 +66,7 @@ impl TableWriter {
                 .iter()
                 .map(|h| match h.as_str() {
                     "run" => Field::new(h, DataType::UInt64, false),
-                    "scene" | "status" => Field::new(h, DataType::Utf8, false),
+                    "variant" | "scene" | "status" => Field::new(h, DataType::Utf8, false),
                     _ => Field::new(h, DataType::Float64, false),
                 })
                 .collect();
@@ -121,7 +121,9 @@ impl TableWriter {
                         "run" => Arc::new(UInt64Array::from_iter_values(
                             col.map(|s| s.parse::<u64>().unwrap_or(u64::MAX)),
                         )),
-                        "scene" | "status" => Arc::new(StringArray::from_iter_values(col)),
+                        "variant" | "scene" | "status" => {
+                            Arc::new(StringArray::from_iter_values(col))
+                        }
                         _ => Arc::new(Float64Array::from_iter_values(
                             col.map(|s| s.parse::<f64>().unwrap_or(f64::NAN)),
                         )),

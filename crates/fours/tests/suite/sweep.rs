@@ -490,3 +490,190 @@ fn ctrl_c_marks_the_runs_it_stopped() {
         table[0]
     );
 }
+
+/// The variants of the variant tests: two of the 4S-SIS's k2 and its damping.
+const VARIANTS: [&str; 4] = [
+    "--variant",
+    "stiff: plant.k2=3",
+    "--variant",
+    "soft: plant.k2=0.5; plant.damping_ratio1=0.02",
+];
+
+/// Issue 17: variants are the outermost dimension, beside the baseline: each variant row
+/// equals the sweep without variants run with the variant's overrides as `--set` (the same
+/// bits), and `fours run` at that point to its printed digits; `_diff` and `_ratio` are the
+/// differences and ratios to the baseline's row at the same point, exactly.
+#[test]
+fn variant_rows_are_runs_with_the_variants_overrides() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = grid(dir.path(), "v", &[&VARIANTS[..], &["--no-plot"]].concat());
+    let rows = rows(&table);
+    assert_eq!(rows.len(), 3 * 12);
+    let header: Vec<String> = csv::Reader::from_path(&table)
+        .unwrap()
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_string)
+        .collect();
+    assert_eq!(
+        header.join(","),
+        "run,variant,base.eta_d,initial.gamma,x_s_max,x_s_max_diff,x_s_max_ratio,x_r_max,x_r_max_diff,x_r_max_ratio,switches,switches_diff,switches_ratio,status"
+    );
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let num = |r: &csv::StringRecord, name: &str| r[col(name)].parse::<f64>().unwrap();
+    for (v, (name, set)) in [
+        ("baseline", vec![]),
+        ("stiff", vec!["plant.k2=3"]),
+        ("soft", vec!["plant.k2=0.5", "plant.damping_ratio1=0.02"]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut extra: Vec<&str> = vec!["--no-plot"];
+        for s in &set {
+            extra.extend(["--set", s]);
+        }
+        let alone = rows_of(&grid(dir.path(), &format!("alone-{name}"), &extra));
+        for (p, want) in alone.iter().enumerate() {
+            let got = &rows[v * 12 + p];
+            assert_eq!(&got[1], name);
+            for m in ["x_s_max", "x_r_max", "switches"] {
+                let (g, w) = (num(got, m), want[m].parse::<f64>().unwrap());
+                assert_eq!(g.to_bits(), w.to_bits(), "{name} row {p} {m}");
+                let b = num(&rows[p], m);
+                assert_eq!(num(got, &format!("{m}_diff")), g - b, "{name} {p} {m}_diff");
+                let ratio = num(got, &format!("{m}_ratio"));
+                assert!(
+                    ratio == g / b || (ratio.is_nan() && (g / b).is_nan()),
+                    "{name} {p} {m}_ratio"
+                );
+            }
+        }
+    }
+    // A run of the stiff variant at row 5's point prints the same metrics.
+    let r = &rows[12 + 5];
+    let o = fours(&[
+        "run",
+        SIS,
+        "--set",
+        "plant.k2=3",
+        "--set",
+        &format!("base.eta_d={}", &r[2]),
+        "--set",
+        &format!("initial.gamma={}", &r[3]),
+    ]);
+    let out = ok(&o);
+    let printed = |m: &str| -> f64 {
+        let after = out.split(&format!("{m} = ")).nth(1).unwrap();
+        after.split([',', '\n']).next().unwrap().parse().unwrap()
+    };
+    for m in ["x_s_max", "x_r_max"] {
+        let (p, t) = (printed(m), num(r, m));
+        assert!((p - t).abs() <= 1e-6 * t.abs(), "{m}: run {p}, table {t}");
+    }
+}
+
+/// Rows as maps from the header, for tables of other columns.
+fn rows_of(csv: &Path) -> Vec<std::collections::BTreeMap<String, String>> {
+    let mut r = csv::Reader::from_path(csv).unwrap();
+    let h: Vec<String> = r.headers().unwrap().iter().map(str::to_string).collect();
+    r.records()
+        .map(|rec| {
+            h.iter()
+                .cloned()
+                .zip(rec.unwrap().iter().map(str::to_string))
+                .collect()
+        })
+        .collect()
+}
+
+/// Shards of a sweep with variants (some of them holding variant rows only, which run the
+/// baseline they are compared with) merge into the whole table, byte for byte; the figures
+/// draw one line per variant; a sweep file's `[[sweep.variants]]` are the same variants;
+/// bad variants are named.
+#[test]
+fn variants_shard_merge_plot_and_come_from_sweep_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = grid(dir.path(), "w", &VARIANTS);
+    let mut shards = vec![];
+    for i in 0..4 {
+        let s = format!("{i}/4");
+        grid(dir.path(), "w", &[&VARIANTS[..], &["--shard", &s]].concat());
+        shards.push(dir.path().join(format!("w.shard-{i}-of-4.csv")));
+    }
+    let merged = dir.path().join("merged.csv");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
+    args.extend(["--table", merged.to_str().unwrap(), "--no-plot"]);
+    ok(&fours(&args));
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    // One line per variant: the legend names them.
+    let svg = std::fs::read_to_string(dir.path().join("w-x_s_max.svg")).unwrap();
+    for name in ["baseline", "stiff", "soft"] {
+        assert!(svg.contains(name), "{name} in the figure's legend");
+    }
+    // The same sweep from a file.
+    let file = dir.path().join("variants.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"description = "the variant test's sweep"
+[sweep]
+scenes = ["{root}/{SIS}"]
+vary = ["base.eta_d=0.5:4:4:log", "initial.gamma=-0.5:0:3"]
+metrics = ["x_s_max", "x_r_max", "switches"]
+[[sweep.variants]]
+name = "stiff"
+set = ["plant.k2=3"]
+[[sweep.variants]]
+name = "soft"
+set = ["plant.k2=0.5", "plant.damping_ratio1=0.02"]
+"#,
+            root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..")
+        ),
+    )
+    .unwrap();
+    let d = dir.path().to_str().unwrap();
+    ok(&fours(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "--out",
+        d,
+        "--name",
+        "f",
+        "--no-plot",
+    ]));
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(dir.path().join("f.csv")).unwrap()
+    );
+    for (variant, says) in [
+        (
+            "baseline: plant.k2=2",
+            "`baseline` is the scenes as they are",
+        ),
+        ("no colon", "give NAME: key=value"),
+        ("a b: plant.k2=2", "letters, digits"),
+        ("x: plant.k2", "`plant.k2` is not key=value"),
+        ("x: plant.nope=2", "--variant x: the scene rejects it"),
+        ("x: base.eta_d=2", "sets base.eta_d, which the grid varies"),
+    ] {
+        let o = fours(&[
+            "sweep",
+            SIS,
+            "--vary",
+            "base.eta_d=0.5:4:4",
+            "--variant",
+            variant,
+            "--out",
+            d,
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{variant}: {e}");
+        assert!(e.contains(says), "{variant}: {e}");
+    }
+}
