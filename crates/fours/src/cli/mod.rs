@@ -129,6 +129,19 @@ enum Command {
         /// metric, its difference (_diff) and ratio (_ratio) to the baseline at that point.
         #[arg(long = "variant", value_name = "NAME: KEY=VALUE[; KEY=VALUE]")]
         variant: Vec<String>,
+        /// Draw this many points of the --dist keys (a Latin hypercube: one draw per stratum
+        /// of each key), the innermost dimension of the grid; the sweep then also writes
+        /// <name>.stats.csv (mean, standard deviation, 5/50/95 % quantiles per metric) and a
+        /// histogram per metric.
+        #[arg(long, value_name = "N")]
+        samples: Option<u64>,
+        /// The draws' seed: the same draws for the same seed on any thread count and shard.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A drawn key: key=normal:mean:sd, key=uniform:lo:hi or key=lognormal:median:factor
+        /// (repeatable).
+        #[arg(long = "dist", value_name = "KEY=LAW:A:B")]
+        dist: Vec<String>,
         /// A metric to tabulate (repeatable or comma-separated; default: all the scene
         /// reports). `fours sweep --vary x=0:0:1 --metric help` lists them.
         #[arg(long = "metric", value_name = "NAME")]
@@ -322,6 +335,9 @@ pub fn main(plugins: Plugins) -> ExitCode {
         Command::Sweep {
             scenes,
             variant,
+            samples,
+            seed,
+            dist,
             vary,
             metric,
             set,
@@ -333,8 +349,24 @@ pub fn main(plugins: Plugins) -> ExitCode {
             no_plot,
             force,
         } => study::sweep(
-            &scenes, &variant, &vary, &metric, set, shard, jobs, &out, name, parquet, no_plot,
-            force, &plugins,
+            &scenes,
+            study::Design {
+                variants: &variant,
+                vary: &vary,
+                samples,
+                seed,
+                dists: &dist,
+            },
+            &metric,
+            set,
+            shard,
+            jobs,
+            &out,
+            name,
+            parquet,
+            no_plot,
+            force,
+            &plugins,
         ),
         Command::Solve {
             scenes,
@@ -377,11 +409,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
                 for f in files {
                     println!("table      {}", f.display());
                 }
-                if no_plot {
-                    ExitCode::SUCCESS
-                } else {
-                    study::sweep_figures(&table)
-                }
+                study::sweep_figures(&table, no_plot)
             }
             Err(e) => fail(EXIT_INPUT, &e),
         },

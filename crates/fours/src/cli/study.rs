@@ -4,9 +4,10 @@ use super::{
     fail, file_name, folder_of, interrupt_on_ctrl_c, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_NOT_OK,
     EXIT_RUN,
 };
-use crate::input::{Free, Shard, SolveFile, SpecError, SweepFile, Target, Variant, Vary};
+use crate::input::{Dist, Free, Shard, SolveFile, SpecError, SweepFile, Target, Variant, Vary};
 use crate::plot;
 use crate::registry::{Plugins, METRICS};
+use crate::study::draws::{self, Draws};
 use crate::study::fit::Fit;
 use crate::study::solve::{Solve, SolveError, SolveOptions};
 use crate::study::sweep::{self, Sweep, SweepError, PARQUET_FROM};
@@ -14,10 +15,18 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[allow(clippy::too_many_arguments)]
+/// What a sweep's grid is made of, as the command line gives it.
+pub(super) struct Design<'a> {
+    pub variants: &'a [String],
+    pub vary: &'a [String],
+    pub samples: Option<u64>,
+    pub seed: u64,
+    pub dists: &'a [String],
+}
+
 pub(super) fn sweep(
     scenes: &[PathBuf],
-    variants: &[String],
-    vary: &[String],
+    design: Design,
     metric: &[String],
     set: Vec<String>,
     shard: Option<String>,
@@ -40,6 +49,14 @@ pub(super) fn sweep(
         [one] => crate::input::read_text(one).unwrap_or_default(),
         _ => String::new(),
     };
+    let Design {
+        variants,
+        vary,
+        mut samples,
+        mut seed,
+        dists,
+    } = design;
+    let mut dists = dists.to_vec();
     let mut file_variants = vec![];
     let (scenes, vary, metric, set, name) = if SweepFile::is_sweep(&text) {
         let f = match SweepFile::load(&scenes[0]) {
@@ -47,6 +64,9 @@ pub(super) fn sweep(
             Err(e) => return fail(EXIT_INPUT, &e),
         };
         file_variants = f.sweep.variants().expect("checked by SweepFile::load");
+        samples = samples.or(f.sweep.samples);
+        seed = f.sweep.seed.unwrap_or(seed);
+        dists = [f.sweep.dists.clone(), dists].concat();
         let s = f.sweep;
         (
             s.scenes,
@@ -62,7 +82,7 @@ pub(super) fn sweep(
     } else {
         (scenes.to_vec(), vary.to_vec(), metric.to_vec(), set, name)
     };
-    if vary.is_empty() {
+    if vary.is_empty() && samples.is_none() {
         // A file that is no sweep file says what is wrong with it as a scene (it may not
         // exist, or not parse) before the sweep asks for keys to vary.
         if let [one] = &scenes[..] {
@@ -72,7 +92,7 @@ pub(super) fn sweep(
         }
         return fail(
             EXIT_INPUT,
-            &"give at least one --vary key=start:stop:count[:log] (or a sweep file)",
+            &"give at least one --vary key=start:stop:count[:log], or --samples N with --dist keys (or a sweep file)",
         );
     }
     let (scenes, vary, metric) = (&scenes[..], &vary[..], &metric[..]);
@@ -87,13 +107,30 @@ pub(super) fn sweep(
         for v in variants {
             all_variants.push(Variant::parse(v)?);
         }
+        let dists = dists
+            .iter()
+            .map(|d| Dist::parse(d))
+            .collect::<Result<Vec<_>, _>>()?;
+        let draws = match (samples, dists.is_empty()) {
+            (None, true) => None,
+            (None, false) => {
+                return Err(SpecError::new("--dist", &dists[0].key, "give --samples N: how many points to draw").into())
+            }
+            (Some(_), true) => {
+                return Err(SpecError::new("--samples", "", "give the keys to draw with --dist key=normal:mean:sd (or uniform:lo:hi, lognormal:median:factor)").into())
+            }
+            (Some(n), false) if n < 1 || n > draws::MAX_DRAWS => {
+                return Err(SpecError::new("--samples", &n.to_string(), format!("draw 1 to {} points", draws::MAX_DRAWS)).into())
+            }
+            (Some(n), false) => Some((n, dists)),
+        };
         // The grid's size from the counts, before any value or row is made.
         let variants_count = all_variants.len() as u128 + u128::from(!all_variants.is_empty());
-        let runs = vary
-            .iter()
-            .fold(scenes.len() as u128 * variants_count.max(1), |n, v| {
-                n.saturating_mul(v.values.len() as u128)
-            });
+        let draws_count = draws.as_ref().map_or(1, |(n, _)| *n as u128);
+        let runs = vary.iter().fold(
+            scenes.len() as u128 * variants_count.max(1) * draws_count,
+            |n, v| n.saturating_mul(v.values.len() as u128),
+        );
         if runs > sweep::MAX_RUNS as u128 && !force {
             return Err(SweepError::Spec(SpecError::new(
                 "--vary",
@@ -109,7 +146,16 @@ pub(super) fn sweep(
             )));
         }
         Ok::<_, SweepError>((
-            Sweep::new(scenes, set, all_variants, vary, metric, plugins, &interrupt)?,
+            Sweep::new(
+                scenes,
+                set,
+                all_variants,
+                vary,
+                draws.map(|(n, d)| Draws::new(n, seed, d)),
+                metric,
+                plugins,
+                &interrupt,
+            )?,
             shard,
         ))
     })();
@@ -176,10 +222,10 @@ pub(super) fn sweep(
         );
         return ExitCode::from(EXIT_INTERRUPTED);
     }
-    let figures = if no_plot || shard.is_some() {
+    let figures = if shard.is_some() {
         ExitCode::SUCCESS
     } else {
-        sweep_figures(&table)
+        sweep_figures(&table, no_plot)
     };
     if report.not_ok > 0 && figures == ExitCode::SUCCESS {
         ExitCode::from(EXIT_NOT_OK)
@@ -536,8 +582,38 @@ fn today() -> String {
     format!("{y:04}-{m:02}-{d:02}")
 }
 
-/// Draws a sweep table's figures and lists them.
-pub(super) fn sweep_figures(table: &Path) -> ExitCode {
+/// A whole sweep table's statistics (for draws: `<table>.stats.csv` and a histogram per
+/// metric) and figures, listed; `no_plot` draws none.
+pub(super) fn sweep_figures(table: &Path, no_plot: bool) -> ExitCode {
+    let dists = match crate::study::stats::summarize(table) {
+        Ok(d) => d,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    if let Some(d) = &dists {
+        println!("stats      {}", d.file.display());
+    }
+    if no_plot {
+        return ExitCode::SUCCESS;
+    }
+    if let Some(d) = dists {
+        let stem = table
+            .file_stem()
+            .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
+        let series: Vec<(&str, &str, &[f64])> = d
+            .series
+            .iter()
+            .map(|s| (s.group.as_str(), s.metric.as_str(), &s.values[..]))
+            .collect();
+        return match plot::sweep::plot_histograms(&stem, &folder_of(table), &series) {
+            Ok(files) => {
+                for f in files {
+                    println!("figure     {}", f.display());
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(EXIT_INPUT, &e),
+        };
+    }
     match plot::sweep::plot_table(table, &folder_of(table)) {
         Ok(files) if files.is_empty() => {
             println!("figures    none (figures are drawn for one or two varied keys)");

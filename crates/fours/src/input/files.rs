@@ -21,12 +21,18 @@ pub struct SweepSpec {
     pub scenes: Vec<PathBuf>,
     #[serde(default)]
     pub set: Vec<String>,
+    #[serde(default)]
     pub vary: Vec<String>,
     #[serde(default)]
     pub metrics: Vec<String>,
     /// `[[sweep.variants]]`: named variants of the scenes, beside them.
     #[serde(default)]
     pub variants: Vec<VariantSpec>,
+    /// Latin-hypercube draws of `dists` (`--samples`, `--seed`, `--dist`).
+    pub samples: Option<u64>,
+    pub seed: Option<u64>,
+    #[serde(default)]
+    pub dists: Vec<String>,
 }
 
 /// `[[sweep.variants]]`: a variant's name and its overrides (`key=value`).
@@ -58,15 +64,19 @@ impl SweepFile {
     pub fn load(path: &Path) -> Result<Self, SceneError> {
         let mut f: SweepFile = load_toml(path, "sweep")?;
         resolve_scenes(path, &mut f.sweep.scenes, "sweep.scenes")?;
-        if f.sweep.vary.is_empty() {
+        if f.sweep.vary.is_empty() && f.sweep.samples.is_none() {
             return Err(file_error(
                 path,
                 Some("sweep.vary"),
-                "give at least one vary",
+                "give at least one vary (or samples and dists)",
             ));
         }
         for v in &f.sweep.vary {
             Vary::parse(v).map_err(|e| file_error(path, Some("sweep.vary"), e.to_string()))?;
+        }
+        for d in &f.sweep.dists {
+            super::Dist::parse(d)
+                .map_err(|e| file_error(path, Some("sweep.dists"), e.to_string()))?;
         }
         f.sweep
             .variants()

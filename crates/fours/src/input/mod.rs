@@ -16,7 +16,7 @@ pub use measured::{
     COMPARABLE,
 };
 pub use scene::*;
-pub use specs::{Free, Shard, SpecError, Target, Variant, Vary};
+pub use specs::{Dist, Free, Law, Shard, SpecError, Target, Variant, Vary};
 pub(crate) use text::line_of_key;
 
 use crate::registry::{ElementPlugin, EnginePlugin, Keys, LawPlugin, Plugins};

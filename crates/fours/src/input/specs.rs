@@ -96,6 +96,76 @@ impl Variant {
     }
 }
 
+/// A drawn key and its distribution, for a sweep of Latin-hypercube draws: `--dist
+/// key=normal:mean:sd`, `key=uniform:lo:hi` or `key=lognormal:median:factor` (the factor is
+/// the geometric standard deviation, e^σ).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Dist {
+    pub key: String,
+    pub law: Law,
+}
+
+/// The distributions a key can be drawn from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Law {
+    Normal { mean: f64, sd: f64 },
+    Uniform { lo: f64, hi: f64 },
+    LogNormal { median: f64, factor: f64 },
+}
+
+impl Dist {
+    pub fn parse(spec: &str) -> Result<Self, SpecError> {
+        const FORM: &str =
+            "write key=normal:mean:sd, key=uniform:lo:hi or key=lognormal:median:factor";
+        let bad = |m: String| SpecError::new("--dist", spec, m);
+        let (key, law) = spec.split_once('=').ok_or_else(|| bad(FORM.into()))?;
+        let key = key.trim();
+        if key.is_empty() || !key.contains('.') || key.split('.').any(str::is_empty) {
+            return Err(bad(format!(
+                "`{key}` is not a dotted scene key such as rig.air_gap ({FORM})"
+            )));
+        }
+        let parts: Vec<&str> = law.split(':').map(str::trim).collect();
+        if parts.len() != 3 {
+            return Err(bad(FORM.into()));
+        }
+        let number = |name: &str, s: &str| {
+            s.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(format!("{key}: {name} `{s}` is not a finite number")))
+        };
+        let (a, b) = (
+            number("the first parameter", parts[1])?,
+            number("the second parameter", parts[2])?,
+        );
+        let law = match parts[0] {
+            "normal" if b > 0.0 => Law::Normal { mean: a, sd: b },
+            "normal" => return Err(bad(format!("{key}: the standard deviation {b} is not > 0"))),
+            "uniform" if a < b => Law::Uniform { lo: a, hi: b },
+            "uniform" => return Err(bad(format!("{key}: lo {a} is not below hi {b}"))),
+            "lognormal" if a > 0.0 && b > 1.0 => Law::LogNormal {
+                median: a,
+                factor: b,
+            },
+            "lognormal" => {
+                return Err(bad(format!(
+                    "{key}: a lognormal needs median > 0 and factor > 1, got {a} and {b}"
+                )))
+            }
+            other => {
+                return Err(bad(format!(
+                    "{key}: `{other}` is not a distribution: normal, uniform or lognormal"
+                )))
+            }
+        };
+        Ok(Dist {
+            key: key.into(),
+            law,
+        })
+    }
+}
+
 /// One varied key and its values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Vary {

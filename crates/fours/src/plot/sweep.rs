@@ -407,6 +407,13 @@ enum Figure<'a> {
         axes: &'a [Axis],
         cells: &'a Cells,
     },
+    /// A metric's distribution per group: step lines of probability density.
+    Histogram {
+        stem: &'a str,
+        metric: &'a str,
+        axis: &'a Axis,
+        series: Vec<(String, Vec<(f64, f64)>)>,
+    },
 }
 
 impl Figure<'_> {
@@ -420,7 +427,27 @@ impl Figure<'_> {
                 metric,
                 axis,
                 series,
-            } => draw_lines(root, stem, metric, axis, series)?,
+            } => draw_lines(
+                root,
+                &format!("{stem}: {metric}"),
+                metric,
+                &metric_label(metric),
+                axis,
+                series,
+            )?,
+            Figure::Histogram {
+                stem,
+                metric,
+                axis,
+                series,
+            } => draw_lines(
+                root,
+                &format!("{stem}: distribution of {metric} over the draws"),
+                "",
+                &format!("probability density of {metric}"),
+                axis,
+                series,
+            )?,
             Figure::Heatmap {
                 title,
                 metric,
@@ -479,10 +506,13 @@ fn value_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     }
 }
 
+/// Lines over `axis`; `metric` names a line without a name of its own and marks the figures
+/// of x_S,max and x_R,max with their line at 1.
 fn draw_lines<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    stem: &str,
+    caption: &str,
     metric: &str,
+    y_desc: &str,
     axis: &Axis,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> DrawResult
@@ -499,7 +529,6 @@ where
     } else {
         (x0 - 1.0, x1 + 1.0)
     };
-    let caption = format!("{stem}: {metric}");
     let yfmt = tick_format(y0, y1);
     macro_rules! body {
         ($chart:expr) => {{
@@ -507,7 +536,7 @@ where
             chart
                 .configure_mesh()
                 .x_desc(axis.name.as_str())
-                .y_desc(metric_label(metric))
+                .y_desc(y_desc)
                 .y_label_formatter(&yfmt)
                 .label_style((FONT, 15))
                 .draw()?;
@@ -661,4 +690,68 @@ mod tests {
         assert_eq!(b.centres(), vec![0.0, 1.0, 2.0, 3.0, 4.0]);
         assert_eq!(b.edges(), vec![-0.5, 0.5, 1.5, 2.5, 3.5, 4.5]);
     }
+}
+
+/// Bins of a histogram.
+const HISTOGRAM_BINS: usize = 30;
+
+/// Draws `<stem>-<metric>-histogram` (PNG and SVG) into `out_dir` for each metric of
+/// `series` (group, metric, values): the probability density per group over common bins, a
+/// step line per group (at most 16). Returns the files.
+pub fn plot_histograms(
+    stem: &str,
+    out_dir: &Path,
+    series: &[(&str, &str, &[f64])],
+) -> Result<Vec<PathBuf>, PlotError> {
+    register_font();
+    let mut metrics: Vec<&str> = vec![];
+    for (_, m, _) in series {
+        if !metrics.contains(m) {
+            metrics.push(m);
+        }
+    }
+    let mut written = vec![];
+    for metric in metrics {
+        let groups: Vec<&(&str, &str, &[f64])> = series
+            .iter()
+            .filter(|(_, m, v)| *m == metric && !v.is_empty())
+            .take(MAX_LINES)
+            .collect();
+        let (lo, hi) = value_range(groups.iter().flat_map(|(_, _, v)| v.iter().copied()));
+        let width = (hi - lo) / HISTOGRAM_BINS as f64;
+        let lines: Vec<(String, Vec<(f64, f64)>)> = groups
+            .iter()
+            .map(|(g, _, v)| {
+                let mut counts = [0usize; HISTOGRAM_BINS];
+                for x in v.iter() {
+                    let b = (((x - lo) / width) as usize).min(HISTOGRAM_BINS - 1);
+                    counts[b] += 1;
+                }
+                let density = |c: usize| c as f64 / (v.len() as f64 * width);
+                let mut pts = vec![(lo, 0.0)];
+                for (b, &c) in counts.iter().enumerate() {
+                    let x = lo + b as f64 * width;
+                    pts.push((x, density(c)));
+                    pts.push((x + width, density(c)));
+                }
+                pts.push((hi, 0.0));
+                (g.to_string(), pts)
+            })
+            .collect();
+        let axis = Axis {
+            name: metric_label(metric),
+            values: vec![lo, hi],
+            bins: 1,
+            log: false,
+        };
+        let fig = Figure::Histogram {
+            stem,
+            metric,
+            axis: &axis,
+            series: lines,
+        };
+        let base = out_dir.join(format!("{stem}-{metric}-histogram"));
+        written.extend(fig.write(&base, LINE_SIZE)?);
+    }
+    Ok(written)
 }

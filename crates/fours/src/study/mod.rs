@@ -2,9 +2,11 @@
 //! shards of one, [`solve`] finds the key values at which metrics hit targets; both run
 //! their points through [`SceneSet`] and write one [`table`] each.
 
+pub mod draws;
 pub mod fit;
 pub mod identify;
 pub mod solve;
+pub mod stats;
 pub mod sweep;
 pub mod table;
 

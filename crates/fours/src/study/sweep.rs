@@ -3,12 +3,13 @@
 //! tables of a sweep split into shards.
 //!
 //! The grid's order is fixed: variants outermost (the baseline first), then scenes, then the
-//! `--vary` keys in the order given, the last varying fastest. Run `i` of the grid is always the same run, so the table does
+//! `--vary` keys in the order given, then the Latin-hypercube draws, the last varying fastest. Run `i` of the grid is always the same run, so the table does
 //! not depend on the thread count, and shard `i/N` is the contiguous slice
 //! [⌊i·len/N⌋, ⌊(i+1)·len/N⌋) of it. Runs go in chunks: a chunk runs in parallel, its rows
 //! are written in order, so memory holds one chunk, not the grid (with variants, also the
 //! baseline's metrics at each point, which the variants' rows are compared with).
 
+use super::draws::Draws;
 use super::table::{cell, table_error, TableError, TableWriter};
 use super::{RunStatus, SceneSet};
 use crate::input::{BaseKind, LoadedScene, PlantKind, SceneError, Shard, SpecError, Variant, Vary};
@@ -43,6 +44,8 @@ pub struct Sweep {
     /// The baseline (no overrides) and the named variants; just the baseline without them.
     variants: Vec<Variant>,
     pub vary: Vec<Vary>,
+    /// Latin-hypercube draws of tolerances: the innermost dimension.
+    draws: Option<Draws>,
     pub metrics: Vec<&'static str>,
 }
 
@@ -139,10 +142,24 @@ impl Sweep {
         set: Vec<String>,
         variants: Vec<Variant>,
         vary: Vec<Vary>,
+        draws: Option<Draws>,
         metrics: &[String],
         plugins: &Plugins,
         interrupt: &Interrupt,
     ) -> Result<Self, SweepError> {
+        if let Some(d) = &draws {
+            for (i, x) in d.dists.iter().enumerate() {
+                let twice = d.dists[..i].iter().any(|y| y.key == x.key);
+                if twice || vary.iter().any(|v| v.key == x.key) {
+                    return Err(SpecError::new(
+                        "--dist",
+                        &x.key,
+                        format!("{} is drawn twice, or drawn and varied", x.key),
+                    )
+                    .into());
+                }
+            }
+        }
         for (i, v) in variants.iter().enumerate() {
             if variants[..i].iter().any(|w| w.name == v.name) {
                 return Err(SpecError::new(
@@ -169,6 +186,7 @@ impl Sweep {
             scenes: SceneSet::read(scenes, set, plugins, interrupt)?,
             variants,
             vary,
+            draws,
             metrics: vec![],
         };
         // A variant's key the scene does not have, or a value it rejects, or one the grid
@@ -179,10 +197,7 @@ impl Sweep {
                 .iter()
                 .filter_map(|o| o.split_once('='))
                 .map(|(k, _)| k);
-            if let Some(k) = keys
-                .into_iter()
-                .find(|k| sweep.vary.iter().any(|w| w.key == *k))
-            {
+            if let Some(k) = keys.into_iter().find(|k| sweep.keys().contains(k)) {
                 return Err(SpecError::new(
                     "--variant",
                     &v.name,
@@ -201,31 +216,41 @@ impl Sweep {
                 }
             }
         }
-        // A key the scene does not have, or a range its validation rejects, shows at a corner.
+        // A key the scene does not have, or a range its validation rejects, shows at a corner
+        // of the grid (and of the draws' outer strata).
+        let mut dims: Vec<(&'static str, String, f64, f64)> = sweep
+            .vary
+            .iter()
+            .map(|v| {
+                (
+                    "--vary",
+                    v.key.clone(),
+                    v.values[0],
+                    v.values[v.values.len() - 1],
+                )
+            })
+            .collect();
+        if let Some(d) = &sweep.draws {
+            for (x, (lo, hi)) in d.dists.iter().zip(d.extremes()) {
+                dims.push(("--dist", x.key.clone(), lo, hi));
+            }
+        }
         for s in 0..sweep.scenes.len() {
-            for corner in 0..(1u64 << sweep.vary.len().min(16)) {
-                let values: Vec<f64> = sweep
-                    .vary
+            for corner in 0..(1u64 << dims.len().min(16)) {
+                let values: Vec<f64> = dims
                     .iter()
                     .enumerate()
-                    .map(|(k, v)| {
-                        if corner >> k & 1 == 1 {
-                            v.values[v.values.len() - 1]
-                        } else {
-                            v.values[0]
-                        }
-                    })
+                    .map(|(k, d)| if corner >> k & 1 == 1 { d.3 } else { d.2 })
                     .collect();
                 if let Err(e) = sweep.load(s, &values) {
-                    let culprit = sweep
-                        .vary
+                    let culprit = dims
                         .iter()
-                        .find(|v| e.key.as_deref() == Some(v.key.as_str()))
-                        .or(sweep.vary.first());
+                        .find(|d| e.key.as_deref() == Some(d.1.as_str()))
+                        .or(dims.first());
                     return Err(match culprit {
-                        Some(v) => SpecError::new(
-                            "--vary",
-                            &v.key,
+                        Some(d) => SpecError::new(
+                            d.0,
+                            &d.1,
                             format!("the scene rejects this grid point: {e}"),
                         )
                         .into(),
@@ -234,10 +259,7 @@ impl Sweep {
                 }
             }
         }
-        let first = sweep.load(
-            0,
-            &sweep.vary.iter().map(|v| v.values[0]).collect::<Vec<_>>(),
-        )?;
+        let first = sweep.load(0, &sweep.point(0).2)?;
         sweep.metrics = if metrics.is_empty() {
             reported_by(&first.input)
         } else {
@@ -250,10 +272,7 @@ impl Sweep {
                     });
                 };
                 for s in 0..sweep.scenes.len() {
-                    let loaded = sweep.load(
-                        s,
-                        &sweep.vary.iter().map(|v| v.values[0]).collect::<Vec<_>>(),
-                    )?;
+                    let loaded = sweep.load(s, &sweep.point(0).2)?;
                     if !reported_by(&loaded.input).contains(&name) {
                         return Err(SweepError::Metric {
                             name: m.into(),
@@ -279,7 +298,7 @@ impl Sweep {
         self.variants.len() as u64 * self.points()
     }
 
-    /// Points of one variant's grid: scenes × the varied keys' values.
+    /// Points of one variant's grid: scenes × the varied keys' values × the draws.
     fn points(&self) -> u64 {
         self.scenes.len() as u64
             * self
@@ -287,6 +306,7 @@ impl Sweep {
                 .iter()
                 .map(|v| v.values.len() as u64)
                 .product::<u64>()
+            * self.draws.as_ref().map_or(1, |d| d.n)
     }
 
     /// The baseline and the variants, in the grid's order.
@@ -299,16 +319,27 @@ impl Sweep {
         self.variants.len() > 1
     }
 
-    /// The variant, the scene and the varied values of run `i`.
+    /// The variant, the scene and the values of [`Sweep::keys`] of run `i`.
     fn point(&self, i: u64) -> (usize, usize, Vec<f64>) {
         let mut rest = i % self.points();
+        let drawn = self.draws.as_ref().map(|d| {
+            let v = d.values(rest % d.n);
+            rest /= d.n;
+            v
+        });
         let mut values = vec![0.0; self.vary.len()];
         for (k, v) in self.vary.iter().enumerate().rev() {
             let n = v.values.len() as u64;
             values[k] = v.values[(rest % n) as usize];
             rest /= n;
         }
+        values.extend(drawn.into_iter().flatten());
         ((i / self.points()) as usize, rest as usize, values)
+    }
+
+    /// The draw of run `i`, with draws.
+    fn draw(&self, i: u64) -> Option<u64> {
+        self.draws.as_ref().map(|d| i % self.points() % d.n)
     }
 
     /// The baseline's scene at `values` (variants are checked in [`Sweep::new`]).
@@ -316,8 +347,14 @@ impl Sweep {
         self.scenes.load(scene, &self.keys(), values)
     }
 
+    /// The varied keys, then the drawn ones.
     fn keys(&self) -> Vec<&str> {
-        self.vary.iter().map(|v| v.key.as_str()).collect()
+        let drawn = self.draws.iter().flat_map(|d| &d.dists);
+        self.vary
+            .iter()
+            .map(|v| v.key.as_str())
+            .chain(drawn.map(|d| d.key.as_str()))
+            .collect()
     }
 
     /// The sweep's identity, which its shards carry: a hash of the program and its revision,
@@ -340,12 +377,18 @@ impl Sweep {
             }
             s.push('\n');
         }
+        if let Some(d) = &self.draws {
+            s += &format!("--samples {} --seed {}\n", d.n, d.seed);
+            for x in &d.dists {
+                s += &format!("--dist {} {:?}\n", x.key, x.law);
+            }
+        }
         s += &self.metrics.join(",");
         format!("{:016x}", fnv1a(s.as_bytes()))
     }
 
     /// The table's columns: `run`, `variant` (with variants), `scene` (with several
-    /// scenes), the keys, the metrics (with variants each followed by `<metric>_diff`, its
+    /// scenes), the varied keys, `draw` and the drawn keys (with draws), the metrics (with variants each followed by `<metric>_diff`, its
     /// difference to the baseline at the same point, and `<metric>_ratio`, its ratio to it),
     /// `status`.
     pub fn header(&self) -> Vec<String> {
@@ -357,6 +400,10 @@ impl Sweep {
             h.push("scene".into());
         }
         h.extend(self.vary.iter().map(|v| v.key.clone()));
+        if let Some(d) = &self.draws {
+            h.push("draw".into());
+            h.extend(d.dists.iter().map(|x| x.key.clone()));
+        }
         for m in &self.metrics {
             h.push(m.to_string());
             if self.has_variants() {
@@ -422,7 +469,12 @@ impl RunRow {
         if sweep.scenes.len() > 1 {
             r.push(sweep.scenes.name(self.scene).to_string());
         }
-        r.extend(self.values.iter().map(|v| cell(*v)));
+        let varied = sweep.vary.len();
+        r.extend(self.values[..varied].iter().map(|v| cell(*v)));
+        if let Some(d) = sweep.draw(self.run) {
+            r.push(d.to_string());
+            r.extend(self.values[varied..].iter().map(|v| cell(*v)));
+        }
         for (k, m) in self.metrics.iter().enumerate() {
             r.push(cell(*m));
             if sweep.has_variants() {
@@ -682,7 +734,7 @@ fn copy_rows(
     readers: Vec<(PathBuf, ShardRecord, Rows)>,
     w: &mut TableWriter,
 ) -> Result<(), TableError> {
-    let text_columns = ["run", "variant", "scene", "status"];
+    let text_columns = ["run", "variant", "scene", "draw", "status"];
     for (path, record, records) in readers {
         let mut batch = vec![];
         let mut next = record.first;

@@ -65,7 +65,7 @@ impl TableWriter {
             let fields: Vec<Field> = header
                 .iter()
                 .map(|h| match h.as_str() {
-                    "run" => Field::new(h, DataType::UInt64, false),
+                    "run" | "draw" => Field::new(h, DataType::UInt64, false),
                     "variant" | "scene" | "status" => Field::new(h, DataType::Utf8, false),
                     _ => Field::new(h, DataType::Float64, false),
                 })
@@ -118,7 +118,7 @@ impl TableWriter {
                 .map(|(c, h)| -> ArrayRef {
                     let col = records.iter().map(|r| r[c].as_str());
                     match h.as_str() {
-                        "run" => Arc::new(UInt64Array::from_iter_values(
+                        "run" | "draw" => Arc::new(UInt64Array::from_iter_values(
                             col.map(|s| s.parse::<u64>().unwrap_or(u64::MAX)),
                         )),
                         "variant" | "scene" | "status" => {

@@ -677,3 +677,201 @@ set = ["plant.k2=0.5", "plant.damping_ratio1=0.02"]
         assert!(e.contains(says), "{variant}: {e}");
     }
 }
+
+/// Φ(x) by Simpson's rule on the normal density from 0 (an independent computation: 4000
+/// panels, error below 1e-13 for |x| < 6).
+fn phi(x: f64) -> f64 {
+    let n = 4000;
+    let h = x / n as f64;
+    let f = |t: f64| (-0.5 * t * t).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let mut s = f(0.0) + f(x);
+    for i in 1..n {
+        s += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
+    }
+    0.5 + s * h / 3.0
+}
+
+/// A tolerance sweep of the Table 2.3 scene into `dir` as `name`.
+fn draws(dir: &Path, name: &str, n: u32, extra: &[&str]) -> PathBuf {
+    let d = dir.to_str().unwrap();
+    let samples = n.to_string();
+    let mut args = vec![
+        "sweep",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--samples",
+        &samples,
+        "--seed",
+        "11",
+        "--dist",
+        "disturbance.amplitude=normal:1:0.1",
+        "--dist",
+        "plant.k2=uniform:0.8:1.2",
+        "--dist",
+        "plant.m1=lognormal:1:1.05",
+        "--set",
+        "run.t_end=20",
+        "--metric",
+        "x1_rms,switches",
+        "--out",
+        d,
+        "--name",
+        name,
+    ];
+    args.extend_from_slice(extra);
+    ok(&fours(&args));
+    dir.join(format!("{name}.csv"))
+}
+
+/// Issue 17: Latin-hypercube draws put one draw in each of the N strata of equal probability
+/// of every key, and are the same on 1 and 2 threads and across merged shards.
+#[test]
+fn latin_hypercube_draws_fill_every_stratum_on_any_threads_and_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 60;
+    let one = draws(dir.path(), "one", n, &["--jobs", "1", "--no-plot"]);
+    let two = draws(dir.path(), "two", n, &["--jobs", "2", "--no-plot"]);
+    assert_eq!(std::fs::read(&one).unwrap(), std::fs::read(&two).unwrap());
+    let table = rows_of(&one);
+    assert_eq!(table.len(), n as usize);
+    let strata = |key: &str, u: &dyn Fn(f64) -> f64| {
+        let mut s: Vec<usize> = table
+            .iter()
+            .map(|r| (u(r[key].parse().unwrap()) * n as f64).floor() as usize)
+            .collect();
+        s.sort_unstable();
+        assert_eq!(
+            s,
+            (0..n as usize).collect::<Vec<_>>(),
+            "{key}: one draw a stratum"
+        );
+    };
+    strata("disturbance.amplitude", &|v| phi((v - 1.0) / 0.1));
+    strata("plant.k2", &|v| (v - 0.8) / 0.4);
+    strata("plant.m1", &|v| phi(v.ln() / 1.05f64.ln()));
+    for (i, r) in table.iter().enumerate() {
+        assert_eq!(r["draw"], i.to_string());
+    }
+    let mut shards = vec![];
+    for i in 0..3 {
+        let s = format!("{i}/3");
+        draws(dir.path(), "one", n, &["--shard", &s]);
+        shards.push(dir.path().join(format!("one.shard-{i}-of-3.csv")));
+    }
+    let merged = dir.path().join("merged.csv");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(|s| s.to_str().unwrap()));
+    args.extend(["--table", merged.to_str().unwrap()]);
+    let out = ok(&fours(&args));
+    assert!(out.contains("merged.stats.csv"), "{out}");
+    assert_eq!(
+        std::fs::read(&one).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    assert!(
+        dir.path().join("merged-x1_rms-histogram.svg").exists(),
+        "{out}"
+    );
+}
+
+/// Issue 17: x1_rms of the Table 2.3 scene is linear in the forcing amplitude (the 4S and its
+/// velocity law are homogeneous of degree 1 from rest: checked here to 1e-13), so its
+/// quantiles over amplitudes drawn from N(1, 0.1²) are c·(1 + 0.1·z_p). With one draw per
+/// stratum, the p-quantile of 200 draws lies within 2/200 of p in probability; the mean and
+/// the standard deviation within three of their Monte Carlo standard errors. With a variant,
+/// the shares of draws below and above the baseline are those of the table's differences.
+#[test]
+fn tolerance_quantiles_match_the_analytic_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    ok(&fours(&[
+        "sweep",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--vary",
+        "disturbance.amplitude=0.5:1.5:3",
+        "--set",
+        "run.t_end=20",
+        "--metric",
+        "x1_rms",
+        "--out",
+        d,
+        "--name",
+        "line",
+        "--no-plot",
+    ]));
+    let line = rows_of(&dir.path().join("line.csv"));
+    let c = line[1]["x1_rms"].parse::<f64>().unwrap();
+    for r in &line {
+        let a: f64 = r["disturbance.amplitude"].parse().unwrap();
+        let x: f64 = r["x1_rms"].parse().unwrap();
+        assert!((x / (a * c) - 1.0).abs() < 1e-13, "linear: {a} {x}");
+    }
+    let n = 200;
+    let table = {
+        let d = dir.path().to_str().unwrap();
+        let samples = n.to_string();
+        ok(&fours(&[
+            "sweep",
+            "scenes/thesis/table-2.3-closed-loop.toml",
+            "--samples",
+            &samples,
+            "--dist",
+            "disturbance.amplitude=normal:1:0.1",
+            "--variant",
+            "stiff: plant.k2=1.3",
+            "--set",
+            "run.t_end=20",
+            "--metric",
+            "x1_rms",
+            "--out",
+            d,
+            "--name",
+            "tol",
+        ]));
+        dir.path().join("tol.csv")
+    };
+    let stats = rows_of(&dir.path().join("tol.stats.csv"));
+    let base = &stats[0];
+    assert_eq!(
+        (base["variant"].as_str(), base["metric"].as_str()),
+        ("baseline", "x1_rms")
+    );
+    assert_eq!(base["n"], n.to_string());
+    let num =
+        |r: &std::collections::BTreeMap<String, String>, k: &str| -> f64 { r[k].parse().unwrap() };
+    for (col, p) in [("q05", 0.05), ("q50", 0.5), ("q95", 0.95)] {
+        let a = num(base, col) / c;
+        let at = phi((a - 1.0) / 0.1);
+        assert!(
+            (at - p).abs() <= 2.0 / n as f64,
+            "{col}: amplitude {a} at {at}, not {p}"
+        );
+    }
+    let se = 0.1 / (n as f64).sqrt();
+    assert!(
+        (num(base, "mean") / c - 1.0).abs() <= 3.0 * se,
+        "mean {}",
+        num(base, "mean")
+    );
+    let sd = num(base, "sd") / c;
+    assert!(
+        (sd - 0.1).abs() <= 3.0 * 0.1 / (2.0 * n as f64).sqrt(),
+        "sd {sd}"
+    );
+    // The variant's shares, from its rows' differences to the baseline.
+    let rows = rows_of(&table);
+    let diffs: Vec<f64> = rows
+        .iter()
+        .filter(|r| r["variant"] == "stiff")
+        .map(|r| r["x1_rms_diff"].parse().unwrap())
+        .collect();
+    assert_eq!(diffs.len(), n);
+    let stiff = &stats[1];
+    let below = diffs.iter().filter(|d| **d < 0.0).count() as f64 / n as f64;
+    let above = diffs.iter().filter(|d| **d > 0.0).count() as f64 / n as f64;
+    assert_eq!(num(stiff, "share_below"), below);
+    assert_eq!(num(stiff, "share_above"), above);
+    assert!(
+        base["share_below"] == "NaN",
+        "the baseline is not compared with itself"
+    );
+}
