@@ -68,3 +68,13 @@ pub fn dominant_frequencies(
     peaks.truncate(count);
     peaks
 }
+
+/// k_eq/k of Eq. 2.34 as Fig. 2.6 measures it: from the dominant line of `x1` (sampled every
+/// `dt` [s]) between 0.2 ω0 and 5 ω0 [rad/s], ω_eq = ω0 √(k_eq/k) (Eq. 2.35); `None` without
+/// a line there. The free response under regular switching sits in that band; a forcing
+/// frequency inside it would be taken instead.
+pub fn equivalent_stiffness_ratio(x1: &[f64], dt: f64, omega0: f64) -> Option<f64> {
+    dominant_frequencies(x1, dt, 1, 0.2 * omega0, 5.0 * omega0)
+        .first()
+        .map(|p| (p.omega / omega0).powi(2))
+}

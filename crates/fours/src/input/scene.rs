@@ -52,6 +52,10 @@ pub struct AnalysisSection {
     /// printed and as the metrics k_lines … coulomb_dynamic (plant kinds ideal and rig).
     #[serde(default)]
     pub identification: bool,
+    /// k_eq/k from the spectrum of x1, as Fig. 2.6 measures Eq. 2.34: the dominant line
+    /// between 0.2 ω0 and 5 ω0 (the metric k_eq; x1 is kept at up to 4·10⁶ samples).
+    #[serde(default)]
+    pub equivalent_stiffness: bool,
 }
 
 /// `[engine]`: a plugin's engine by name, with its own keys.

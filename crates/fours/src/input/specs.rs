@@ -246,10 +246,10 @@ impl Vary {
                 format!("{key}: one value between {start} and {stop} is ambiguous (count 1 needs start = stop)"),
             ));
         }
-        if log && start <= 0.0 {
+        if log && start * stop <= 0.0 {
             return Err(SpecError::vary(
                 spec,
-                format!("{key}: a log range needs 0 < start <= stop, got {start}:{stop}"),
+                format!("{key}: a log range needs start and stop of one sign, neither 0, got {start}:{stop}"),
             ));
         }
         let values = (0..count)
@@ -454,6 +454,14 @@ mod tests {
     }
 
     #[test]
+    fn a_negative_log_range_is_log_spaced_in_magnitude() {
+        let v = Vary::parse("initial.x2=-1000:-1:4:log").unwrap();
+        assert_eq!(v.values[0], -1000.0);
+        assert_eq!(v.values[3], -1.0);
+        assert!((v.values[1] + 100.0).abs() < 1e-12 && (v.values[2] + 10.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn bad_ranges_name_the_key_and_the_rule() {
         for (spec, rule) in [
             (
@@ -463,11 +471,11 @@ mod tests {
             ("base.eta_d=1:2:0", "count 0 is below 1"),
             (
                 "base.eta_d=0:2:5:log",
-                "a log range needs 0 < start <= stop",
+                "a log range needs start and stop of one sign",
             ),
             (
                 "base.eta_d=-1:2:5:log",
-                "a log range needs 0 < start <= stop",
+                "a log range needs start and stop of one sign",
             ),
             ("base.eta_d=1:2:x", "count `x` is not a whole number >= 1"),
             ("base.eta_d=1:2:3:lin", "`lin` is not a spacing"),

@@ -38,18 +38,27 @@ impl Ord for Key {
     }
 }
 
-/// One axis: the key's distinct values and their bins.
+/// One axis: the key's distinct values and their bins. A key of negative values spaced
+/// evenly on a log scale (what `:log` makes of a negative range) is drawn as its magnitude,
+/// on a log axis named `−key`.
 struct Axis {
     name: String,
     values: Vec<f64>,
     bins: usize,
     log: bool,
+    /// −1 for a key drawn as its magnitude.
+    sign: f64,
 }
 
 impl Axis {
     fn new(name: String, set: BTreeSet<Key>, cap: usize) -> Self {
-        let values: Vec<f64> = set.into_iter().map(|k| k.0).collect();
-        // Log spacing: positive values with a constant ratio (what `:log` makes).
+        let mut values: Vec<f64> = set.into_iter().map(|k| k.0).collect();
+        let negative = values.last().is_some_and(|v| *v < 0.0);
+        let sign = if negative { -1.0 } else { 1.0 };
+        if negative {
+            values = values.into_iter().rev().map(|v| -v).collect();
+        }
+        // Log spacing: values of one sign with a constant ratio (what `:log` makes).
         let log = values.len() >= 3
             && values[0] > 0.0
             && values.windows(3).all(|w| {
@@ -57,14 +66,24 @@ impl Axis {
                 (a - b).abs() <= 1e-9 * a
             })
             && values[values.len() - 1] / values[0] > 10.0;
+        if negative && !log {
+            values = values.into_iter().rev().map(|v| -v).collect();
+        }
+        let sign = if log { sign } else { 1.0 };
         Axis {
-            name,
+            name: if sign < 0.0 {
+                format!("−{name}")
+            } else {
+                name
+            },
             bins: values.len().min(cap).max(1),
             values,
             log,
+            sign,
         }
     }
     fn bin(&self, v: f64) -> Option<usize> {
+        let v = self.sign * v;
         let i = self.values.binary_search_by(|x| x.total_cmp(&v)).ok()?;
         Some(i * self.bins / self.values.len())
     }
@@ -743,6 +762,7 @@ pub fn plot_histograms(
             values: vec![lo, hi],
             bins: 1,
             log: false,
+            sign: 1.0,
         };
         let fig = Figure::Histogram {
             stem,

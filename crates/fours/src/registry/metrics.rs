@@ -25,6 +25,10 @@ pub const METRICS: &[(&str, &str)] = &[
     ),
     ("switches", "number of state changes"),
     (
+        "k_eq",
+        "k_eq/k from the dominant line of x1 between 0.2 and 5 ω0, Eq. 2.34/2.35 ([analysis] equivalent_stiffness) [-]",
+    ),
+    (
         "switch_fraction",
         "fraction of sampling instants with a switch",
     ),

@@ -5,7 +5,7 @@ use super::driver::{Driver, Ending};
 use super::metrics::Collector;
 use super::outputs::Outputs;
 use super::signals::{sig, values, SignalDef, SignalTable, Unit};
-use super::{identification, shock_criteria, RunError, RunOptions, Summary};
+use super::{identification, shock_criteria, spectrum, RunError, RunOptions, Summary};
 use crate::setup::{Lumped, Setup};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
 use fours_model::{simulate, Engine, ExactEngine, Sample, SwitchState};
@@ -144,7 +144,8 @@ fn drive(
 ) -> Result<Summary, RunError> {
     let rotational = setup.input.scene.plant.rotational;
     let collector = Collector::new(m.sampler.instant(setup.samples), shock_criteria(setup))
-        .identifying(identification(setup, 0.0), rotational);
+        .identifying(identification(setup, 0.0), rotational)
+        .spectral(spectrum(setup));
     let mut d: Driver<Row, SwitchState> =
         Driver::open(setup, opts, &table().layout(rotational), collector, 0xFFFF)?;
     let mut powers = PowerAverages::new(setup.t0());

@@ -50,6 +50,49 @@ pub struct Collector<S = SwitchState> {
     pub identification: Option<Sweep>,
     /// Whether the plant is rotational, for the identification's symbols and units.
     rotational: bool,
+    /// x1 kept for the spectrum of `[analysis] equivalent_stiffness`.
+    pub spectrum: Option<Spectrum>,
+}
+
+/// x1 at every `stride`-th sample, at most [`Spectrum::MAX`] of them, for k_eq (Fig. 2.6).
+pub struct Spectrum {
+    x1: Vec<f64>,
+    stride: u64,
+    n: u64,
+    /// The time between kept samples [s].
+    dt: f64,
+    omega0: f64,
+}
+
+impl Spectrum {
+    /// Samples kept at most: 32 MB.
+    pub const MAX: u64 = 1 << 22;
+
+    /// For a run of `samples` periods `ts` [s] of a plant of ω0 [rad/s].
+    pub fn new(samples: u64, ts: f64, omega0: f64) -> Self {
+        let stride = (samples + 1).div_ceil(Self::MAX).max(1);
+        Spectrum {
+            x1: Vec::with_capacity(((samples + 1) / stride + 1) as usize),
+            stride,
+            n: 0,
+            dt: ts * stride as f64,
+            omega0,
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, x1: f64) {
+        if self.n % self.stride == 0 {
+            self.x1.push(x1);
+        }
+        self.n += 1;
+    }
+
+    /// k_eq/k from the kept samples (Eq. 2.34, 2.35), NaN without a line.
+    fn k_eq(&self) -> f64 {
+        fours_model::analysis::spectrum::equivalent_stiffness_ratio(&self.x1, self.dt, self.omega0)
+            .unwrap_or(f64::NAN)
+    }
 }
 
 impl<S: Copy + PartialEq> Collector<S> {
@@ -63,7 +106,14 @@ impl<S: Copy + PartialEq> Collector<S> {
             shock,
             identification: None,
             rotational: false,
+            spectrum: None,
         }
+    }
+
+    /// Keeps x1 for the spectrum of `[analysis] equivalent_stiffness`.
+    pub fn spectral(mut self, spectrum: Option<Spectrum>) -> Self {
+        self.spectrum = spectrum;
+        self
     }
 
     /// Identifies the run from its samples (x1, ẋ1, driving force; θ1, θ̇1, M_d on a
@@ -87,6 +137,9 @@ impl<S: Copy + PartialEq> Collector<S> {
         self.whole.push(t, x1);
         self.late.push(t, x1);
         self.rms.push(x1);
+        if let Some(s) = &mut self.spectrum {
+            s.push(x1);
+        }
         if let Some(c) = &mut self.shock {
             c.push(t, x1);
         }
@@ -122,6 +175,9 @@ impl<S: Copy + PartialEq> Collector<S> {
             m.set("inertia_dynamic", f.inertia);
             m.set("viscous_dynamic", f.viscous);
             m.set("coulomb_dynamic", f.coulomb);
+        }
+        if let Some(s) = &self.spectrum {
+            m.set("k_eq", s.k_eq());
         }
         if let Some(c) = &self.shock {
             m.set("x_s_max", c.shock_ratio());

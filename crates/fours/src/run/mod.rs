@@ -312,6 +312,16 @@ fn identification(
         .then(|| fours_model::analysis::identification::Sweep::new(setup.sampler.ts, at_rest))
 }
 
+/// The scene's `[analysis] equivalent_stiffness`: x1 kept for its spectrum.
+fn spectrum(setup: &Setup) -> Option<metrics::Spectrum> {
+    setup
+        .input
+        .scene
+        .analysis
+        .equivalent_stiffness
+        .then(|| metrics::Spectrum::new(setup.samples, setup.sampler.ts, setup.omega0))
+}
+
 /// The shock criteria of a versine base (Eq. 6.9, 6.10).
 fn shock_criteria(setup: &Setup) -> Option<fours_model::analysis::shock::ShockCriteria> {
     setup.shock.map(|s| {

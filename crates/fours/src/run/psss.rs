@@ -6,7 +6,7 @@ use super::driver::{Driver, Ending};
 use super::metrics::Collector;
 use super::outputs::Outputs;
 use super::signals::{sig, values, SignalDef, SignalTable, Unit};
-use super::{shock_criteria, RunError, RunOptions, Summary};
+use super::{shock_criteria, spectrum, RunError, RunOptions, Summary};
 use crate::setup::{PsssModel, Setup};
 use fours_model::{simulate, Engine, PsssEngine, Sample};
 use fours_record::{Body, Pose, Spring, View};
@@ -77,7 +77,8 @@ fn table() -> SignalTable<Row> {
 }
 
 pub(super) fn run(setup: &Setup, m: &PsssModel, opts: &RunOptions) -> Result<Summary, RunError> {
-    let collector = Collector::new(m.sampler.instant(setup.samples), shock_criteria(setup));
+    let collector = Collector::new(m.sampler.instant(setup.samples), shock_criteria(setup))
+        .spectral(spectrum(setup));
     let mut d: Driver<Row, bool> =
         Driver::open(setup, opts, &table().layout(false), collector, 0xFFFF)?;
     let mut engine = PsssEngine::new(

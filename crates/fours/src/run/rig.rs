@@ -5,7 +5,7 @@ use super::driver::{Driver, Ending};
 use super::metrics::{add_rig, Collector};
 use super::outputs::Outputs;
 use super::signals::{sig, values, SignalDef, SignalTable, Unit};
-use super::{identification, shock_criteria, RunError, RunOptions, Summary};
+use super::{identification, shock_criteria, spectrum, RunError, RunOptions, Summary};
 use crate::setup::Setup;
 use fours_model::{EnergyBooks, ModelError, Sample, State, SwitchState};
 use fours_record::{Body, Level, Mesh, Pose, View};
@@ -225,7 +225,8 @@ pub(super) fn run(
     // A stuck plate creeps at ≈ 1e-6 rad/s through the solver's compliance; the sweeps of
     // Sec. 4.4.1 move at up to ≈ 0.06 rad/s.
     let collector = Collector::new(setup.sampler.instant(setup.samples), shock_criteria(setup))
-        .identifying(identification(setup, 1e-3), true);
+        .identifying(identification(setup, 1e-3), true)
+        .spectral(spectrum(setup));
     let mut d: Driver<RigSample, SwitchState> =
         Driver::open(setup, opts, &table().layout(true), collector, 0)?;
     let mut buf = Vec::with_capacity(SIGNALS.len());

@@ -110,6 +110,7 @@ pub fn reported_by(input: &LoadedScene) -> Vec<&'static str> {
     let shock = s.base.as_ref().is_some_and(|b| b.kind == BaseKind::Versine);
     let rig = s.plant.kind == PlantKind::Rig;
     let identification = s.analysis.identification;
+    let spectrum = s.analysis.equivalent_stiffness;
     let compared = |signal: &str| {
         input
             .measured
@@ -126,6 +127,7 @@ pub fn reported_by(input: &LoadedScene) -> Vec<&'static str> {
             }
             "k_lines" | "coulomb_lines" | "k_dynamic" | "inertia_dynamic" | "viscous_dynamic"
             | "coulomb_dynamic" => identification,
+            "k_eq" => spectrum,
             n => match n.strip_prefix("fit_").or(n.strip_prefix("nrmse_")) {
                 Some(signal) => compared(signal),
                 None => true,

@@ -115,11 +115,11 @@ fn bad_vary_names_the_key_and_the_rule() {
         ("base.eta_d=1:4:0", &["base.eta_d", "count 0 is below 1"]),
         (
             "base.eta_d=0:4:3:log",
-            &["base.eta_d", "a log range needs 0 < start <= stop"],
+            &["base.eta_d", "a log range needs start and stop of one sign"],
         ),
         (
             "base.eta_d=-2:4:3:log",
-            &["base.eta_d", "a log range needs 0 < start <= stop"],
+            &["base.eta_d", "a log range needs start and stop of one sign"],
         ),
         // In range for the parser, out of range for the scene: its validation names it.
         (
@@ -874,4 +874,88 @@ fn tolerance_quantiles_match_the_analytic_ones() {
         base["share_below"] == "NaN",
         "the baseline is not compared with itself"
     );
+}
+
+/// Fig. 2.6 in one command: k_eq/k from the FFT of each open-loop run lies on Eq. 2.34,
+/// 2 D² − 2 D + 1, within 3 % for D = 0 … 1 in steps of 0.05 (measured: within 0.07 %).
+#[test]
+fn fig_2_6_equivalent_stiffness_through_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    ok(&fours(&[
+        "sweep",
+        "scenes/sweeps/fig-2.6-equivalent-stiffness.toml",
+        "--out",
+        d,
+        "--no-plot",
+    ]));
+    let rows = rows_of(&dir.path().join("fig-2.6-equivalent-stiffness.csv"));
+    assert_eq!(rows.len(), 21);
+    let mut worst: f64 = 0.0;
+    for r in &rows {
+        let dk: f64 = r["law.d_k1"].parse().unwrap();
+        let k: f64 = r["k_eq"].parse().unwrap();
+        let eq = 2.0 * dk * dk - 2.0 * dk + 1.0;
+        worst = worst.max((k - eq).abs() / eq);
+        assert!(
+            (k - eq).abs() < 0.03 * eq,
+            "D = {dk}: k_eq/k = {k}, Eq. 2.34 {eq}"
+        );
+    }
+    eprintln!("Fig. 2.6: worst relative error {:.3} %", 100.0 * worst);
+}
+
+/// Fig. 3.1 in one command: over x2(0) from −1000 to −1 m, left of the harvest limit
+/// x2(0) = −32.1524 m (Eq. 3.34) the 4S switches at every sample and |u2| ends below where
+/// it started (nothing harvested); right of it the switching fraction stays below 1 and |u2|
+/// grows. At 1 % either side of the limit the same holds.
+#[test]
+fn fig_3_1_harvest_limit_through_the_sweep() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let limit = -32.1524;
+    let check = |rows: &[std::collections::BTreeMap<String, String>]| {
+        for r in rows {
+            let x20: f64 = r["initial.x2"].parse().unwrap();
+            let f: f64 = r["switch_fraction"].parse().unwrap();
+            let u2: f64 = r["u2_end"].parse().unwrap();
+            if x20 < limit {
+                assert_eq!(f, 1.0, "x2(0) = {x20}: a switch at every sample");
+                assert!(u2.abs() < x20.abs(), "x2(0) = {x20}: |u2| {u2} grew");
+            } else {
+                assert!(f < 1.0, "x2(0) = {x20}: switching fraction {f}");
+                assert!(
+                    u2.abs() > x20.abs(),
+                    "x2(0) = {x20}: |u2| {u2} did not grow"
+                );
+            }
+        }
+    };
+    ok(&fours(&[
+        "sweep",
+        "scenes/sweeps/fig-3.1-pre-storage.toml",
+        "--out",
+        d,
+        "--no-plot",
+    ]));
+    let rows = rows_of(&dir.path().join("fig-3.1-pre-storage.csv"));
+    assert_eq!(rows.len(), 31);
+    check(&rows);
+    let near = format!("initial.x2={}:{}:2", 1.01 * limit, 0.99 * limit);
+    ok(&fours(&[
+        "sweep",
+        "scenes/thesis/table-2.3-closed-loop.toml",
+        "--set",
+        "run.t_end=1000",
+        "--vary",
+        &near,
+        "--metric",
+        "switch_fraction,u2_end",
+        "--out",
+        d,
+        "--name",
+        "near",
+        "--no-plot",
+    ]));
+    check(&rows_of(&dir.path().join("near.csv")));
 }
