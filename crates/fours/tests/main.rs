@@ -6,6 +6,7 @@ mod suite {
     mod common;
     mod measured;
     mod record;
+    mod report;
     mod solve;
     mod sweep;
     mod tables;

@@ -1,7 +1,7 @@
 //! `fours check`, `list`, `laws` and `plugins`: what there is, and whether a scene is valid.
 
 use super::{fail, EXIT_INPUT};
-use crate::input::{SceneError, SolveFile, SweepFile};
+use crate::input::{SceneError, SolveFile, StudyFile, SweepFile};
 use crate::registry::{Key, Plugins};
 use crate::setup;
 use std::path::{Path, PathBuf};
@@ -82,8 +82,8 @@ fn print_keys(keys: &[Key]) {
     }
 }
 
-/// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep files
-/// are described as `[sweep] …`.
+/// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep, solve
+/// and study files are described as `[sweep] …`, `[solve] …`, `[study] …`.
 fn describe_all(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, SceneError>)> {
     let mut files = vec![];
     collect(dir, &mut files);
@@ -96,6 +96,8 @@ fn describe_all(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, S
                 SweepFile::load(&f).map(|s| format!("[sweep] {}", s.description))
             } else if SolveFile::is_solve(&text) {
                 SolveFile::load(&f).map(|s| format!("[solve] {}", s.description))
+            } else if StudyFile::is_study(&text) {
+                StudyFile::load(&f).map(|s| format!("[study] {}", s.description))
             } else {
                 crate::setup::load(&f, &[], plugins).map(|s| s.input.scene.description)
             };

@@ -98,6 +98,19 @@ enum Command {
         #[arg(long)]
         rotational: bool,
     },
+    /// Answer a design question: run a study file (scenes/studies/) — its cases once per
+    /// variant, its operating-range sweeps and its tolerances — into one self-contained HTML
+    /// report (and its Markdown twin) beside the tables and figures.
+    Report {
+        /// The study file.
+        study: PathBuf,
+        /// The folder for the report (default: recordings/studies/<study name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Threads (default: every core).
+        #[arg(long)]
+        jobs: Option<usize>,
+    },
     /// Rewrite what a killed run left (SIGKILL, a crash) into finished files: an .rrd gets its
     /// footer, an MCAP its summary, each holding every whole record; a CSV (or a table's
     /// .partial) loses its partial last row and takes its own name.
@@ -413,6 +426,11 @@ pub fn main(plugins: Plugins) -> ExitCode {
             }
             Err(e) => fail(EXIT_INPUT, &e),
         },
+        Command::Report {
+            study: file,
+            out,
+            jobs,
+        } => study::report(&file, out, jobs, &plugins),
         Command::Repair { files } => run::repair(&files),
         Command::Check { scene, set } => lists::check(&scene, &set, &plugins),
         Command::List { dir } => lists::list(dir, &plugins),

@@ -659,3 +659,57 @@ pub(super) fn identify(log: &Path, columns: &crate::study::identify::Columns) ->
     }
     ExitCode::SUCCESS
 }
+
+/// `fours report`: says the estimate, runs the study and lists what it wrote; exits 3 when
+/// some runs did not end ok, 130 on Ctrl-C (the report then covers the parts that ran).
+pub(super) fn report(
+    file: &Path,
+    out: Option<PathBuf>,
+    jobs: Option<usize>,
+    plugins: &Plugins,
+) -> ExitCode {
+    let interrupt = interrupt_on_ctrl_c();
+    let study = match crate::study::report::Study::new(file, plugins, &interrupt) {
+        Ok(s) => s,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let out = out.unwrap_or_else(|| {
+        let name = file
+            .file_stem()
+            .map_or("study".into(), |s| s.to_string_lossy().into_owned());
+        PathBuf::from("recordings/studies").join(name)
+    });
+    let e = study.estimate(jobs);
+    println!(
+        "estimate   {} runs, about {} on {jobs} threads",
+        e.runs,
+        crate::run::human_seconds(e.seconds)
+    );
+    if let Err(e) = std::fs::create_dir_all(&out) {
+        return fail(EXIT_INPUT, &format!("{}: {e}", out.display()));
+    }
+    let r = match study.run(&out, jobs) {
+        Ok(r) => r,
+        Err(e) => return fail(EXIT_INPUT, &e),
+    };
+    println!("study      {} runs in {:.1} s", r.runs, r.wall_seconds);
+    for f in &r.files {
+        println!("file       {}", f.display());
+    }
+    println!("report     {}", r.html.display());
+    println!("report     {}", r.markdown.display());
+    if r.interrupted {
+        return ExitCode::from(EXIT_INTERRUPTED);
+    }
+    if r.not_ok > 0 {
+        println!(
+            "status     {} runs did not end ok (see the tables' status)",
+            r.not_ok
+        );
+        return ExitCode::from(EXIT_NOT_OK);
+    }
+    ExitCode::SUCCESS
+}

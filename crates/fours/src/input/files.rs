@@ -201,3 +201,126 @@ impl SolveFile {
         Ok(f)
     }
 }
+
+/// A study file: one design question as one command, `fours report FILE`. Scene paths are
+/// relative to the file.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    /// What the study is (shown by `fours list`).
+    pub description: String,
+    /// The design question the report answers.
+    pub question: String,
+    pub study: StudySpec,
+}
+
+/// `[study]`: the cases every variant runs, the variants, the operating-range sweeps and the
+/// tolerances.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySpec {
+    /// Scenes run once per variant: the headline table.
+    pub cases: Vec<PathBuf>,
+    /// The metrics of every table.
+    pub metrics: Vec<String>,
+    /// Overrides of every run.
+    #[serde(default)]
+    pub set: Vec<String>,
+    pub variants: Vec<VariantSpec>,
+    #[serde(default)]
+    pub sweeps: Vec<StudySweep>,
+    pub tolerances: Option<StudyTolerances>,
+}
+
+/// `[[study.sweeps]]`: a scene over an operating range, a line per variant.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudySweep {
+    pub title: String,
+    pub scene: PathBuf,
+    pub vary: Vec<String>,
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+/// `[study.tolerances]`: Latin-hypercube draws of a scene, for every variant.
+#[derive(Clone, Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyTolerances {
+    pub scene: PathBuf,
+    pub samples: u64,
+    #[serde(default = "one")]
+    pub seed: u64,
+    pub dists: Vec<String>,
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+fn one() -> u64 {
+    1
+}
+
+impl StudyFile {
+    /// Whether a TOML text is a study file (it has a `[study]` table).
+    pub fn is_study(text: &str) -> bool {
+        has_table(text, "study")
+    }
+
+    /// Reads a study file; its scene paths come back relative to the current directory, and
+    /// every variant, range and distribution must parse.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let mut f: StudyFile = load_toml(path, "study")?;
+        let s = &mut f.study;
+        resolve_scenes(path, &mut s.cases, "study.cases")?;
+        for (i, w) in s.sweeps.iter_mut().enumerate() {
+            resolve_scenes(
+                path,
+                std::slice::from_mut(&mut w.scene),
+                "study.sweeps.scene",
+            )?;
+            if w.vary.is_empty() {
+                return Err(file_error(
+                    path,
+                    Some("study.sweeps.vary"),
+                    format!("sweep {} ({}): give at least one vary", i + 1, w.title),
+                ));
+            }
+            for v in &w.vary {
+                Vary::parse(v)
+                    .map_err(|e| file_error(path, Some("study.sweeps.vary"), e.to_string()))?;
+            }
+        }
+        if let Some(t) = &mut s.tolerances {
+            resolve_scenes(
+                path,
+                std::slice::from_mut(&mut t.scene),
+                "study.tolerances.scene",
+            )?;
+            for d in &t.dists {
+                super::Dist::parse(d)
+                    .map_err(|e| file_error(path, Some("study.tolerances.dists"), e.to_string()))?;
+            }
+        }
+        if s.variants.is_empty() {
+            return Err(file_error(
+                path,
+                Some("study.variants"),
+                "give at least one variant to compare with the baseline",
+            ));
+        }
+        for v in &s.variants {
+            Variant::new(&v.name, v.set.clone())
+                .map_err(|e| file_error(path, Some("study.variants"), e.to_string()))?;
+        }
+        Ok(f)
+    }
+
+    /// The study's variants, checked.
+    pub fn variants(&self) -> Vec<Variant> {
+        self.study
+            .variants
+            .iter()
+            .map(|v| Variant::new(&v.name, v.set.clone()).expect("checked by load"))
+            .collect()
+    }
+}

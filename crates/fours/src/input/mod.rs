@@ -10,7 +10,7 @@ mod specs;
 mod text;
 
 pub(crate) use files::has_table;
-pub use files::{SolveFile, SweepFile};
+pub use files::{SolveFile, StudyFile, SweepFile};
 pub use measured::{
     read_columns, Dimension, InputColumn, LogError, MeasuredLog, MeasuredSection, MeasuredSignal,
     COMPARABLE,

@@ -5,6 +5,7 @@
 pub mod draws;
 pub mod fit;
 pub mod identify;
+pub mod report;
 pub mod solve;
 pub mod stats;
 pub mod sweep;
@@ -100,6 +101,11 @@ impl SceneSet {
 
     pub(crate) fn len(&self) -> usize {
         self.files.len()
+    }
+
+    /// The scene files, in order.
+    pub(crate) fn paths(&self) -> impl Iterator<Item = &PathBuf> {
+        self.files.iter().map(|f| &f.path)
     }
 
     /// What makes the runs what they are: each scene's name and text, and the overrides.

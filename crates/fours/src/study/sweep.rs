@@ -311,6 +311,28 @@ impl Sweep {
             * self.draws.as_ref().map_or(1, |d| d.n)
     }
 
+    /// The sweep's work at the engines' usual rates on one thread [s] (see
+    /// [`crate::run::estimate`]): each scene and variant's first point times its points.
+    pub fn estimate_seconds(&self) -> f64 {
+        let per = (self.points() / self.scenes.len() as u64) as f64;
+        let (_, _, first) = self.point(0);
+        let mut total = 0.0;
+        for v in &self.variants {
+            for s in 0..self.scenes.len() {
+                if let Ok(setup) = self.scenes.load_with(s, &v.set, &self.keys(), &first) {
+                    let opts = crate::run::RunOptions::default();
+                    total += crate::run::estimate(&setup, &opts).seconds * per;
+                }
+            }
+        }
+        total
+    }
+
+    /// The scene files, in the grid's order.
+    pub fn scene_paths(&self) -> impl Iterator<Item = &PathBuf> {
+        self.scenes.paths()
+    }
+
     /// The baseline and the variants, in the grid's order.
     pub fn variants(&self) -> &[Variant] {
         &self.variants
