@@ -113,8 +113,13 @@ impl Spring {
 /// Where a recording comes from: everything needed to explain it without its scene file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunInfo {
-    /// The scene's name (file stem), used for the file names and as the recording name.
+    /// The outputs' name (the scene's file stem, or `<scene>-<variant>` in a study), used for
+    /// the file names.
     pub scene_name: String,
+    /// The recording's application (Rerun's application id: the viewer groups recordings by
+    /// it) and name: `fours` and the scene for a run, the case and the variant in a study.
+    pub application: String,
+    pub recording_name: String,
     pub description: String,
     /// The scene TOML as run, every override applied.
     pub scene_toml: String,

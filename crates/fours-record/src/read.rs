@@ -240,3 +240,16 @@ pub fn mcap_readable_messages(path: &Path) -> Result<(u64, bool), ReadError> {
     }
     Ok((n, false))
 }
+
+/// The application id of an `.rrd` file's recording (the viewer groups recordings by it).
+pub fn rrd_application(path: &Path) -> Result<String, ReadError> {
+    let file = std::fs::File::open(path).map_err(|e| ReadError::new(path, e))?;
+    for msg in re_log_encoding::DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        if let LogMsg::SetStoreInfo(s) = msg.map_err(|e| ReadError::new(path, e))? {
+            if !s.info.store_id.is_blueprint() {
+                return Ok(s.info.store_id.application_id().to_string());
+            }
+        }
+    }
+    Err(ReadError::new(path, "no recording's store info"))
+}

@@ -44,7 +44,9 @@ impl RerunRecorder {
         viewer: Option<&str>,
     ) -> Result<Self, RecordError> {
         let file = RrdFile::create(path).map_err(|e| RecordError::open(path, e))?;
-        let builder = RecordingStreamBuilder::new("fours").recording_name(info.scene_name.clone());
+        // An application id has no dots (Rerun would rename it with a hash): fig-4-20-….
+        let app = rerun::ApplicationId::new_or_unknown(info.application.replace('.', "-"));
+        let builder = RecordingStreamBuilder::new(app).recording_name(info.recording_name.clone());
         let rec = match viewer {
             None => builder.set_sinks(vec![Box::new(file.clone()) as Box<dyn LogSink>]),
             Some(url) => {
@@ -76,6 +78,11 @@ impl RerunRecorder {
                 &rerun::SeriesLines::new().with_names([format!("{} [{}]", s.name, s.unit)]),
             )
             .map_err(w)?;
+        }
+        if !layout.bodies.is_empty() {
+            // The bodies stand along y (the rig's axis): the 3D view opens with y up.
+            rec.log_static("rig", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP())
+                .map_err(w)?;
         }
         for b in &layout.bodies {
             let color = rerun::Color::from_rgb(b.color[0], b.color[1], b.color[2]);

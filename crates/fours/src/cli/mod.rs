@@ -110,6 +110,10 @@ enum Command {
         /// Threads (default: every core).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Record none of the cases' runs (by default each is recorded into
+        /// <out>/recordings/<case>-<variant>.rrd and .mcap).
+        #[arg(long)]
+        no_record: bool,
     },
     /// Rewrite what a killed run left (SIGKILL, a crash) into finished files: an .rrd gets its
     /// footer, an MCAP its summary, each holding every whole record; a CSV (or a table's
@@ -430,7 +434,8 @@ pub fn main(plugins: Plugins) -> ExitCode {
             study: file,
             out,
             jobs,
-        } => study::report(&file, out, jobs, &plugins),
+            no_record,
+        } => study::report(&file, out, jobs, !no_record, &plugins),
         Command::Repair { files } => run::repair(&files),
         Command::Check { scene, set } => lists::check(&scene, &set, &plugins),
         Command::List { dir } => lists::list(dir, &plugins),

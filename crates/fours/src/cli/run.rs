@@ -90,6 +90,7 @@ pub(super) fn run(
         progress: true,
         viewer,
         interrupt: interrupt_on_ctrl_c(),
+        variant: None,
     };
     let estimate = run::estimate(&setup, &opts);
     if let (Some(why), false) = (estimate.too_much(), force) {

@@ -666,22 +666,25 @@ pub(super) fn report(
     file: &Path,
     out: Option<PathBuf>,
     jobs: Option<usize>,
+    record: bool,
     plugins: &Plugins,
 ) -> ExitCode {
     let interrupt = interrupt_on_ctrl_c();
-    let study = match crate::study::report::Study::new(file, plugins, &interrupt) {
-        Ok(s) => s,
-        Err(e) => return fail(EXIT_INPUT, &e),
-    };
-    let jobs = jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .max(1);
     let out = out.unwrap_or_else(|| {
         let name = file
             .file_stem()
             .map_or("study".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from("recordings/studies").join(name)
     });
+    let recordings = record.then(|| out.join("recordings"));
+    let study =
+        match crate::study::report::Study::new(file, recordings.as_deref(), plugins, &interrupt) {
+            Ok(s) => s,
+            Err(e) => return fail(EXIT_INPUT, &e),
+        };
+    let jobs = jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
     let e = study.estimate(jobs);
     println!(
         "estimate   {} runs, about {} on {jobs} threads",

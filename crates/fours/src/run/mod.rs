@@ -62,6 +62,9 @@ pub struct RunOptions {
     pub viewer: Option<String>,
     /// Stops the run at its next check, keeping its outputs complete.
     pub interrupt: Interrupt,
+    /// A study's variant the run is of: its recordings are `<scene>-<variant>.*`, their
+    /// application the scene and their recording name the variant.
+    pub variant: Option<String>,
 }
 
 impl Default for RunOptions {
@@ -73,6 +76,7 @@ impl Default for RunOptions {
             progress: false,
             viewer: None,
             interrupt: Interrupt::default(),
+            variant: None,
         }
     }
 }

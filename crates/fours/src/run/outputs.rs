@@ -138,6 +138,14 @@ impl Drop for OutputLock {
     }
 }
 
+/// The name of a run's recordings: the scene's, or `<scene>-<variant>` for a study's run.
+fn outputs_name(setup: &Setup, opts: &RunOptions) -> String {
+    match &opts.variant {
+        Some(v) => format!("{}-{v}", setup.input.name()),
+        None => setup.input.name(),
+    }
+}
+
 /// `<file>.partial`, where a table or a run's CSV is written until it is complete and then
 /// renamed: a file under its own name is whole.
 pub fn partial(path: &Path) -> PathBuf {
@@ -175,7 +183,6 @@ impl Outputs {
         opts: &RunOptions,
         layout: &Layout,
     ) -> Result<Self, RunError> {
-        let scene = setup.input.name();
         // (folder, name of the outputs, files of that name this run writes there).
         let mut outputs: Vec<(&Path, String)> = vec![];
         if let Some(csv) = &opts.csv {
@@ -185,7 +192,7 @@ impl Outputs {
             outputs.push((csv.parent().unwrap_or(Path::new("")), stem));
         }
         if let Some(dir) = &opts.record_dir {
-            outputs.push((dir, scene.clone()));
+            outputs.push((dir, outputs_name(setup, opts)));
         }
         let before: Vec<(PathBuf, &str, Option<Vec<std::ffi::OsString>>)> = outputs
             .iter()
@@ -257,8 +264,14 @@ impl Outputs {
         let recorders = match &opts.record_dir {
             None => None,
             Some(dir) => {
+                let (application, recording_name) = match &opts.variant {
+                    Some(v) => (loaded.name(), v.clone()),
+                    None => ("fours".to_string(), loaded.name()),
+                };
                 let info = RunInfo {
-                    scene_name: loaded.name(),
+                    scene_name: outputs_name(setup, opts),
+                    application,
+                    recording_name,
                     description: loaded.scene.description.clone(),
                     scene_toml: loaded.text.clone(),
                     program: format!("fours {}", env!("CARGO_PKG_VERSION")),

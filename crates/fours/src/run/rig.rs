@@ -59,12 +59,8 @@ fn table() -> SignalTable<RigSample> {
         signals: SIGNALS,
         bodies: fours_rig::body_meshes()
             .into_iter()
-            .zip([
-                [90, 90, 90],
-                [150, 150, 150],
-                [200, 120, 40],
-                [40, 110, 200],
-            ])
+            // Base, shaft, ring, plate: each its own colour.
+            .zip([[80, 80, 95], [60, 160, 90], [225, 130, 30], [40, 110, 200]])
             .map(|((name, vertices, triangles), color)| {
                 Body::new(name, [0.0; 3], color).with_mesh(Mesh {
                     vertices,

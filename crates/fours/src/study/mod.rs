@@ -170,19 +170,24 @@ impl SceneSet {
         keys: &[&str],
         values: &[f64],
     ) -> (Option<Summary>, RunStatus) {
-        self.run_with(i, &[], keys, values)
+        self.run_with(i, &[], keys, values, None)
     }
 
-    /// [`SceneSet::run`] with a variant's overrides `extra`.
+    /// [`SceneSet::run`] with a variant's overrides `extra`, recorded into `record` (a folder
+    /// and the variant's name) when given.
     pub(crate) fn run_with(
         &self,
         i: usize,
         extra: &[String],
         keys: &[&str],
         values: &[f64],
+        record: Option<(&std::path::Path, &str)>,
     ) -> (Option<Summary>, RunStatus) {
         let opts = RunOptions {
             interrupt: self.interrupt.clone(),
+            record_dir: record.map(|(dir, _)| dir.to_path_buf()),
+            recorders: self.plugins.recorders.clone(),
+            variant: record.map(|(_, v)| v.to_string()),
             ..RunOptions::default()
         };
         match self.load_with(i, extra, keys, values) {

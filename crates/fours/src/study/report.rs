@@ -108,11 +108,19 @@ pub struct Study {
     path: PathBuf,
     file: StudyFile,
     parts: Vec<Part>,
+    /// Where the cases' runs are recorded.
+    record: Option<PathBuf>,
 }
 
 impl Study {
-    /// Reads the study file and sets up every part (every corner of every grid checked).
-    pub fn new(path: &Path, plugins: &Plugins, interrupt: &Interrupt) -> Result<Self, SweepError> {
+    /// Reads the study file and sets up every part (every corner of every grid checked); the
+    /// cases' runs are recorded into `record` when given.
+    pub fn new(
+        path: &Path,
+        record: Option<&Path>,
+        plugins: &Plugins,
+        interrupt: &Interrupt,
+    ) -> Result<Self, SweepError> {
         let file = StudyFile::load(path)?;
         let s = &file.study;
         let variants = file.variants();
@@ -128,11 +136,15 @@ impl Study {
                 interrupt,
             )
         };
+        let mut cases = sweep_of(&s.cases, s.set.clone(), vec![], None)?;
+        if let Some(dir) = record {
+            cases = cases.recording_into(dir);
+        }
         let mut parts = vec![Part {
             kind: Kind::Cases,
             title: "Headline metrics".into(),
             slug: "cases".into(),
-            sweep: sweep_of(&s.cases, s.set.clone(), vec![], None)?,
+            sweep: cases,
             command: command(&s.cases, &s.set, &variants, &[], &s.metrics),
         }];
         for (i, w) in s.sweeps.iter().enumerate() {
@@ -200,6 +212,7 @@ impl Study {
             path: path.to_path_buf(),
             file,
             parts,
+            record: record.map(Path::to_path_buf),
         })
     }
 
@@ -303,6 +316,12 @@ impl Study {
                 doc.blocks.push(Block::Text(
                     "Δ: the variant's value minus the baseline's; ×: divided by it.".into(),
                 ));
+                if let Some(dir) = &self.record {
+                    doc.blocks.push(Block::Text(format!(
+                        "Each case's runs are recorded in `{0}` (`<case>-<variant>.rrd` and `.mcap`), each its own recording named after its variant under its case as the application: `rerun {0}/*.rrd` opens them side by side.",
+                        rel(dir, out)
+                    )));
+                }
             }
             if let Kind::Tolerances = part.kind {
                 let stats = stats::stats_path(table);

@@ -46,6 +46,8 @@ pub struct Sweep {
     pub vary: Vec<Vary>,
     /// Latin-hypercube draws of tolerances: the innermost dimension.
     draws: Option<Draws>,
+    /// Record every run into this folder, as `<scene>-<variant>` (a study's cases).
+    record: Option<PathBuf>,
     pub metrics: Vec<&'static str>,
 }
 
@@ -189,6 +191,7 @@ impl Sweep {
             variants,
             vary,
             draws,
+            record: None,
             metrics: vec![],
         };
         // A variant's key the scene does not have, or a value it rejects, or one the grid
@@ -328,6 +331,14 @@ impl Sweep {
         total
     }
 
+    /// Records every run into `dir`: `<scene>-<variant>.rrd` and `.mcap`, each run its own
+    /// recording named after its variant under its scene as the application, so the viewer
+    /// lists a case's variants side by side.
+    pub fn recording_into(mut self, dir: &Path) -> Self {
+        self.record = Some(dir.to_path_buf());
+        self
+    }
+
     /// The scene files, in the grid's order.
     pub fn scene_paths(&self) -> impl Iterator<Item = &PathBuf> {
         self.scenes.paths()
@@ -447,8 +458,11 @@ impl Sweep {
             return None;
         }
         let (variant, scene, values) = self.point(i);
-        let extra = &self.variants[variant].set;
-        let (summary, status) = self.scenes.run_with(scene, extra, &self.keys(), &values);
+        let v = &self.variants[variant];
+        let record = self.record.as_deref().map(|dir| (dir, v.name.as_str()));
+        let (summary, status) = self
+            .scenes
+            .run_with(scene, &v.set, &self.keys(), &values, record);
         let metrics = self
             .metrics
             .iter()

@@ -139,6 +139,29 @@ fn a_study_makes_one_self_contained_report() {
     ] {
         assert!(out.join(t).exists(), "{t}");
     }
+    // Each case's runs are recordings of their own: the case as the application (its dots
+    // as dashes), the variant in the file name.
+    for case in ["table-2.3-closed-loop", "table-5.1-surface-law"] {
+        for v in ["baseline", "stiff", "soft"] {
+            let rrd = out.join("recordings").join(format!("{case}-{v}.rrd"));
+            assert!(
+                fours_record::read::rrd_is_finished(&rrd).unwrap(),
+                "{rrd:?}"
+            );
+            assert_eq!(
+                fours_record::read::rrd_application(&rrd).unwrap(),
+                case.replace('.', "-")
+            );
+            assert!(out
+                .join("recordings")
+                .join(format!("{case}-{v}.mcap"))
+                .exists());
+        }
+    }
+    assert!(
+        md.contains("`rerun recordings/*.rrd` opens them side by side"),
+        "{md}"
+    );
 }
 
 #[test]
