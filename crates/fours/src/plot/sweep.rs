@@ -377,8 +377,9 @@ pub fn plot_table(table: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, PlotErro
                     })
                     .collect();
                 let fig = Figure::Lines {
-                    stem: &stem,
+                    caption: format!("{stem}: {metric}"),
                     metric,
+                    y: metric_label(metric),
                     axis: x,
                     series,
                 };
@@ -414,9 +415,12 @@ type DrawResult = Result<(), Box<dyn Error>>;
 
 /// One figure, drawn on either backend.
 enum Figure<'a> {
+    /// Lines over an axis: a metric per variant and scene, or its distribution per group
+    /// (step lines of probability density), as `y` says.
     Lines {
-        stem: &'a str,
+        caption: String,
         metric: &'a str,
+        y: String,
         axis: &'a Axis,
         series: Vec<(String, Vec<(f64, f64)>)>,
     },
@@ -425,13 +429,6 @@ enum Figure<'a> {
         metric: &'a str,
         axes: &'a [Axis],
         cells: &'a Cells,
-    },
-    /// A metric's distribution per group: step lines of probability density.
-    Histogram {
-        stem: &'a str,
-        metric: &'a str,
-        axis: &'a Axis,
-        series: Vec<(String, Vec<(f64, f64)>)>,
     },
 }
 
@@ -442,31 +439,12 @@ impl Figure<'_> {
     {
         match self {
             Figure::Lines {
-                stem,
+                caption,
                 metric,
+                y,
                 axis,
                 series,
-            } => draw_lines(
-                root,
-                &format!("{stem}: {metric}"),
-                metric,
-                &metric_label(metric),
-                axis,
-                series,
-            )?,
-            Figure::Histogram {
-                stem,
-                metric,
-                axis,
-                series,
-            } => draw_lines(
-                root,
-                &format!("{stem}: distribution of {metric} over the draws"),
-                "",
-                &format!("probability density of {metric}"),
-                axis,
-                series,
-            )?,
+            } => draw_lines(root, caption, metric, y, axis, series)?,
             Figure::Heatmap {
                 title,
                 metric,
@@ -764,9 +742,10 @@ pub fn plot_histograms(
             log: false,
             sign: 1.0,
         };
-        let fig = Figure::Histogram {
-            stem,
-            metric,
+        let fig = Figure::Lines {
+            caption: format!("{stem}: distribution of {metric} over the draws"),
+            metric: "",
+            y: format!("probability density of {metric}"),
             axis: &axis,
             series: lines,
         };
