@@ -395,7 +395,11 @@ fn repair_finishes_what_a_kill_left_at_any_moment() {
         );
         assert!(!fours_record::read::rrd_is_finished(&rrd).unwrap());
         if k == 0 {
-            for file in [&partial, &mcap] {
+            // What the kill cut off, which the plot must warn of: a CSV's partial last row
+            // (the kill may also land just after a whole row), an MCAP's unfinished record.
+            let csv_cut = !std::fs::read(&partial).unwrap().ends_with(b"\n");
+            let (_, mcap_cut) = fours_record::read::mcap_readable_messages(&mcap).unwrap();
+            for (file, cut) in [(&partial, csv_cut), (&mcap, mcap_cut)] {
                 let figs = dir.path().join("figs");
                 let o = run(&[
                     "plot",
@@ -405,7 +409,11 @@ fn repair_finishes_what_a_kill_left_at_any_moment() {
                 ]);
                 let text = super::common::text(&o);
                 assert!(o.status.success(), "{text}");
-                assert!(text.contains("drawn up to its last whole record"), "{text}");
+                assert_eq!(
+                    text.contains("drawn up to its last whole record"),
+                    cut,
+                    "a warning exactly when the file ends in a cut: {text}"
+                );
                 let stem = if file == &partial { "run" } else { name };
                 assert!(figs.join(format!("{stem}-signals.png")).exists(), "{text}");
             }
