@@ -203,10 +203,22 @@ impl RecordError {
             source: e.into(),
         }
     }
+    /// A write that failed, with every cause in its chain said (an MCAP writer's "I/O
+    /// error from writing" says nothing of the full disk underneath it).
     pub fn write(path: &Path, e: impl Into<Cause>) -> Self {
+        let e: Cause = e.into();
+        let mut text = e.to_string();
+        let mut cause = e.source();
+        while let Some(c) = cause {
+            let c_text = c.to_string();
+            if !text.contains(&c_text) {
+                text = format!("{text}: {c_text}");
+            }
+            cause = c.source();
+        }
         RecordError::Write {
             path: path.to_path_buf(),
-            source: e.into(),
+            source: text.into(),
         }
     }
 
@@ -340,4 +352,23 @@ pub(crate) fn scene_markdown(info: &RunInfo) -> String {
         "# {}\n\n{}\n\nRecorded by {} (git {}).\n\n## Scene as run\n\n```toml\n{}\n```\n",
         info.scene_name, info.description, info.program, info.git_revision, info.scene_toml
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RecordError;
+    use std::path::Path;
+
+    #[test]
+    fn a_write_error_says_its_whole_chain() {
+        // An MCAP writer's I/O error on a full disk: its own text names no cause.
+        let full = std::io::Error::from_raw_os_error(28);
+        let e = RecordError::write(Path::new("x.mcap"), mcap::McapError::Io(full));
+        let text = e.to_string();
+        assert!(
+            text.starts_with("x.mcap: I/O error from writing")
+                && text.contains("No space left on device"),
+            "{text}"
+        );
+    }
 }
