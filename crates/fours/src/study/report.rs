@@ -328,13 +328,13 @@ impl Study {
                 doc.blocks.push(Block::Table(read_rows(&stats, true)?));
             }
             // The metrics' own figures: a line per variant shows the changes already.
-            let shown = |p: &&PathBuf| {
+            let own_figure = |p: &&PathBuf| {
                 let name = p
                     .file_name()
                     .map_or(String::new(), |n| n.to_string_lossy().into());
                 name.ends_with(".png") && !name.contains("_diff") && !name.contains("_ratio")
             };
-            for fig in figures.iter().filter(shown) {
+            for fig in figures.iter().filter(own_figure) {
                 doc.blocks.push(Block::Figure(fig.clone()));
             }
             doc.blocks.push(Block::Text(format!(

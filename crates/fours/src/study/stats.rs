@@ -67,33 +67,35 @@ pub fn summarize(table: &Path) -> Result<Option<Distributions>, TableError> {
             !h.contains('.') && h != "status" && !h.ends_with("_diff") && !h.ends_with("_ratio")
         })
         .collect();
-    let diff = |m: usize| {
-        header
-            .iter()
-            .position(|h| *h == format!("{}_diff", header[m]))
-    };
-    // Per group: per metric the values and the signs of the differences.
+    // Each metric's `_diff` column, found once.
+    let diffs: Vec<Option<usize>> = metrics
+        .iter()
+        .map(|&m| {
+            let name = format!("{}_diff", header[m]);
+            header.iter().position(|h| *h == name)
+        })
+        .collect();
+    // Per group, in order of appearance: per metric the values and the signs of the
+    // differences.
     let mut groups: Vec<(Vec<String>, Vec<Vec<f64>>, Vec<[u64; 3]>)> = vec![];
+    let mut index: std::collections::HashMap<Vec<String>, usize> = Default::default();
     for rec in r.records() {
         let rec = rec.map_err(|e| table_error(table, e))?;
         let key: Vec<String> = group_cols.iter().map(|&i| rec[i].to_string()).collect();
-        let g = match groups.iter().position(|(k, _, _)| *k == key) {
-            Some(g) => g,
-            None => {
-                groups.push((
-                    key,
-                    vec![vec![]; metrics.len()],
-                    vec![[0; 3]; metrics.len()],
-                ));
-                groups.len() - 1
-            }
-        };
+        let g = *index.entry(key.clone()).or_insert_with(|| {
+            groups.push((
+                key,
+                vec![vec![]; metrics.len()],
+                vec![[0; 3]; metrics.len()],
+            ));
+            groups.len() - 1
+        });
         for (k, &m) in metrics.iter().enumerate() {
             let v: f64 = rec[m].parse().unwrap_or(f64::NAN);
             if v.is_finite() {
                 groups[g].1[k].push(v);
             }
-            if let Some(d) = diff(m).and_then(|d| rec[d].parse::<f64>().ok()) {
+            if let Some(d) = diffs[k].and_then(|d| rec[d].parse::<f64>().ok()) {
                 let sign = &mut groups[g].2[k];
                 match d {
                     d if d < 0.0 => sign[0] += 1,

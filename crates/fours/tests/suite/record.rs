@@ -200,14 +200,7 @@ fn a_killed_run_leaves_readable_recordings() {
     let (mut child, rrd, mcap) = start_long_run(dir.path());
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
-    let bytes = std::fs::read(&mcap).unwrap();
-    let mut messages = 0;
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        if m.is_err() {
-            break; // the unfinished chunk
-        }
-        messages += 1;
-    }
+    let (messages, _) = fours_record::read::mcap_readable_messages(&mcap).unwrap();
     assert!(messages > 10_000, "{messages} messages before the cut");
     let (values, _) = fours_record::read::rrd_scalars(&rrd, "signals/displacement/x1");
     assert!(
