@@ -3,6 +3,7 @@
 mod suite {
     mod abuse;
     mod cli;
+    mod cluster;
     mod common;
     mod measured;
     mod record;

@@ -188,6 +188,8 @@ enum Command {
         /// Run a grid above 10⁷ runs.
         #[arg(long)]
         force: bool,
+        #[command(flatten)]
+        cluster: study::ClusterArgs,
     },
     /// Find the values of scene keys at which metrics take target values (the inverse of a
     /// sweep), by Levenberg–Marquardt; every run goes into a table.
@@ -365,6 +367,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
             parquet,
             no_plot,
             force,
+            cluster,
         } => study::sweep(
             &scenes,
             study::Design {
@@ -383,6 +386,7 @@ pub fn main(plugins: Plugins) -> ExitCode {
             parquet,
             no_plot,
             force,
+            cluster,
             &plugins,
         ),
         Command::Solve {

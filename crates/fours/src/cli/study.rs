@@ -7,6 +7,7 @@ use super::{
 use crate::input::{Dist, Free, Shard, SolveFile, SpecError, SweepFile, Target, Variant, Vary};
 use crate::plot;
 use crate::registry::{Plugins, METRICS};
+use crate::study::cluster::{self, ClusterJob, Kubernetes, Slurm};
 use crate::study::draws::{self, Draws};
 use crate::study::fit::Fit;
 use crate::study::solve::{Solve, SolveError, SolveOptions};
@@ -36,6 +37,7 @@ pub(super) fn sweep(
     parquet: bool,
     no_plot: bool,
     force: bool,
+    cluster: ClusterArgs,
     plugins: &Plugins,
 ) -> ExitCode {
     if metric.iter().any(|m| m == "help") {
@@ -44,6 +46,33 @@ pub(super) fn sweep(
         }
         return ExitCode::SUCCESS;
     }
+    // A cluster's tasks repeat the command line as given, the sweep file still read by each.
+    let task_args = {
+        let mut a: Vec<String> = scenes.iter().map(|p| p.display().to_string()).collect();
+        let mut opt = |flag: &str, values: &[String]| {
+            for v in values {
+                a.extend([flag.to_string(), v.clone()]);
+            }
+        };
+        opt("--vary", design.vary);
+        opt("--variant", design.variants);
+        opt("--dist", design.dists);
+        opt("--metric", metric);
+        opt("--set", &set);
+        if let Some(n) = design.samples {
+            a.extend(["--samples".into(), n.to_string()]);
+        }
+        if design.seed != 1 {
+            a.extend(["--seed".into(), design.seed.to_string()]);
+        }
+        if parquet {
+            a.push("--parquet".into());
+        }
+        if force {
+            a.push("--force".into());
+        }
+        a
+    };
     // A sweep file gives the scenes and the first keys; the command line adds to them.
     let text = match scenes {
         [one] => crate::input::read_text(one).unwrap_or_default(),
@@ -163,6 +192,7 @@ pub(super) fn sweep(
         Ok(p) => p,
         Err(e) => return fail(EXIT_INPUT, &e),
     };
+    let jobs_given = jobs;
     let jobs = jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
@@ -177,6 +207,19 @@ pub(super) fn sweep(
     });
     if let Err(e) = file_name(&name) {
         return fail(EXIT_INPUT, &e);
+    }
+    if cluster.slurm.is_some() || cluster.kubernetes.is_some() {
+        let job = ClusterJob {
+            args: [task_args, vec!["--name".into(), name.clone()]].concat(),
+            name,
+            shards: 0,
+            cpus: jobs_given.unwrap_or(1).max(1),
+            merge_options: vec![],
+        };
+        return match write_cluster_jobs(&cluster, job, out, len, parquet, no_plot) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => fail(EXIT_INPUT, &e),
+        };
     }
     let table = out.join(match shard {
         Some(s) => format!("{name}.shard-{}-of-{}.csv", s.index, s.count),
@@ -232,6 +275,179 @@ pub(super) fn sweep(
     } else {
         figures
     }
+}
+
+/// `fours sweep`'s cluster options: the job scripts of a sharded sweep, instead of its runs.
+#[derive(clap::Args)]
+#[command(next_help_heading = "Cluster (writes job files, runs nothing)")]
+pub(super) struct ClusterArgs {
+    /// Write <out>/<name>.slurm.sh, a Slurm job array of N shards (each `--jobs` threads,
+    /// default 1) whose task 0 submits the `fours merge` to run after it, and print the
+    /// `sbatch` command. <out> must be on a file system every node sees.
+    #[arg(long, value_name = "N", conflicts_with_all = ["shard", "kubernetes"])]
+    pub slurm: Option<u64>,
+    /// The Slurm partition (default: the cluster's).
+    #[arg(long, value_name = "P", requires = "slurm")]
+    pub partition: Option<String>,
+    /// Slurm's time limit per task: minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS.
+    #[arg(long, value_name = "T", requires = "slurm")]
+    pub time: Option<String>,
+    /// Write <out>/<name>.k8s.yaml, a Kubernetes indexed Job of N shards, and
+    /// <out>/<name>.merge.k8s.yaml, the merge Job to apply once it has completed, and print
+    /// the kubectl commands.
+    #[arg(long, value_name = "N", conflicts_with = "shard")]
+    pub kubernetes: Option<u64>,
+    /// The container image with `fours` on its PATH and the scene files.
+    #[arg(long, value_name = "IMAGE", requires = "kubernetes", default_value = concat!("fours:", env!("CARGO_PKG_VERSION")))]
+    pub image: String,
+    /// The folder in the image that the scene paths are relative to.
+    #[arg(
+        long,
+        value_name = "DIR",
+        requires = "kubernetes",
+        default_value = "/fours"
+    )]
+    pub workdir: String,
+    /// The PersistentVolumeClaim the shards and the table go to, mounted at /out (default:
+    /// <name>-out).
+    #[arg(long, value_name = "NAME", requires = "kubernetes")]
+    pub claim: Option<String>,
+}
+
+/// Writes the cluster's job files for a sweep of `len` runs and prints how to submit them.
+fn write_cluster_jobs(
+    c: &ClusterArgs,
+    mut job: ClusterJob,
+    out: &Path,
+    len: u64,
+    parquet: bool,
+    no_plot: bool,
+) -> Result<(), SpecError> {
+    let (flag, n, most) = match (c.slurm, c.kubernetes) {
+        (Some(n), _) => ("--slurm", n, len.min(cluster::MAX_SLURM_TASKS)),
+        (_, Some(n)) => ("--kubernetes", n, len),
+        _ => unreachable!("called for --slurm or --kubernetes"),
+    };
+    if n < 1 || n > most {
+        return Err(SpecError::new(
+            flag,
+            &n.to_string(),
+            format!("give 1 to {most} shards for the grid's {len} runs"),
+        ));
+    }
+    job.shards = n;
+    if parquet {
+        job.merge_options.push("--parquet".into());
+    }
+    if no_plot {
+        job.merge_options.push("--no-plot".into());
+    }
+    let io = |e: std::io::Error, p: &Path| {
+        SpecError::new(
+            "--out",
+            &p.display().to_string(),
+            format!("cannot write the job files: {e}"),
+        )
+    };
+    std::fs::create_dir_all(out).map_err(|e| io(e, out))?;
+    let abs = out.canonicalize().map_err(|e| io(e, out))?;
+    let per = format!(
+        "{} tasks of {}…{} runs, {} thread{} each",
+        n,
+        len / n,
+        len.div_ceil(n),
+        job.cpus,
+        if job.cpus == 1 { "" } else { "s" }
+    );
+    if c.slurm.is_some() {
+        let here = std::env::current_dir().map_err(|e| io(e, Path::new(".")))?;
+        for (key, v) in [("--out", &abs), ("the current folder", &here)] {
+            if v.to_string_lossy().contains(char::is_whitespace) {
+                return Err(SpecError::new(
+                    key,
+                    &v.display().to_string(),
+                    "Slurm's #SBATCH lines take no blanks: use a path without them",
+                ));
+            }
+        }
+        if let Some(t) = &c.time {
+            let ok = !t.is_empty()
+                && t.chars()
+                    .all(|ch| ch.is_ascii_digit() || ch == ':' || ch == '-');
+            if !ok {
+                return Err(SpecError::new(
+                    "--time",
+                    t,
+                    "minutes, MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS",
+                ));
+            }
+        }
+        if let Some(p) = &c.partition {
+            let ok = !p.is_empty()
+                && p.chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || "-_.,".contains(ch));
+            if !ok {
+                return Err(SpecError::new(
+                    "--partition",
+                    p,
+                    "a partition's name: letters, digits, '-', '_', '.' (',' between several)",
+                ));
+            }
+        }
+        let slurm = Slurm {
+            program: std::env::current_exe()
+                .and_then(|p| p.canonicalize())
+                .unwrap_or_else(|_| PathBuf::from("fours")),
+            chdir: here,
+            out: abs.clone(),
+            partition: c.partition.clone(),
+            time: c.time.clone(),
+        };
+        let file = abs.join(format!("{}.slurm.sh", job.name));
+        std::fs::write(&file, job.slurm_script(&slurm)).map_err(|e| io(e, &file))?;
+        println!("slurm      {} ({per})", file.display());
+        println!(
+            "submit     sbatch {}",
+            cluster::quote(&file.display().to_string())
+        );
+        println!(
+            "merged     {} (by the job {}-merge, once every task has ended well)",
+            abs.join(format!("{}.csv", job.name)).display(),
+            job.name
+        );
+    } else {
+        let k = Kubernetes {
+            image: c.image.clone(),
+            workdir: c.workdir.clone(),
+            claim: c
+                .claim
+                .clone()
+                .unwrap_or_else(|| cluster::k8s_name(&format!("{}-out", job.name))),
+        };
+        let (sweep, merge) = job.kubernetes_jobs(&k);
+        let files = [
+            (out.join(format!("{}.k8s.yaml", job.name)), sweep),
+            (out.join(format!("{}.merge.k8s.yaml", job.name)), merge),
+        ];
+        for (f, text) in &files {
+            std::fs::write(f, text).map_err(|e| io(e, f))?;
+        }
+        println!("kubernetes {} ({per})", files[0].0.display());
+        println!("kubernetes {} (the merge)", files[1].0.display());
+        let name = cluster::k8s_name(&job.name);
+        println!(
+            "submit     kubectl apply -f {} && kubectl wait --for=condition=complete --timeout=-1s job/{name} && kubectl apply -f {}",
+            cluster::quote(&files[0].0.display().to_string()),
+            cluster::quote(&files[1].0.display().to_string())
+        );
+        println!(
+            "merged     {}/{}.csv on the claim {}",
+            cluster::K8S_OUT,
+            job.name,
+            k.claim
+        );
+    }
+    Ok(())
 }
 
 /// `fours solve`'s arguments that a solve file can also give.

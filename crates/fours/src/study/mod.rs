@@ -2,6 +2,7 @@
 //! shards of one, [`solve`] finds the key values at which metrics hit targets; both run
 //! their points through [`SceneSet`] and write one [`table`] each.
 
+pub mod cluster;
 pub mod draws;
 pub mod fit;
 pub mod identify;

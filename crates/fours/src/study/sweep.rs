@@ -210,8 +210,10 @@ impl Sweep {
                 )
                 .into());
             }
+            // At the grid's first point: a scene may need a varied key to be whole.
+            let first = sweep.point(0).2;
             for s in 0..sweep.scenes.len() {
-                if let Err(e) = sweep.scenes.load_with(s, &v.set, &[], &[]) {
+                if let Err(e) = sweep.scenes.load_with(s, &v.set, &sweep.keys(), &first) {
                     return Err(SpecError::new(
                         "--variant",
                         &v.name,
