@@ -90,7 +90,7 @@ fail() {
 alive() { kill -0 "$1" 2> /dev/null; }
 
 cleanup() {
-  local rc=$? i pid p
+  local rc=$? i pid p stray=false
   set +e
   trap - EXIT INT TERM
   # Jobs still queued or running would leave slurmstepd and their processes behind.
@@ -118,9 +118,13 @@ cleanup() {
     if grep -qzxF "SLURM_CONF=$conf" "$p/environ" 2> /dev/null; then
       echo "slurm: killing stray process $pid: $(tr '\0' ' ' < "$p/cmdline" 2> /dev/null)"
       kill -KILL "$pid" 2> /dev/null
-      [ "$rc" != 0 ] || rc=1
+      stray=true
     fi
   done
+  if $stray; then
+    echo "slurm test FAILED: processes of the cluster outlived it (killed above)" >&2
+    [ "$rc" != 0 ] || rc=1
+  fi
   if [ "$rc" = 0 ]; then
     rm -rf "$tmp"
   else

@@ -7,6 +7,7 @@
 //! goes and flushed regularly, so a killed run leaves what it had flushed readable.
 
 mod mcap_out;
+mod memory;
 pub mod read;
 pub mod repair;
 mod rerun_out;
@@ -14,6 +15,7 @@ mod rrd_file;
 pub use rerun_out::{SAMPLE, SIM_TIME};
 
 pub use mcap_out::McapRecorder;
+pub use memory::{Memory, Recorded};
 pub use rerun_out::RerunRecorder;
 
 use std::path::{Path, PathBuf};
@@ -339,10 +341,15 @@ impl Recorders {
     }
 
     /// Writes everything still buffered and closes every file, each one even when another
-    /// fails; the first error is returned.
+    /// fails; the first error is returned, else the files (a recorder in memory writes none).
     pub fn finish(self) -> Result<Vec<PathBuf>, RecordError> {
         let closed: Vec<_> = self.0.into_iter().map(|r| r.finish()).collect();
-        closed.into_iter().collect()
+        let files: Result<Vec<PathBuf>, _> = closed.into_iter().collect();
+        files.map(|f| {
+            f.into_iter()
+                .filter(|p| !p.as_os_str().is_empty())
+                .collect()
+        })
     }
 }
 

@@ -22,7 +22,7 @@ mod run;
 mod setup;
 mod study;
 
-pub use cli::main;
+pub use cli::{describe_all, main, run_embedded};
 pub use input::{
     LoadedScene, LogError, MeasuredLog, MeasuredSection, MeasuredSignal, Scene, SceneError,
 };
@@ -31,8 +31,8 @@ pub use registry::{
     LawContext, LawPlugin, Laws, Plugins, METRICS,
 };
 pub use run::{
-    print_summary, run, run_csv, Comparison, Fit, Interrupt, Metrics, RunError, RunOptions,
-    Summary, CSV_COLUMNS,
+    estimate, print_summary, run, run_csv, Comparison, Estimate, Fit, Interrupt, Metrics, RunError,
+    RunOptions, Summary, CSV_COLUMNS,
 };
 pub use setup::{load, parse, PlantSetup, Setup};
 

@@ -84,7 +84,7 @@ fn print_keys(keys: &[Key]) {
 
 /// Every `.toml` under `dir`, sorted, with its description (or the parse error); sweep, solve
 /// and study files are described as `[sweep] …`, `[solve] …`, `[study] …`.
-fn describe_all(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, SceneError>)> {
+pub fn describe_all(dir: &Path, plugins: &Plugins) -> Vec<(PathBuf, Result<String, SceneError>)> {
     let mut files = vec![];
     collect(dir, &mut files);
     files.sort();

@@ -2,6 +2,7 @@
 //! is this CLI with its plugins added: `fours::main(Plugins::builtin().with_law(MyLaw))`.
 
 mod lists;
+pub use lists::describe_all;
 mod run;
 mod study;
 
@@ -292,7 +293,45 @@ pub fn main(plugins: Plugins) -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let cli = Cli::parse();
+    dispatch(Cli::parse(), plugins)
+}
+
+/// A command run by another program on its own thread (the Python package): its interrupt in
+/// place of the Ctrl-C handler, its error messages kept in place of written to stderr.
+struct Embedded {
+    interrupt: Interrupt,
+    errors: Vec<String>,
+}
+
+thread_local! {
+    static EMBEDDED: std::cell::RefCell<Option<Embedded>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs the command line `args` (the program's name left out) on this thread as `fours`
+/// would, `interrupt` in place of Ctrl-C: its exit code and its error messages.
+pub fn run_embedded(args: &[String], plugins: Plugins, interrupt: Interrupt) -> (u8, Vec<String>) {
+    let words = std::iter::once("fours".to_string()).chain(args.iter().cloned());
+    let cli = match Cli::try_parse_from(words) {
+        Ok(c) => c,
+        Err(e) => return (e.exit_code() as u8, vec![e.render().to_string()]),
+    };
+    EMBEDDED.with(|e| {
+        *e.borrow_mut() = Some(Embedded {
+            interrupt,
+            errors: vec![],
+        })
+    });
+    let code = dispatch(cli, plugins);
+    let errors = EMBEDDED
+        .with(|e| e.borrow_mut().take())
+        .map_or(vec![], |e| e.errors);
+    let code = (0..=u8::MAX)
+        .find(|n| ExitCode::from(*n) == code)
+        .unwrap_or(1);
+    (code, errors)
+}
+
+fn dispatch(cli: Cli, plugins: Plugins) -> ExitCode {
     let command = cli.command.unwrap_or_else(|| Command::Run {
         scene: crate::scenes_dir().join(crate::DEFAULT_SCENE),
         set: vec![],
@@ -449,7 +488,16 @@ pub fn main(plugins: Plugins) -> ExitCode {
 }
 
 pub(crate) fn fail(code: u8, e: &dyn std::fmt::Display) -> ExitCode {
-    eprintln!("error: {e}");
+    let kept = EMBEDDED.with(|m| match m.borrow_mut().as_mut() {
+        Some(m) => {
+            m.errors.push(e.to_string());
+            true
+        }
+        None => false,
+    });
+    if !kept {
+        eprintln!("error: {e}");
+    }
     ExitCode::from(code)
 }
 
@@ -480,6 +528,9 @@ fn file_name(name: &str) -> Result<(), String> {
 /// The interrupt that Ctrl-C triggers: the one handler of the program, installed by the
 /// commands that stop cleanly on it (run, sweep, solve).
 fn interrupt_on_ctrl_c() -> Interrupt {
+    if let Some(given) = EMBEDDED.with(|m| m.borrow().as_ref().map(|m| m.interrupt.clone())) {
+        return given;
+    }
     let interrupt = Interrupt::default();
     let flag = interrupt.clone();
     let _ = ctrlc::set_handler(move || flag.trigger());
