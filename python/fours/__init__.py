@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
@@ -23,6 +24,11 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Union
 import pandas as pd
 
 from . import _native
+
+try:
+    from tqdm.auto import tqdm as _tqdm
+except ImportError:  # tqdm is optional: no bar without it
+    _tqdm = None
 
 __version__ = _native.VERSION
 SCENES_DIR = Path(_native.SCENES_DIR)
@@ -89,6 +95,33 @@ class Run:
         return f"<fours.Run {len(self.samples)} rows, {len(self.metrics)} metrics>\n{self.summary}"
 
 
+class _Bar:
+    """A tqdm bar for work that goes on for over half a second, when tqdm is installed; the
+    native side calls it with (done, total) while the work runs."""
+
+    def __init__(self, unit: str, wanted: Optional[bool]):
+        self.unit, self.bar, self.start = unit, None, time.monotonic()
+        self.on = _tqdm is not None and wanted is not False
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.on or total == 0:
+            return
+        if self.bar is None:
+            if time.monotonic() - self.start < 0.5:
+                return
+            self.bar = _tqdm(total=total, unit=self.unit, unit_scale=True, leave=False)
+        self.bar.total = total
+        self.bar.n = done
+        self.bar.refresh()
+
+    def __enter__(self) -> "_Bar":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 def _value(v: Any) -> str:
     """A `--set` value as TOML."""
     if isinstance(v, bool):
@@ -150,7 +183,7 @@ def _read_table(path: Path) -> pd.DataFrame:
 
 def run(scene: Scene = DEFAULT_SCENE, set: Overrides = None, record: bool = False,
         out: Optional[Union[str, "os.PathLike[str]"]] = None, signals: str = "csv", *,
-        name: Optional[str] = None, force: bool = False) -> Run:
+        name: Optional[str] = None, force: bool = False, progress: Optional[bool] = None) -> Run:
     """Run a scene (a file, or a dict as `load_scene` gives) and return its `Run`.
 
     set: overrides, {"sampling.eta_s": 500} or ["sampling.eta_s=500"].
@@ -161,6 +194,8 @@ def run(scene: Scene = DEFAULT_SCENE, set: Overrides = None, record: bool = Fals
         `samples.attrs["units"]`.
     name: a dict scene's name (its outputs' file names; default "scene").
     force: run even when the estimate is over an hour or 10 GB of outputs.
+    progress: a tqdm bar of the samples (default: when tqdm is installed and the run takes
+        over half a second).
     """
     if signals not in ("csv", "all"):
         raise SceneError(f"signals={signals!r}: give 'csv' or 'all'", key="signals",
@@ -172,7 +207,8 @@ def run(scene: Scene = DEFAULT_SCENE, set: Overrides = None, record: bool = Fals
         csv = (folder or Path(tmp)) / f"{stem}.csv"
         record_dir = folder or (Path("recordings") if record else Path(tmp))
         try:
-            d = _native.run(path, text, _set(set), str(csv), str(record_dir), record, force)
+            with _Bar("samples", progress) as bar:
+                d = _native.run(path, text, _set(set), str(csv), str(record_dir), record, force, bar)
         except _native.NativeError as e:
             _raise(e)
         except KeyboardInterrupt as e:
@@ -207,11 +243,9 @@ def _argv(command: str, positional: Sequence[str], options: Mapping[str, Any]) -
     return argv
 
 
-def _cli(argv: List[str]) -> None:
-    try:
-        code, errors = _native.cli(argv)
-    except KeyboardInterrupt:
-        raise
+def _cli(argv: List[str], progress: Optional[bool] = None) -> None:
+    with _Bar("runs", progress) as bar:
+        code, errors = _native.cli(argv, bar)
     if code != 0:
         message = "\n".join(errors) or f"fours {' '.join(argv)} exited with {code}"
         if code == 2:
@@ -244,13 +278,15 @@ def sweep(scenes: Union[Scene, Sequence[Scene]], *, out: Union[str, "os.PathLike
     scenes: scene files (or dicts), or one sweep file.
     options: the CLI's, e.g. vary=["base.eta_d=0.05:20:100:log"], variant=["gap-0.4:
         rig.air_gap=0.4e-3"], samples=64, dist=["plant.k1=normal:0.15:0.003"],
-        metric=["x1_rms"], set={...}, jobs=2, shard="0/4", parquet=True, no_plot=True.
+        metric=["x1_rms"], set={...}, jobs=2, shard="0/4", parquet=True, no_plot=True;
+        progress=False hides the tqdm bar of the runs.
     The table (and its figures) are written into `out` as the CLI writes them.
     """
     with tempfile.TemporaryDirectory(prefix="fours-") as tmp:
         files = _files(scenes, tmp, name)
         n = _name(files, name)
-        _cli(_argv("sweep", files, {**options, "out": str(out), "name": n}))
+        progress = options.pop("progress", None)
+        _cli(_argv("sweep", files, {**options, "out": str(out), "name": n}), progress)
         shard = options.get("shard")
         table = Path(out) / (f"{n}.shard-{shard.replace('/', '-of-')}.csv" if shard else f"{n}.csv")
         return _read_table(table)
@@ -274,7 +310,8 @@ def solve(scenes: Union[Scene, Sequence[Scene]], *, out: Union[str, "os.PathLike
     with tempfile.TemporaryDirectory(prefix="fours-") as tmp:
         files = _files(scenes, tmp, name)
         n = _name(files, name)
-        _cli(_argv("solve", files, {**options, "out": str(out), "name": n}))
+        progress = options.pop("progress", None)
+        _cli(_argv("solve", files, {**options, "out": str(out), "name": n}), progress)
         return _read_table(Path(out) / f"{n}.csv")
 
 
@@ -288,7 +325,8 @@ def fit(scene: Scene, *, out: Union[str, "os.PathLike[str]"] = "recordings/fits"
     with tempfile.TemporaryDirectory(prefix="fours-") as tmp:
         files = _files(scene, tmp, name)
         n = _name(files, name)
-        _cli(_argv("fit", files, {**options, "out": str(out), "name": n}))
+        progress = options.pop("progress", None)
+        _cli(_argv("fit", files, {**options, "out": str(out), "name": n}), progress)
         return _read_table(Path(out) / f"{n}.csv")
 
 

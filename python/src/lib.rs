@@ -48,6 +48,7 @@ fn run_error(message: String) -> PyErr {
 fn detached<T: Send>(
     py: Python<'_>,
     interrupt: &Interrupt,
+    progress: Option<&Bound<'_, PyAny>>,
     work: impl FnOnce() -> T + Send,
 ) -> (std::thread::Result<T>, Option<PyErr>) {
     let done = (Mutex::new(false), Condvar::new());
@@ -72,7 +73,13 @@ fn detached<T: Send>(
                 break;
             }
             if signal.is_none() {
-                if let Err(e) = py.check_signals() {
+                // Python code (the progress callback) runs the signal handlers too: its
+                // KeyboardInterrupt stops the work as check_signals' does.
+                let checked = py.check_signals().and_then(|()| match progress {
+                    Some(p) => p.call1(interrupt.progress()).map(drop),
+                    None => Ok(()),
+                });
+                if let Err(e) = checked {
                     interrupt.trigger();
                     signal = Some(e);
                 }
@@ -84,9 +91,10 @@ fn detached<T: Send>(
 
 /// One run of a scene file (`text` None) or of a scene's TOML `text` read as if from `path`.
 /// The samples go to `csv`, the recordings (with `record`) into `record_dir`; every recorded
-/// frame's signals and the events come back in memory.
+/// frame's signals and the events come back in memory. `progress(done, total)` is called now
+/// and then with the samples run.
 #[pyfunction]
-#[pyo3(signature = (path, text, set, csv, record_dir, record, force))]
+#[pyo3(signature = (path, text, set, csv, record_dir, record, force, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -97,6 +105,7 @@ fn run<'py>(
     record_dir: PathBuf,
     record: bool,
     force: bool,
+    progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let plugins = Plugins::builtin();
     let setup = load(&path, text.as_deref(), &set, &plugins)?;
@@ -107,12 +116,12 @@ fn run<'py>(
         vec![]
     };
     recorders.push(std::sync::Arc::new(memory.clone()));
-    let interrupt = Interrupt::default();
+    let interrupt = Interrupt::watched();
     let opts = RunOptions {
         csv: Some(csv),
         record_dir: Some(record_dir),
         recorders,
-        progress: false,
+        progress: true,
         viewer: None,
         interrupt: interrupt.clone(),
         variant: None,
@@ -123,7 +132,7 @@ fn run<'py>(
             path.display()
         )));
     }
-    let (summary, signal) = execute(py, &setup, &opts)?;
+    let (summary, signal) = execute(py, &setup, &opts, progress.as_ref())?;
     let d = PyDict::new(py);
     let mut text = vec![];
     let _ = fours::print_summary(&mut text, &setup, &summary);
@@ -178,8 +187,13 @@ fn load(path: &Path, text: Option<&str>, set: &[String], plugins: &Plugins) -> P
 }
 
 /// `fours::run` without the GIL: the summary, and the signal that stopped it.
-fn execute(py: Python<'_>, setup: &Setup, opts: &RunOptions) -> PyResult<(Summary, Option<PyErr>)> {
-    let (out, signal) = detached(py, &opts.interrupt, || fours::run(setup, opts));
+fn execute(
+    py: Python<'_>,
+    setup: &Setup,
+    opts: &RunOptions,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Summary, Option<PyErr>)> {
+    let (out, signal) = detached(py, &opts.interrupt, progress, || fours::run(setup, opts));
     match out {
         Ok(Ok(s)) => Ok((s, signal)),
         Ok(Err(RunError::Output { path, source })) => Err(run_error(format!(
@@ -216,7 +230,7 @@ fn compare<'py>(
         record_dir: None,
         ..RunOptions::default()
     };
-    let (summary, signal) = execute(py, &setup, &opts)?;
+    let (summary, signal) = execute(py, &setup, &opts, None)?;
     if let Some(e) = signal {
         return Err(e);
     }
@@ -246,10 +260,16 @@ fn compare<'py>(
 }
 
 /// A `fours` command line, run on a thread of its own: (exit code, error messages).
+/// `progress(done, total)` is called now and then while it runs (a sweep's runs).
 #[pyfunction]
-fn cli(py: Python<'_>, args: Vec<String>) -> PyResult<(u8, Vec<String>)> {
-    let interrupt = Interrupt::default();
-    let (out, signal) = detached(py, &interrupt, || {
+#[pyo3(signature = (args, progress=None))]
+fn cli(
+    py: Python<'_>,
+    args: Vec<String>,
+    progress: Option<Bound<'_, PyAny>>,
+) -> PyResult<(u8, Vec<String>)> {
+    let interrupt = Interrupt::watched();
+    let (out, signal) = detached(py, &interrupt, progress.as_ref(), || {
         fours::run_embedded(&args, Plugins::builtin(), interrupt.clone())
     });
     let out = out.map_err(|_| run_error(format!("fours {} panicked", args.join(" "))))?;

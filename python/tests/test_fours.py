@@ -165,3 +165,30 @@ def test_the_gil_is_released_while_a_run_runs():
     # overlapped it for most of its length.
     assert b0 < a1 and (min(a1, b1) - b0) > 0.5 * (b1 - b0), spans
     assert ticks > 10
+
+
+def test_progress_shows_as_a_tqdm_bar(monkeypatch):
+    bars = []
+
+    class Bar:  # records what tqdm would draw
+        def __init__(self, total, unit, **_):
+            self.total, self.unit, self.n, self.shown, self.closed = total, unit, 0, [], False
+            bars.append(self)
+
+        def refresh(self):
+            self.shown.append((self.n, self.total))
+
+        def close(self):
+            self.closed = True
+
+    monkeypatch.setattr(fours, "_tqdm", Bar)
+    fours.run(LONG, set={"run.t_end": 300000})
+    [bar] = bars
+    assert bar.unit == "samples" and bar.closed
+    done = [n for n, _ in bar.shown]
+    assert done == sorted(done) and 0 < done[-1] <= bar.total
+    # 300000 s at T_s = 2π/η_s (η_s = 1000, ω0 = 1 rad/s): the run's samples.
+    assert bar.total == int(300000 / (2 * np.pi / 1000)) == 47746482
+    bars.clear()
+    fours.run(LONG, set={"run.t_end": 300000}, progress=False)
+    assert bars == []

@@ -45,6 +45,8 @@ pub(super) struct Driver<R: Clone, S> {
     comparator: Option<Comparator>,
     decimator: MinMaxDecimator<R>,
     bar: Option<indicatif::ProgressBar>,
+    /// Samples to report to a watched interrupt: the run's total, 0 for none.
+    report: u64,
     interrupt: super::Interrupt,
     /// The interrupt is looked at when `n & check_mask == 0`.
     check_mask: u64,
@@ -77,6 +79,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             comparator: setup.input.measured.clone().map(Comparator::new),
             decimator: MinMaxDecimator::new(bucket(setup, ts, total)),
             bar: progress(opts, total),
+            report: if opts.progress { total } else { 0 },
             interrupt: opts.interrupt.clone(),
             check_mask,
             interrupted: false,
@@ -132,6 +135,9 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
         if n & self.check_mask == 0 {
             if let Some(b) = &self.bar {
                 b.set_position(n);
+            }
+            if self.report > 0 {
+                self.interrupt.report(n, self.report);
             }
             self.interrupted |= self.interrupt.is_set();
         }
@@ -238,7 +244,7 @@ pub(super) fn bucket(setup: &Setup, ts: f64, total: u64) -> u64 {
 
 /// The progress bar of a long run (drawn only on a terminal).
 fn progress(opts: &RunOptions, total: u64) -> Option<indicatif::ProgressBar> {
-    (opts.progress && total > 2_000_000).then(|| {
+    (opts.progress && total > 2_000_000 && !opts.interrupt.is_watched()).then(|| {
         let b = indicatif::ProgressBar::new(total);
         b.set_style(
             indicatif::ProgressStyle::with_template(

@@ -27,22 +27,67 @@ use crate::setup::{PlantSetup, Setup};
 use fours_model::{ModelError, Sample};
 use fours_record::{Cause, RecordError, RecorderPlugin};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
-/// A flag that stops runs at their next check: set it from a Ctrl-C handler, or from
-/// another thread. Clones share the flag.
+/// The caller's handle on running work: stops it at its next check (from a Ctrl-C handler or
+/// another thread) and, when watched, tells how far it has come. Clones share it.
 #[derive(Clone, Debug, Default)]
-pub struct Interrupt(Arc<AtomicBool>);
+pub struct Interrupt(Arc<Control>);
+
+#[derive(Debug, Default)]
+struct Control {
+    stop: AtomicBool,
+    /// The work reports its progress here instead of drawing a bar.
+    watched: bool,
+    done: AtomicU64,
+    total: AtomicU64,
+}
 
 impl Interrupt {
+    /// A handle whose work draws no progress bar but reports its progress to
+    /// [`Interrupt::progress`] (the Python package's tqdm bar).
+    pub fn watched() -> Self {
+        Interrupt(Arc::new(Control {
+            watched: true,
+            ..Control::default()
+        }))
+    }
+
     /// Asks every run holding this flag to stop and finish its outputs.
     pub fn trigger(&self) {
-        self.0.store(true, Ordering::Relaxed);
+        self.0.stop.store(true, Ordering::Relaxed);
     }
 
     pub fn is_set(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
+        self.0.stop.load(Ordering::Relaxed)
+    }
+
+    pub fn is_watched(&self) -> bool {
+        self.0.watched
+    }
+
+    /// `done` of `total`: a run's samples or a sweep's runs.
+    pub(crate) fn report(&self, done: u64, total: u64) {
+        if self.0.watched {
+            self.0.total.store(total, Ordering::Relaxed);
+            self.0.done.store(done, Ordering::Relaxed);
+        }
+    }
+
+    /// One more of the total done.
+    pub(crate) fn advance(&self) {
+        if self.0.watched {
+            self.0.done.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    /// How far the work has come: (done, total), (0, 0) before it reports.
+    pub fn progress(&self) -> (u64, u64) {
+        (
+            self.0.done.load(Ordering::Relaxed),
+            self.0.total.load(Ordering::Relaxed),
+        )
     }
 }
 
@@ -56,7 +101,8 @@ pub struct RunOptions {
     pub record_dir: Option<PathBuf>,
     /// The recordings to write into `record_dir` (default: the built-in `.rrd` and `.mcap`).
     pub recorders: Vec<Arc<dyn RecorderPlugin>>,
-    /// Show a progress bar (only drawn on a terminal).
+    /// Show a progress bar (only drawn on a terminal), or with a watched interrupt report the
+    /// progress to it.
     pub progress: bool,
     /// Stream the Rerun recording live to this viewer (gRPC proxy URL) as well.
     pub viewer: Option<String>,

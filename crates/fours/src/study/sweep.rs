@@ -604,7 +604,11 @@ pub fn execute(
         r.write(table)?;
     }
     let total = range.end - range.start;
-    let bar = (progress && total > 1).then(|| {
+    let interrupt = &sweep.scenes.interrupt;
+    if progress {
+        interrupt.report(0, total);
+    }
+    let bar = (progress && total > 1 && !interrupt.is_watched()).then(|| {
         let b = indicatif::ProgressBar::new(total);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -631,6 +635,9 @@ pub fn execute(
                     let r = sweep.run(i);
                     if let Some(b) = &bar {
                         b.inc(1);
+                    }
+                    if progress {
+                        interrupt.advance();
                     }
                     r
                 })
