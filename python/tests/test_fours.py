@@ -3,7 +3,7 @@ tables, its errors' attributes, Ctrl-C and the GIL. Run by .ci/run: `pytest pyth
 
 import os
 import signal
-import struct
+import sys
 import subprocess
 import threading
 import time
@@ -192,3 +192,9 @@ def test_progress_shows_as_a_tqdm_bar(monkeypatch):
     bars.clear()
     fours.run(LONG, set={"run.t_end": 300000}, progress=False)
     assert bars == []
+
+
+def test_the_example_notebook_is_the_example_script():
+    out = subprocess.run([sys.executable, str(REPO / "examples/python/make_notebook.py"), "--check"],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr

@@ -351,11 +351,13 @@ fn write_cluster_jobs(
     };
     std::fs::create_dir_all(out).map_err(|e| io(e, out))?;
     let abs = out.canonicalize().map_err(|e| io(e, out))?;
+    let runs = match (len / n, len.div_ceil(n)) {
+        (a, b) if a == b => format!("{a}"),
+        (a, b) => format!("{a}…{b}"),
+    };
     let per = format!(
-        "{} tasks of {}…{} runs, {} thread{} each",
+        "{} tasks of {runs} runs, {} thread{} each",
         n,
-        len / n,
-        len.div_ceil(n),
         job.cpus,
         if job.cpus == 1 { "" } else { "s" }
     );
