@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -249,8 +250,16 @@ def _cli(argv: List[str], progress: Optional[bool] = None) -> None:
     if code != 0:
         message = "\n".join(errors) or f"fours {' '.join(argv)} exited with {code}"
         if code == 2:
-            raise SceneError(message, allowed=message)
+            # The innermost "file[:line]: key: rule" of the message, as a scene error says it.
+            at = _WHERE.search(message)
+            if at is None:
+                raise SceneError(message, allowed=message)
+            line = int(at["line"]) if at["line"] else None
+            raise SceneError(message, file=at["file"], line=line, key=at["key"], allowed=at["rule"])
         raise RunError(message, exit_code=code)
+
+
+_WHERE = re.compile(r"(?P<file>[^\s:]+\.toml)(?::(?P<line>\d+))?: (?P<key>[\w.\[\]-]+): (?P<rule>[^\n]*)")
 
 
 def _files(scenes: Union[Scene, Sequence[Scene]], tmp: str, name: Optional[str]) -> List[str]:
@@ -271,6 +280,17 @@ def _name(files: List[str], name: Optional[str]) -> str:
     return name or (Path(files[0]).stem if len(files) == 1 else "sweep")
 
 
+def _command(command: str, scenes: Union[Scene, Sequence[Scene]], out, name: Optional[str],
+             options: Dict[str, Any], table=lambda n: f"{n}.csv") -> pd.DataFrame:
+    """Runs the command on the scenes into `out` as `name`, and reads its table."""
+    with tempfile.TemporaryDirectory(prefix="fours-") as tmp:
+        files = _files(scenes, tmp, name)
+        n = _name(files, name)
+        progress = options.pop("progress", None)
+        _cli(_argv(command, files, {**options, "out": str(out), "name": n}), progress)
+        return _read_table(Path(out) / table(n))
+
+
 def sweep(scenes: Union[Scene, Sequence[Scene]], *, out: Union[str, "os.PathLike[str]"] = "recordings/sweeps",
           name: Optional[str] = None, **options: Any) -> pd.DataFrame:
     """`fours sweep`: the table of a grid of runs, a row per run.
@@ -282,14 +302,9 @@ def sweep(scenes: Union[Scene, Sequence[Scene]], *, out: Union[str, "os.PathLike
         progress=False hides the tqdm bar of the runs.
     The table (and its figures) are written into `out` as the CLI writes them.
     """
-    with tempfile.TemporaryDirectory(prefix="fours-") as tmp:
-        files = _files(scenes, tmp, name)
-        n = _name(files, name)
-        progress = options.pop("progress", None)
-        _cli(_argv("sweep", files, {**options, "out": str(out), "name": n}), progress)
-        shard = options.get("shard")
-        table = Path(out) / (f"{n}.shard-{shard.replace('/', '-of-')}.csv" if shard else f"{n}.csv")
-        return _read_table(table)
+    shard = options.get("shard")
+    return _command("sweep", scenes, out, name, options,
+                    lambda n: f"{n}.shard-{shard.replace('/', '-of-')}.csv" if shard else f"{n}.csv")
 
 
 def merge(shards: Sequence[Union[str, "os.PathLike[str]"]], table: Union[str, "os.PathLike[str]"],
@@ -307,12 +322,7 @@ def solve(scenes: Union[Scene, Sequence[Scene]], *, out: Union[str, "os.PathLike
         set={...}, step=1e-4, max_runs=200, jobs=2. The last row with status "ok" and the
         smallest error holds the keys found; a solve that misses its targets raises RunError.
     """
-    with tempfile.TemporaryDirectory(prefix="fours-") as tmp:
-        files = _files(scenes, tmp, name)
-        n = _name(files, name)
-        progress = options.pop("progress", None)
-        _cli(_argv("solve", files, {**options, "out": str(out), "name": n}), progress)
-        return _read_table(Path(out) / f"{n}.csv")
+    return _command("solve", scenes, out, name, options)
 
 
 def fit(scene: Scene, *, out: Union[str, "os.PathLike[str]"] = "recordings/fits",
@@ -322,12 +332,7 @@ def fit(scene: Scene, *, out: Union[str, "os.PathLike[str]"] = "recordings/fits"
 
     options: free=["plant.k1=0.1"], set={...}, measured="log.csv", jobs=2, ...
     """
-    with tempfile.TemporaryDirectory(prefix="fours-") as tmp:
-        files = _files(scene, tmp, name)
-        n = _name(files, name)
-        progress = options.pop("progress", None)
-        _cli(_argv("fit", files, {**options, "out": str(out), "name": n}), progress)
-        return _read_table(Path(out) / f"{n}.csv")
+    return _command("fit", scene, out, name, options)
 
 
 def compare(scene: Scene, measured: Optional[Union[str, "os.PathLike[str]"]] = None,

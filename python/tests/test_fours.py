@@ -106,9 +106,15 @@ def test_errors_carry_file_line_key_and_rule():
     assert err.key == "plant.m1"
     assert "> 0" in err.allowed
     assert str(err).startswith(f"{TABLE_2_3}:{line}: plant.m1: ")
+    # A command's error names the scene's file and key too.
     with pytest.raises(fours.SceneError) as e:
         fours.sweep(SIS, vary=["base.nope=0:1:2"], no_plot=True)
-    assert "base.nope" in str(e.value)
+    assert Path(e.value.file).resolve() == SIS and e.value.key == "base.nope"
+    assert e.value.allowed.startswith("unknown field `nope`")
+    with pytest.raises(fours.SceneError) as e:
+        fours.sweep(SIS, vary=["base.eta_d=0.5:4:4:log"], set={"plant.m1": -1}, no_plot=True)
+    line = next(i + 1 for i, l in enumerate(SIS.read_text().splitlines()) if l.startswith("m1"))
+    assert (e.value.key, e.value.line) == ("plant.m1", line) and "> 0" in e.value.allowed
     with pytest.raises(fours.SceneError):
         fours.run({"plant": {"kind": "ideal"}})
     with pytest.raises(fours.FoursError):
@@ -121,7 +127,16 @@ def ctrl_c_after(seconds):
     return t
 
 
-def test_ctrl_c_from_a_thread_raises_keyboard_interrupt_and_keeps_what_ran(tmp_path):
+@pytest.fixture
+def sigint_raises():
+    """Python's own SIGINT handler, which it leaves out when started with SIGINT ignored (a
+    background job of a script, as CI may start it)."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
+def test_ctrl_c_from_a_thread_raises_keyboard_interrupt_and_keeps_what_ran(tmp_path, sigint_raises):
     start = time.monotonic()
     ctrl_c_after(0.5)
     with pytest.raises(KeyboardInterrupt) as e:

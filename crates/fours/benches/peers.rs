@@ -97,7 +97,11 @@ fn fours(args: &[&str]) -> (f64, String) {
         .output()
         .expect("the binary runs");
     let wall = t0.elapsed().as_secs_f64();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     (wall, String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
@@ -160,5 +164,9 @@ fn main() {
         "peer's end: x1 = {:.6e}, v1 = {:.6e}, u1 = {:.6e}, u2 = {:.6e}, {} switches",
         end.x1, end.v1, end.u1, end.u2, end.switches
     );
-    println!("fours' end: {}\n            {}", line("final"), line("switching"));
+    println!(
+        "fours' end: {}\n            {}",
+        line("final"),
+        line("switching")
+    );
 }

@@ -6,16 +6,11 @@ use super::sweep::grid;
 use std::path::Path;
 use std::process::Command;
 
-const GRID: [&str; 8] = [
-    "scenes/thesis/fig-6.6-4s-sis-gamma-0.5.toml",
-    "--vary",
-    "base.eta_d=0.5:4:4:log",
-    "--vary",
-    "initial.gamma=-0.5:0:3",
-    "--metric",
-    "x_s_max,x_r_max,switches",
-    "--no-plot",
-];
+/// The sweep's grid without figures.
+const GRID: [&str; 8] = {
+    let g = super::sweep::GRID;
+    [g[0], g[1], g[2], g[3], g[4], g[5], g[6], "--no-plot"]
+};
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))

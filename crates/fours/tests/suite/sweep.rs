@@ -20,23 +20,23 @@ fn ok(o: &Output) -> String {
 const SIS: &str = "scenes/thesis/fig-6.6-4s-sis-gamma-0.5.toml";
 const PDS1: &str = "scenes/thesis/fig-6.6-pds-d1.toml";
 
-/// A 4 × 3 grid over two keys of the 4S-SIS, into `dir` as `name`.
+/// A 4 × 3 grid over two keys of the 4S-SIS: the scene and the sweep's options.
+pub(super) const GRID: [&str; 7] = [
+    SIS,
+    "--vary",
+    "base.eta_d=0.5:4:4:log",
+    "--vary",
+    "initial.gamma=-0.5:0:3",
+    "--metric",
+    "x_s_max,x_r_max,switches",
+];
+
+/// [`GRID`] into `dir` as `name`.
 pub(super) fn grid(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {
     let d = dir.to_str().unwrap();
-    let mut args = vec![
-        "sweep",
-        SIS,
-        "--vary",
-        "base.eta_d=0.5:4:4:log",
-        "--vary",
-        "initial.gamma=-0.5:0:3",
-        "--metric",
-        "x_s_max,x_r_max,switches",
-        "--out",
-        d,
-        "--name",
-        name,
-    ];
+    let mut args = vec!["sweep"];
+    args.extend(GRID);
+    args.extend(["--out", d, "--name", name]);
     args.extend_from_slice(extra);
     ok(&fours(&args));
     dir.join(format!("{name}.csv"))
