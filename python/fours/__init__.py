@@ -151,12 +151,6 @@ def _scene(scene: Scene, name: Optional[str]):
     return os.fspath(scene), None
 
 
-def _units(rotational: bool) -> Dict[str, str]:
-    length, speed = ("rad", "rad/s") if rotational else ("m", "m/s")
-    return {"t": "s", "x1": length, "v1": speed, "x2": length, "u1": length, "u2": length,
-            "s1": "1", "s2": "1"}
-
-
 def _make_run(d: dict, csv: Path, signals: str) -> Run:
     if signals == "all":
         columns = {"n": d["frame_n"], "t": d["frame_t"]}
@@ -165,7 +159,7 @@ def _make_run(d: dict, csv: Path, signals: str) -> Run:
         samples.attrs["units"] = {"n": "1", "t": "s", **dict(zip(d["signal_names"], d["signal_units"]))}
     else:
         samples = _read_table(csv)
-        samples.attrs["units"] = _units(d["rotational"])
+        samples.attrs["units"] = dict(zip(samples.columns, d["csv_units"]))
     events = pd.DataFrame(d["events"], columns=["n", "t", "level", "text"])
     events.attrs["units"] = {"n": "1", "t": "s"}
     return Run(samples=samples, metrics=dict(d["metrics"]), events=events, summary=d["summary"],
@@ -209,7 +203,8 @@ def run(scene: Scene = DEFAULT_SCENE, set: Overrides = None, record: bool = Fals
         record_dir = folder or (Path("recordings") if record else Path(tmp))
         try:
             with _Bar("samples", progress) as bar:
-                d = _native.run(path, text, _set(set), str(csv), str(record_dir), record, force, bar)
+                d = _native.run(path, text, _set(set), str(csv), str(record_dir), record,
+                                signals == "all", force, bar)
         except _native.NativeError as e:
             _raise(e)
         except KeyboardInterrupt as e:

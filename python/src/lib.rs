@@ -91,10 +91,10 @@ fn detached<T: Send>(
 
 /// One run of a scene file (`text` None) or of a scene's TOML `text` read as if from `path`.
 /// The samples go to `csv`, the recordings (with `record`) into `record_dir`; every recorded
-/// frame's signals and the events come back in memory. `progress(done, total)` is called now
+/// frame's signals (with `all_signals`) and the events come back in memory. `progress(done, total)` is called now
 /// and then with the samples run.
 #[pyfunction]
-#[pyo3(signature = (path, text, set, csv, record_dir, record, force, progress=None))]
+#[pyo3(signature = (path, text, set, csv, record_dir, record, all_signals, force, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -104,6 +104,7 @@ fn run<'py>(
     csv: PathBuf,
     record_dir: PathBuf,
     record: bool,
+    all_signals: bool,
     force: bool,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -145,7 +146,10 @@ fn run<'py>(
     d.set_item("recordings", summary.recordings.clone())?;
     d.set_item("interrupted", summary.interrupted)?;
     d.set_item("diverged", summary.diverged.as_ref().map(|e| e.to_string()))?;
-    d.set_item("rotational", setup.input.scene.plant.rotational)?;
+    d.set_item(
+        "csv_units",
+        fours::csv_units(setup.input.scene.plant.rotational),
+    )?;
     let recorded = memory.take();
     let level = |l: Level| match l {
         Level::Info => "info",
@@ -166,9 +170,11 @@ fn run<'py>(
     let units: Vec<&str> = recorded.signals.iter().map(|s| s.unit).collect();
     d.set_item("signal_names", names)?;
     d.set_item("signal_units", units)?;
-    d.set_item("frame_n", &recorded.n)?;
-    d.set_item("frame_t", &recorded.t)?;
-    d.set_item("frame_columns", &recorded.columns)?;
+    if all_signals {
+        d.set_item("frame_n", &recorded.n)?;
+        d.set_item("frame_t", &recorded.t)?;
+        d.set_item("frame_columns", &recorded.columns)?;
+    }
     if let Some(e) = signal {
         // Ctrl-C: the run stopped at its next check and closed its outputs; the exception
         // carries what it did.

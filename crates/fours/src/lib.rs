@@ -31,8 +31,8 @@ pub use registry::{
     LawContext, LawPlugin, Laws, Plugins, METRICS,
 };
 pub use run::{
-    estimate, print_summary, run, run_csv, Comparison, Estimate, Fit, Interrupt, Metrics, RunError,
-    RunOptions, Summary, CSV_COLUMNS,
+    csv_units, estimate, print_summary, run, run_csv, Comparison, Estimate, Fit, Interrupt,
+    Metrics, RunError, RunOptions, Summary, CSV_COLUMNS,
 };
 pub use setup::{load, parse, PlantSetup, Setup};
 

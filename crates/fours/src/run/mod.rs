@@ -19,7 +19,7 @@ pub use compare::{Comparison, Fit};
 pub use metrics::Metrics;
 pub use outputs::{partial, OutputLock};
 pub use repair::repair;
-pub use signals::{comparable_unit, CSV_COLUMNS};
+pub use signals::{comparable_unit, csv_units, CSV_COLUMNS};
 pub use summary::print_summary;
 
 use crate::registry::KeyError;

@@ -8,6 +8,16 @@ use fours_record::{Body, Layout, Signal, Spring, View};
 /// velocity, the connection point, both deformations and the two switch bits.
 pub const CSV_COLUMNS: [&str; 8] = ["t", "x1", "v1", "x2", "u1", "u2", "s1", "s2"];
 
+/// The units of [`CSV_COLUMNS`]: seconds, the plant's lengths and velocity, the switch bits'
+/// "1".
+pub fn csv_units(rotational: bool) -> [&'static str; 8] {
+    CSV_COLUMNS.map(|c| match c {
+        "t" => "s",
+        "s1" | "s2" => "1",
+        signal => comparable_unit(signal, rotational),
+    })
+}
+
 /// The unit of a signal a log is compared with (x1, v1, x2, u1, u2).
 pub fn comparable_unit(signal: &str, rotational: bool) -> &'static str {
     let unit = if signal == "v1" {

@@ -104,7 +104,7 @@ impl ClusterJob {
         );
         // The shell of the merge job finds the shards; `fours merge` checks they are all there.
         let mut merge = format!(
-            "exec \"$FOURS\" merge {o}/{n}.shard-*-of-{}.csv --table {o}/{n}.csv",
+            "merge {o}/{n}.shard-*-of-{}.csv --table {o}/{n}.csv",
             self.shards,
             o = quote(&out),
             n = quote(name)
@@ -123,7 +123,11 @@ impl ClusterJob {
         if let Some(p) = &s.partition {
             submit.push(format!("--partition={p}"));
         }
-        submit.push(format!("--wrap {}", double_quote(&merge)));
+        // Double-quoted for the submitting shell, which puts in $FOURS.
+        submit.push(format!(
+            "--wrap \"exec \\\"$FOURS\\\" {}\"",
+            escape_dq(&merge)
+        ));
         let _ = writeln!(t, "  {}", submit.join(" \\\n    "));
         let _ = writeln!(t, "fi");
         let mut task = vec!["exec \"$FOURS\" sweep".to_string()];
@@ -258,20 +262,7 @@ pub fn quote(s: &str) -> String {
     }
 }
 
-/// A bash double-quoted word holding `s`, `$FOURS` still expanded by the submitting shell.
-fn double_quote(s: &str) -> String {
-    let mut o = String::from("\"");
-    let mut rest = s;
-    while let Some(i) = rest.find("\"$FOURS\"") {
-        o.push_str(&escape_dq(&rest[..i]));
-        o.push_str("\\\"$FOURS\\\"");
-        rest = &rest[i + "\"$FOURS\"".len()..];
-    }
-    o.push_str(&escape_dq(rest));
-    o.push('"');
-    o
-}
-
+/// `s` for the inside of a bash double-quoted word.
 fn escape_dq(s: &str) -> String {
     s.chars()
         .flat_map(|c| match c {
@@ -293,8 +284,8 @@ mod tests {
         assert_eq!(quote("it's"), r"'it'\''s'");
         assert_eq!(quote(""), "''");
         assert_eq!(
-            double_quote("exec \"$FOURS\" merge 'a b' $x"),
-            r#""exec \"$FOURS\" merge 'a b' \$x""#
+            escape_dq("merge 'a b' $x \"y\""),
+            r#"merge 'a b' \$x \"y\""#
         );
         assert_eq!(k8s_name("Fig-4.20_map"), "fig-4-20-map");
     }

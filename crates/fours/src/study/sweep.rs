@@ -196,13 +196,15 @@ impl Sweep {
         };
         // A variant's key the scene does not have, or a value it rejects, or one the grid
         // varies (which would silently win over the variant's).
+        // At the grid's first point: a scene may need a varied key to be whole.
+        let (keys, first) = (sweep.keys(), sweep.point(0).2);
         for v in &sweep.variants[1..] {
-            let keys = v
+            let set_keys = v
                 .set
                 .iter()
                 .filter_map(|o| o.split_once('='))
                 .map(|(k, _)| k);
-            if let Some(k) = keys.into_iter().find(|k| sweep.keys().contains(k)) {
+            if let Some(k) = set_keys.into_iter().find(|k| keys.contains(k)) {
                 return Err(SpecError::new(
                     "--variant",
                     &v.name,
@@ -210,10 +212,8 @@ impl Sweep {
                 )
                 .into());
             }
-            // At the grid's first point: a scene may need a varied key to be whole.
-            let first = sweep.point(0).2;
             for s in 0..sweep.scenes.len() {
-                if let Err(e) = sweep.scenes.load_with(s, &v.set, &sweep.keys(), &first) {
+                if let Err(e) = sweep.scenes.load_with(s, &v.set, &keys, &first) {
                     return Err(SpecError::new(
                         "--variant",
                         &v.name,
