@@ -42,6 +42,8 @@ pub struct Body {
     pub color: [u8; 3],
     /// A triangle mesh in the body's frame, drawn instead of the box.
     pub mesh: Option<Mesh>,
+    /// Where the body's frame stands at rest [m]: the 3D view's camera frames the bodies there.
+    pub at: [f32; 3],
 }
 
 /// Vertices [m] and triangles (indices into the vertices).
@@ -58,11 +60,81 @@ impl Body {
             half_size,
             color,
             mesh: None,
+            at: [0.0; 3],
         }
     }
     pub fn with_mesh(mut self, mesh: Mesh) -> Self {
         self.mesh = Some(mesh);
         self
+    }
+    /// The body's position at rest [m].
+    pub fn at(mut self, at: [f32; 3]) -> Self {
+        self.at = at;
+        self
+    }
+    /// The body's points at rest [m]: its mesh's vertices, or its box's corners.
+    pub fn points(&self) -> Vec<[f32; 3]> {
+        let local: Vec<[f32; 3]> = match &self.mesh {
+            Some(m) => m.vertices.clone(),
+            None => {
+                let h = self.half_size;
+                (0..8)
+                    .map(|i| std::array::from_fn(|k| if i >> k & 1 == 1 { h[k] } else { -h[k] }))
+                    .collect()
+            }
+        };
+        local
+            .into_iter()
+            .map(|p| std::array::from_fn(|k| p[k] + self.at[k]))
+            .collect()
+    }
+}
+
+/// Where a 3D view's camera stands and what it looks at [m], in the frame of the bodies
+/// (y up).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Eye {
+    pub position: [f32; 3],
+    pub look_target: [f32; 3],
+}
+
+impl Eye {
+    /// Rerun's vertical field of view of a 3D view (`re_view_spatial`'s `DEFAULT_FOV_Y`) [rad].
+    pub const FOV_Y: f32 = 55.0 * std::f32::consts::PI / 180.0;
+    /// Seen from the front right (45° between x and z), this far above the bodies' centre
+    /// [rad].
+    const ELEVATION: f32 = 25.0 * std::f32::consts::PI / 180.0;
+
+    /// The camera that frames `points`: it looks at the centre of their bounding box from
+    /// far enough that the box's bounding sphere fills 1/1.3 of the view's height (or width,
+    /// for a view as wide as high). `None` without points.
+    pub fn framing(points: &[[f32; 3]]) -> Option<Eye> {
+        let (lo, hi) = points.iter().fold(
+            ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
+            |(lo, hi), p| {
+                (
+                    std::array::from_fn(|k| lo[k].min(p[k])),
+                    std::array::from_fn(|k| hi[k].max(p[k])),
+                )
+            },
+        );
+        if !lo[0].is_finite() {
+            return None;
+        }
+        let centre: [f32; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+        let radius = (0..3)
+            .map(|k| (0.5 * (hi[k] - lo[k])).powi(2))
+            .sum::<f32>()
+            .sqrt()
+            .max(1e-3);
+        let distance = 1.3 * radius / (0.5 * Self::FOV_Y).sin();
+        let (up, across) = Self::ELEVATION.sin_cos();
+        let across = across * std::f32::consts::FRAC_1_SQRT_2;
+        let direction = [across, up, across];
+        Some(Eye {
+            position: std::array::from_fn(|k| centre[k] + distance * direction[k]),
+            look_target: centre,
+        })
     }
 }
 
@@ -93,6 +165,19 @@ pub struct Layout {
     pub phase_plane: Option<(usize, usize)>,
     /// Springs drawn as lines between two bodies (indices into `bodies`; `None`: the origin).
     pub springs: Vec<Spring>,
+}
+
+impl Layout {
+    /// The 3D view's camera: it frames every body at rest (`None` without bodies).
+    pub fn eye(&self) -> Option<Eye> {
+        Eye::framing(
+            &self
+                .bodies
+                .iter()
+                .flat_map(Body::points)
+                .collect::<Vec<_>>(),
+        )
+    }
 }
 
 /// A spring drawn as a line from one body's origin to another's.
@@ -363,8 +448,26 @@ pub(crate) fn scene_markdown(info: &RunInfo) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::RecordError;
-    use std::path::Path;
+    use super::*;
+
+    /// A unit cube's bounding sphere (radius √3/2) seen from the framing distance subtends
+    /// asin(1/1.3 · sin 27.5°) each side of the axis: 1/1.3 of the view's half-height, as
+    /// the doc says; the eye looks at the cube's centre from above.
+    #[test]
+    fn framing_puts_the_bounding_sphere_inside_the_view() {
+        let cube = Body::new("cube", [0.5; 3], [0; 3]).at([1.0, 2.0, 3.0]);
+        let eye = Eye::framing(&cube.points()).unwrap();
+        assert_eq!(eye.look_target, [1.0, 2.0, 3.0]);
+        let d: f32 = (0..3)
+            .map(|k| (eye.position[k] - eye.look_target[k]).powi(2))
+            .sum::<f32>()
+            .sqrt();
+        let seen = (3f32.sqrt() / 2.0 / d).asin();
+        let expected = ((0.5 * Eye::FOV_Y).sin() / 1.3).asin();
+        assert!((seen - expected).abs() < 1e-5, "{seen} vs {expected}");
+        assert!(eye.position[1] > 2.0);
+        assert_eq!(Eye::framing(&[]), None);
+    }
 
     #[test]
     fn a_write_error_says_its_whole_chain() {

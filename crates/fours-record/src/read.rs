@@ -192,6 +192,37 @@ pub fn rrd_blueprint_views(path: &Path) -> Result<Vec<String>, ReadError> {
     err.map_or(Ok(views.into_iter().collect()), Err)
 }
 
+/// The 3D views' cameras in the blueprint of an `.rrd` file: each `view/<id>/EyeControls3D`
+/// entity with its eye position and look target [m].
+pub fn rrd_blueprint_eyes(path: &Path) -> Result<Vec<(String, crate::Eye)>, ReadError> {
+    use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+    let first = |chunk: &Chunk, d: rerun::ComponentDescriptor| {
+        chunk
+            .iter_component::<rerun::components::Position3D>(d.component)
+            .flat_map(|v| v.to_vec())
+            .next()
+            .map(|p| [p.x(), p.y(), p.z()])
+    };
+    let mut eyes = vec![];
+    let err = for_each_chunk(path, |blueprint, chunk| {
+        let entity = chunk.entity_path().to_string();
+        if blueprint && entity.ends_with("/EyeControls3D") {
+            let position = first(chunk, EyeControls3D::descriptor_position());
+            let look_target = first(chunk, EyeControls3D::descriptor_look_target());
+            if let (Some(position), Some(look_target)) = (position, look_target) {
+                eyes.push((
+                    entity,
+                    crate::Eye {
+                        position,
+                        look_target,
+                    },
+                ));
+            }
+        }
+    });
+    err.map_or(Ok(eyes), Err)
+}
+
 /// The entity paths of the recording (not the blueprint) of an `.rrd` file.
 pub fn rrd_entities(path: &Path) -> Result<BTreeSet<String>, ReadError> {
     let mut out = BTreeSet::new();

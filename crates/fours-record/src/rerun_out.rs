@@ -7,11 +7,14 @@ use crate::{
     scene_markdown, Event, Frame, Layout, Level, Pose, RecordError, Recorder, RunInfo, Series,
     FLUSH_EVERY,
 };
+use rerun::blueprint::components::Eye3DKind;
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Spatial3DView,
     TextDocumentView, TextLogView, TimeSeriesView, Vertical,
 };
+use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
 use rerun::external::re_uri::RedapUri;
+use rerun::log::LogMsg;
 use rerun::sink::{GrpcSink, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
 use std::path::{Path, PathBuf};
@@ -105,15 +108,7 @@ impl RerunRecorder {
             }
             .map_err(w)?;
         }
-        blueprint(layout)
-            .send(
-                &rec,
-                BlueprintActivation {
-                    make_active: true,
-                    make_default: true,
-                },
-            )
-            .map_err(w)?;
+        send_blueprint(&rec, layout).map_err(w)?;
         Ok(RerunRecorder {
             path: path.to_path_buf(),
             file,
@@ -307,9 +302,65 @@ fn entity(group: &str, name: &str) -> String {
     format!("signals/{group}/{name}")
 }
 
+/// Sends the blueprint of `layout`, its 3D view's camera framing the bodies.
+///
+/// Rerun's Rust `Spatial3DView` cannot take an `EyeControls3D` (its properties are
+/// crate-private), so the blueprint is serialised into a stream in memory and the eye joins
+/// its store as one more chunk at `view/<id>/EyeControls3D`, where the viewer and the Python
+/// SDK put it, before the activation command.
+fn send_blueprint(rec: &RecordingStream, layout: &Layout) -> rerun::RecordingStreamResult<()> {
+    let Some(app) = rec.store_info().map(|i| i.application_id().clone()) else {
+        return Ok(()); // a disabled stream
+    };
+    let (blueprint, rig) = blueprint(layout);
+    let (capture, captured) = RecordingStreamBuilder::new(app.clone())
+        .send_properties(false)
+        .memory()?;
+    blueprint.send(
+        &capture,
+        BlueprintActivation {
+            make_active: true,
+            make_default: true,
+        },
+    )?;
+    let mut msgs = captured.take();
+    let Some(activation) = msgs.iter().find_map(|m| match m {
+        LogMsg::BlueprintActivationCommand(c) => Some(c.clone()),
+        _ => None,
+    }) else {
+        return Ok(());
+    };
+    let id = activation.blueprint_id.clone();
+    // The blueprint store's own messages: its store info first, as `send_blueprint` needs.
+    msgs.retain(|m| m.store_id() == &id && !matches!(m, LogMsg::BlueprintActivationCommand(_)));
+    if let (Some(view), Some(eye)) = (rig, layout.eye()) {
+        let (stream, chunks) = RecordingStreamBuilder::new(app)
+            .recording_id(id.recording_id().clone())
+            .blueprint()
+            .memory()?;
+        stream.set_time_sequence("blueprint", 0);
+        stream.log(
+            format!("{view}/EyeControls3D"),
+            &EyeControls3D::new()
+                .with_kind(Eye3DKind::Orbital)
+                .with_position(eye.position)
+                .with_look_target(eye.look_target)
+                .with_eye_up([0.0, 1.0, 0.0]),
+        )?;
+        msgs.extend(
+            chunks
+                .take()
+                .into_iter()
+                .filter(|m| matches!(m, LogMsg::ArrowMsg(..)) && m.store_id() == &id),
+        );
+    }
+    rec.send_blueprint(msgs, activation);
+    Ok(())
+}
+
 /// Time-series views stacked like the thesis's figures, beside the phase plane, the rig,
-/// the events and the scene.
-fn blueprint(layout: &Layout) -> Blueprint {
+/// the events and the scene; with the blueprint path of the rig's 3D view.
+fn blueprint(layout: &Layout) -> (Blueprint, Option<rerun::EntityPath>) {
     let plots: Vec<ContainerLike> = layout
         .views
         .iter()
@@ -328,13 +379,19 @@ fn blueprint(layout: &Layout) -> Blueprint {
                 .into(),
         );
     }
+    let mut rig = None;
     if !layout.bodies.is_empty() {
-        side.push(Spatial3DView::new("Rig").with_origin("/rig").into());
+        let view: ContainerLike = Spatial3DView::new("Rig").with_origin("/rig").into();
+        if let ContainerLike::View(v) = &view {
+            rig = Some(v.blueprint_path());
+        }
+        side.push(view);
     }
     side.push(TextLogView::new("Events").with_origin("/events").into());
     side.push(TextDocumentView::new("Scene").with_origin("/scene").into());
-    Blueprint::new(Horizontal::new([
+    let blueprint = Blueprint::new(Horizontal::new([
         Vertical::new(plots).into(),
         Vertical::new(side).into(),
-    ]))
+    ]));
+    (blueprint, rig)
 }

@@ -61,11 +61,14 @@ fn table() -> SignalTable<RigSample> {
             .into_iter()
             // Base, shaft, ring, plate: each its own colour.
             .zip([[80, 80, 95], [60, 160, 90], [225, 130, 30], [40, 110, 200]])
-            .map(|((name, vertices, triangles), color)| {
-                Body::new(name, [0.0; 3], color).with_mesh(Mesh {
-                    vertices,
-                    triangles,
-                })
+            .zip(HEIGHTS)
+            .map(|(((name, vertices, triangles), color), y)| {
+                Body::new(name, [0.0; 3], color)
+                    .with_mesh(Mesh {
+                        vertices,
+                        triangles,
+                    })
+                    .at([0.0, y as f32, 0.0])
             })
             .collect(),
         views: vec![
@@ -83,6 +86,9 @@ fn table() -> SignalTable<RigSample> {
     }
 }
 
+/// Where base, shaft, ring and plate stand on the rig axis y at rest, as drawn [m].
+const HEIGHTS: [f64; 4] = [0.0, 0.15, 0.2, 0.3];
+
 /// The bodies as the viewers draw them: base turning with θ0, shaft with θ2, the ring with θ2
 /// at its axial position, the plate with θ1 [m, rad].
 fn bodies(s: &RigSample) -> [Pose; 4] {
@@ -90,11 +96,12 @@ fn bodies(s: &RigSample) -> [Pose; 4] {
         translation: [0.0, y, 0.0],
         angle,
     };
+    let [base, shaft, ring, plate] = HEIGHTS;
     [
-        at(0.0, s.theta0),
-        at(0.15, s.theta2),
-        at(0.2 + s.ring_x, s.theta2),
-        at(0.3, s.theta1),
+        at(base, s.theta0),
+        at(shaft, s.theta2),
+        at(ring + s.ring_x, s.theta2),
+        at(plate, s.theta1),
     ]
 }
 

@@ -252,6 +252,73 @@ fn the_rrd_carries_a_blueprint_with_the_figures_views() {
     }
 }
 
+/// The rig's 3D view opens on a camera that frames plate, shaft, ring and base (issue 17): the
+/// blueprint holds one eye, on the "Rig" view, looking at the centre of the bodies' bounding
+/// box, and every vertex of the four bodies at rest lies inside its vertical field of view
+/// (Rerun's 55°) and inside the same angle across, so a square view shows them whole.
+#[test]
+fn the_rig_view_opens_on_a_camera_framing_its_bodies() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rrd, _, _) = recorded(
+        dir.path(),
+        "scenes/rig/fig-4.20-harmonic.toml",
+        &["--set", "run.t_end=0.2"],
+    );
+    let eyes = fours_record::read::rrd_blueprint_eyes(&rrd).unwrap();
+    assert_eq!(eyes.len(), 1, "{eyes:?}");
+    let (entity, eye) = &eyes[0];
+    let views = fours_record::read::rrd_blueprint_views(&rrd).unwrap();
+    assert!(
+        views
+            .iter()
+            .any(|v| *entity == format!("{v}/EyeControls3D")),
+        "{entity} on a view of {views:?}"
+    );
+    // The bodies as run/rig.rs draws them at rest: base, shaft, ring, plate up the y axis.
+    let points: Vec<[f32; 3]> = fours_rig::body_meshes()
+        .into_iter()
+        .zip([0.0f32, 0.15, 0.2, 0.3])
+        .flat_map(|((_, vertices, _), y)| vertices.into_iter().map(move |v| [v[0], v[1] + y, v[2]]))
+        .collect();
+    let (lo, hi) = points
+        .iter()
+        .fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+            (
+                std::array::from_fn(|k| lo[k].min(p[k])),
+                std::array::from_fn(|k| hi[k].max(p[k])),
+            )
+        });
+    for k in 0..3 {
+        let centre = 0.5 * (lo[k] + hi[k]);
+        assert!(
+            (eye.look_target[k] - centre).abs() < 1e-6,
+            "{eye:?} {lo:?} {hi:?}"
+        );
+    }
+    let sub = |a: [f32; 3], b: [f32; 3]| -> [f32; 3] { std::array::from_fn(|k| a[k] - b[k]) };
+    let dot = |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f32>();
+    let axis = sub(eye.look_target, eye.position);
+    let half_fov = 0.5 * 55f32.to_radians();
+    let widest = points
+        .iter()
+        .map(|&p| {
+            let d = sub(p, eye.position);
+            (dot(d, axis) / (dot(d, d) * dot(axis, axis)).sqrt()).acos()
+        })
+        .fold(0.0f32, f32::max);
+    assert!(
+        widest < half_fov,
+        "a body's point {widest} rad off the axis"
+    );
+    // Framed, not lost in the distance: the bodies fill over half the view's half-angle.
+    assert!(
+        widest > 0.5 * half_fov,
+        "{widest} rad: the bodies are small"
+    );
+    // Seen from above the plate's plane, y up.
+    assert!(eye.position[1] > eye.look_target[1], "{eye:?}");
+}
+
 /// The summary's analyses end the recording's log, so a viewer shows them beside the run:
 /// an identification run's last `/events` entry is its `identify` line, the same text the
 /// summary prints.
