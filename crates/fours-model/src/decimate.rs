@@ -36,18 +36,25 @@ impl<T: Clone> MinMaxDecimator<T> {
 
     /// Feeds one sample with its key value; emits finished buckets' rows to `out`.
     #[inline]
-    pub fn push(&mut self, key: f64, item: &T, mut out: impl FnMut(&T)) {
+    pub fn push(&mut self, key: f64, item: &T, out: impl FnMut(&T)) {
+        self.push_with(key, || item.clone(), out);
+    }
+
+    /// [`MinMaxDecimator::push`] of the sample `item` makes, made only if it is kept (a new
+    /// extreme of its bucket, or every sample for `every = 1`).
+    #[inline]
+    pub fn push_with(&mut self, key: f64, item: impl Fn() -> T, mut out: impl FnMut(&T)) {
         if self.every == 1 {
-            out(item);
+            out(&item());
             return;
         }
         let seq = self.seq;
         self.seq += 1;
         if self.min.as_ref().is_none_or(|m| key < m.1) {
-            self.min = Some((seq, key, item.clone()));
+            self.min = Some((seq, key, item()));
         }
         if self.max.as_ref().is_none_or(|m| key > m.1) {
-            self.max = Some((seq, key, item.clone()));
+            self.max = Some((seq, key, item()));
         }
         self.count += 1;
         if self.count == self.every {

@@ -448,7 +448,7 @@ impl<W: Augmented> Core<W> {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn observe(&self) -> Observation {
         let (u1, u2) = self.deformations();
         let (x0, v0) = if self.has_base {
@@ -485,7 +485,8 @@ impl<W: Augmented> Core<W> {
         w[STEP] + (0..pairs).map(|j| w[p_index(j)]).sum::<f64>()
     }
 
-    #[inline]
+    /// Inlined into the run loop, so that what an observer does not read is not computed.
+    #[inline(always)]
     fn sample(&self) -> Sample {
         let (u1, u2) = self.deformations();
         let p = &self.plant;
@@ -698,7 +699,7 @@ impl<W: Augmented> Core<W> {
     }
 
     /// [`ExactEngine::step`].
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
         if command != self.active {
             self.switch_to(command);
@@ -942,15 +943,15 @@ impl<W: Augmented> Engine for Core<W>
 where
     Core<W>: Send,
 {
-    #[inline]
+    #[inline(always)]
     fn observe(&self) -> Observation {
         Core::observe(self)
     }
-    #[inline]
+    #[inline(always)]
     fn sample(&self) -> Sample {
         Core::sample(self)
     }
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
         Core::step(self, command)
     }
@@ -1049,7 +1050,7 @@ pub trait Engine: Send {
         ))
     }
     /// [`Engine::step`] or [`Engine::step_scheduled`], as the decision asks.
-    #[inline]
+    #[inline(always)]
     fn apply(&mut self, decision: &Decision) -> Result<(), ModelError> {
         match decision.scheduled {
             None => self.step(decision.state),
@@ -1064,9 +1065,9 @@ pub trait Engine: Send {
     }
     /// [`simulate`]'s loop, compiled per engine and observer; an engine may run it faster.
     /// Any non-finite signal or energy ends the run at its sample, before `on_sample` sees it.
-    fn run(
+    fn run<L: SwitchingLaw + ?Sized>(
         &mut self,
-        law: &mut dyn SwitchingLaw,
+        law: &mut L,
         samples: u64,
         on_sample: impl FnMut(&Sample, &Decision) -> bool,
     ) -> Result<(), ModelError>
@@ -1074,9 +1075,9 @@ pub trait Engine: Send {
         Self: Sized,
     {
         if self.guards_its_signals() {
-            run_loop::<Self, false>(self, law, samples, on_sample)
+            run_loop::<Self, L, false>(self, law, samples, on_sample)
         } else {
-            run_loop::<Self, true>(self, law, samples, on_sample)
+            run_loop::<Self, L, true>(self, law, samples, on_sample)
         }
     }
 }
@@ -1084,9 +1085,9 @@ pub trait Engine: Send {
 /// [`Engine::run`]'s loop; `CHECK` looks at every sample's signals and energies (an engine
 /// that guards them itself is spared the work, and its unused signals stay uncomputed).
 #[inline(always)]
-fn run_loop<E: Engine + ?Sized, const CHECK: bool>(
+fn run_loop<E: Engine + ?Sized, L: SwitchingLaw + ?Sized, const CHECK: bool>(
     engine: &mut E,
-    law: &mut dyn SwitchingLaw,
+    law: &mut L,
     samples: u64,
     mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {
@@ -1155,9 +1156,9 @@ impl Engine for ExactEngine {
         with_core!(&mut self.0, c => c.step_scheduled(command, switch))
     }
     /// The core's loop, dispatched on its storage once.
-    fn run(
+    fn run<L: SwitchingLaw + ?Sized>(
         &mut self,
-        law: &mut dyn SwitchingLaw,
+        law: &mut L,
         samples: u64,
         on_sample: impl FnMut(&Sample, &Decision) -> bool,
     ) -> Result<(), ModelError> {
@@ -1168,9 +1169,11 @@ impl Engine for ExactEngine {
 /// Runs `samples` sampling periods: at each t_n the law decides from the sampled state,
 /// `on_sample` sees the state at t_n with that decision, and the engine advances. The final
 /// state at t_N is reported too. `on_sample` returns false to stop early.
-pub fn simulate(
+/// A law of a known type (`&mut VelocityZeroCrossing`) is compiled into the loop; a
+/// `&mut dyn SwitchingLaw` (a scene's or a plugin's law) is called through its vtable.
+pub fn simulate<L: SwitchingLaw + ?Sized>(
     engine: &mut impl Engine,
-    law: &mut dyn SwitchingLaw,
+    law: &mut L,
     samples: u64,
     on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {

@@ -57,7 +57,8 @@ pub struct ScheduledSwitch {
 }
 
 /// A switching law, written once and used by every engine.
-pub trait SwitchingLaw: Send {
+/// A law is `Any`, so that the run loop can be compiled for a built-in law's own type.
+pub trait SwitchingLaw: Send + std::any::Any {
     /// The law's scene name.
     fn name(&self) -> &'static str;
     /// Decides S for [t_n, t_n + T_s) from the samples at t_n.
@@ -73,8 +74,42 @@ impl SwitchingLaw for VelocityZeroCrossing {
     fn name(&self) -> &'static str {
         "velocity"
     }
+    #[inline]
     fn decide(&mut self, obs: &Observation) -> Decision {
         Decision::held(by_sign(obs.v1), obs.v1)
+    }
+}
+
+/// A scene's law as the run loop calls it: the thesis's velocity law compiled into the loop
+/// (no call per sample), any other through its vtable.
+pub enum Compiled {
+    Velocity(VelocityZeroCrossing),
+    Dynamic(Box<dyn SwitchingLaw>),
+}
+
+impl Compiled {
+    pub fn new(law: Box<dyn SwitchingLaw>) -> Self {
+        if (law.as_ref() as &dyn std::any::Any).is::<VelocityZeroCrossing>() {
+            Compiled::Velocity(VelocityZeroCrossing)
+        } else {
+            Compiled::Dynamic(law)
+        }
+    }
+}
+
+impl SwitchingLaw for Compiled {
+    fn name(&self) -> &'static str {
+        match self {
+            Compiled::Velocity(l) => l.name(),
+            Compiled::Dynamic(l) => l.name(),
+        }
+    }
+    #[inline(always)]
+    fn decide(&mut self, obs: &Observation) -> Decision {
+        match self {
+            Compiled::Velocity(l) => l.decide(obs),
+            Compiled::Dynamic(l) => l.decide(obs),
+        }
     }
 }
 
@@ -287,5 +322,36 @@ impl SwitchingLaw for PsssClosedLoop {
             SwitchState::K2
         };
         Decision::held(state, z * z_dot)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The velocity law is compiled in, any other law is kept, and both decide as the law
+    /// they were made of.
+    #[test]
+    fn a_compiled_law_decides_as_its_law() {
+        let obs = |v1: f64, x1: f64| Observation {
+            v1,
+            x1,
+            ..Default::default()
+        };
+        let make = |velocity: bool| -> Box<dyn SwitchingLaw> {
+            if velocity {
+                Box::new(VelocityZeroCrossing)
+            } else {
+                Box::new(SwitchingSurface { lambda: 2.0 })
+            }
+        };
+        for velocity in [true, false] {
+            let (mut law, mut compiled) = (make(velocity), Compiled::new(make(velocity)));
+            assert_eq!(matches!(compiled, Compiled::Velocity(_)), velocity);
+            assert_eq!(compiled.name(), law.name());
+            for (v1, x1) in [(0.5, -1.0), (-0.5, 1.0), (0.0, -0.1), (-1e-300, 0.0)] {
+                assert_eq!(compiled.decide(&obs(v1, x1)), law.decide(&obs(v1, x1)));
+            }
+        }
     }
 }

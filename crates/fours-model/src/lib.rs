@@ -37,8 +37,8 @@ pub use decimate::MinMaxDecimator;
 pub use disturbance::{BaseMotion, Disturbance, Harmonic, Interpolation, Step, Table};
 pub use engine::{simulate, EnergyBooks, Engine, ExactEngine, Sample};
 pub use law::{
-    Decision, DutyCycle, Fixed, Observation, Pid, PsssClosedLoop, PsssOpenLoop, ScheduledSwitch,
-    SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
+    Compiled, Decision, DutyCycle, Fixed, Observation, Pid, PsssClosedLoop, PsssOpenLoop,
+    ScheduledSwitch, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
 pub use plant::{Oscillator, Plant, State, SubsystemFriction, SwitchState};
 pub use psss::{Psss, PsssEngine, PsssState};

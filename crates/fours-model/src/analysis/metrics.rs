@@ -24,6 +24,7 @@ impl<S> Default for SwitchCounter<S> {
 }
 
 impl<S: Copy + PartialEq> SwitchCounter<S> {
+    #[inline]
     pub fn push(&mut self, state: S) {
         if self.last.is_some_and(|l| l != state) {
             self.switches += 1;
@@ -59,10 +60,16 @@ impl WindowExtremes {
             max: f64::NEG_INFINITY,
         }
     }
+    #[inline]
     pub fn push(&mut self, t: f64, x: f64) {
         if t >= self.t0 && t <= self.t1 {
-            self.min = self.min.min(x);
-            self.max = self.max.max(x);
+            // A NaN is passed over, as by f64::min, in one instruction each.
+            if x < self.min {
+                self.min = x;
+            }
+            if x > self.max {
+                self.max = x;
+            }
         }
     }
     /// Peak amplitude max |x| over the window.
@@ -91,6 +98,7 @@ impl SettlingTime {
             last_outside: None,
         }
     }
+    #[inline]
     pub fn push(&mut self, t: f64, x: f64) {
         if x.abs() > self.band {
             self.last_outside = Some(t);
@@ -109,6 +117,7 @@ pub struct Rms {
 }
 
 impl Rms {
+    #[inline]
     pub fn push(&mut self, x: f64) {
         self.sum_sq += x * x;
         self.n += 1;

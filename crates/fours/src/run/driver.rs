@@ -112,11 +112,12 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
         self.out.writes()
     }
 
-    /// Offers a row to the decimator, keyed by x1; `keep` writes the rows it keeps.
+    /// Offers the row `row` makes to the decimator, keyed by x1 (made only if it is kept);
+    /// `keep` writes the rows it keeps.
     #[inline]
-    pub fn keep(&mut self, x1: f64, row: &R, mut keep: impl FnMut(&mut Outputs, &R)) {
+    pub fn keep(&mut self, x1: f64, row: impl Fn() -> R, mut keep: impl FnMut(&mut Outputs, &R)) {
         let out = &mut self.out;
-        self.decimator.push(x1, row, |r| keep(out, r));
+        self.decimator.push_with(x1, row, |r| keep(out, r));
     }
 
     /// Logs a switch when the state differs from the last sample's, described by `text`.

@@ -8,7 +8,7 @@ use super::signals::{sig, values, SignalDef, SignalTable, Unit};
 use super::{identification, shock_criteria, spectrum, RunError, RunOptions, Summary};
 use crate::setup::{Lumped, Setup};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
-use fours_model::{simulate, Engine, ExactEngine, Sample, SwitchState};
+use fours_model::{simulate, Compiled, Decision, Engine, ExactEngine, Sample, SwitchState};
 use fours_record::{Body, Pose, Spring, View};
 
 /// One sample offered to the decimator: the state and the law's decision at it.
@@ -111,6 +111,25 @@ fn table() -> SignalTable<Recorded> {
     }
 }
 
+/// What is written of a sample.
+fn write(
+    d: &mut Driver<Row, SwitchState>,
+    keep: &mut impl FnMut(&mut Outputs, &Row),
+    s: &Sample,
+    dec: &Decision,
+) {
+    d.state(s.n, s.t, dec.state, |state| {
+        let [s1, s2] = state.bits();
+        format!("switch to S = [{s1}, {s2}]")
+    });
+    let row = || Row {
+        s: *s,
+        state: dec.state,
+        decision: dec.variable,
+    };
+    d.keep(s.state.x1, row, keep);
+}
+
 /// Runs a lumped scene on the exact engine, or on the plugin engine its `[engine]` names.
 pub(super) fn run(setup: &Setup, m: &Lumped, opts: &RunOptions) -> Result<Summary, RunError> {
     match &setup.input.engine {
@@ -177,26 +196,25 @@ fn drive(
         out.row(s.n, csv, r.state.bits(), &buf, &bodies);
     };
     let writes = d.writes();
-    let mut law = setup.switching_law();
-    let result = simulate(&mut engine, law.as_mut(), setup.samples, |s, dec| {
-        d.collector.push(s.t, s.state.x1, dec.state);
-        d.collector.identify(s.state.x1, s.state.v1, s.force);
-        if d.compares() {
-            d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
-        }
-        if writes {
-            d.state(s.n, s.t, dec.state, |state| {
-                let [s1, s2] = state.bits();
-                format!("switch to S = [{s1}, {s2}]")
-            });
-            let row = Row {
-                s: *s,
-                state: dec.state,
-                decision: dec.variable,
-            };
-            d.keep(s.state.x1, &row, &mut keep);
-        }
-        d.go_on(s.n)
-    });
+    let mut law = Compiled::new(setup.switching_law());
+    // The observer is compiled into the run loop, so that the engine computes only the
+    // signals read here.
+    let result = simulate(
+        &mut engine,
+        &mut law,
+        setup.samples,
+        #[inline(always)]
+        |s: &Sample, dec: &Decision| {
+            d.collector.push(s.t, s.state.x1, dec.state);
+            d.collector.identify(s.state.x1, s.state.v1, s.force);
+            if d.compares() {
+                d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
+            }
+            if writes {
+                write(&mut d, &mut keep, s, dec);
+            }
+            d.go_on(s.n)
+        },
+    );
     d.finish(keep, engine.sample(), Ending::of(result), vec![], |_| {})
 }

@@ -131,7 +131,7 @@ impl<S: Copy + PartialEq> Collector<S> {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, t: f64, x1: f64, state: S) {
         self.switches.push(state);
         self.whole.push(t, x1);

@@ -116,12 +116,12 @@ pub(super) fn run(setup: &Setup, m: &PsssModel, opts: &RunOptions) -> Result<Sum
                 let what = if closed { "closes" } else { "opens" };
                 format!("switch s {what}: k_eff = {k_eff} N/m")
             });
-            let row = Row {
+            let row = || Row {
                 s: *s,
                 closed,
                 k_eff,
             };
-            d.keep(s.state.x1, &row, &mut keep);
+            d.keep(s.state.x1, row, &mut keep);
         }
         d.go_on(s.n)
     });

@@ -283,7 +283,7 @@ pub(super) fn run(
                 }
                 d.collector.identify(s.theta1, s.omega1, s.motor_torque);
                 if d.writes() {
-                    d.keep(s.theta1, s, &mut keep);
+                    d.keep(s.theta1, || s.clone(), &mut keep);
                 }
                 last = Some(s.clone());
                 d.go_on(s.n)
