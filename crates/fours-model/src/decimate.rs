@@ -36,12 +36,17 @@ impl<T: Clone> MinMaxDecimator<T> {
 
     /// Feeds one sample with its key value; emits finished buckets' rows to `out`.
     #[inline]
-    pub fn push(&mut self, key: f64, item: &T, out: impl FnMut(&T)) {
+    pub fn push(&mut self, key: f64, item: &T, mut out: impl FnMut(&T)) {
+        if self.every == 1 {
+            out(item);
+            return;
+        }
         self.push_with(key, || item.clone(), out);
     }
 
-    /// [`MinMaxDecimator::push`] of the sample `item` makes, made only if it is kept (a new
-    /// extreme of its bucket, or every sample for `every = 1`).
+    /// [`MinMaxDecimator::push`] of the sample `item` makes, made only when it is a new
+    /// extreme of its bucket so far (twice for a bucket's first sample), or passed on
+    /// (`every = 1`).
     #[inline]
     pub fn push_with(&mut self, key: f64, item: impl Fn() -> T, mut out: impl FnMut(&T)) {
         if self.every == 1 {

@@ -1063,7 +1063,8 @@ pub trait Engine: Send {
     fn guards_its_signals(&self) -> bool {
         false
     }
-    /// [`simulate`]'s loop, compiled per engine and observer; an engine may run it faster.
+    /// [`simulate`]'s loop, compiled per engine, law and observer; an engine may run it
+    /// faster.
     /// Any non-finite signal or energy ends the run at its sample, before `on_sample` sees it.
     fn run<L: SwitchingLaw + ?Sized>(
         &mut self,

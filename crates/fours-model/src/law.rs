@@ -82,33 +82,35 @@ impl SwitchingLaw for VelocityZeroCrossing {
 
 /// A scene's law as the run loop calls it: the thesis's velocity law compiled into the loop
 /// (no call per sample), any other through its vtable.
-pub enum Compiled {
+pub enum LawDispatch {
     Velocity(VelocityZeroCrossing),
     Dynamic(Box<dyn SwitchingLaw>),
 }
 
-impl Compiled {
-    pub fn new(law: Box<dyn SwitchingLaw>) -> Self {
-        if (law.as_ref() as &dyn std::any::Any).is::<VelocityZeroCrossing>() {
-            Compiled::Velocity(VelocityZeroCrossing)
+impl From<Box<dyn SwitchingLaw>> for LawDispatch {
+    fn from(law: Box<dyn SwitchingLaw>) -> Self {
+        use std::any::Any;
+        if (law.as_ref() as &dyn Any).is::<VelocityZeroCrossing>() {
+            let law: Box<dyn Any> = law;
+            LawDispatch::Velocity(*law.downcast().expect("a velocity law"))
         } else {
-            Compiled::Dynamic(law)
+            LawDispatch::Dynamic(law)
         }
     }
 }
 
-impl SwitchingLaw for Compiled {
+impl SwitchingLaw for LawDispatch {
     fn name(&self) -> &'static str {
         match self {
-            Compiled::Velocity(l) => l.name(),
-            Compiled::Dynamic(l) => l.name(),
+            LawDispatch::Velocity(l) => l.name(),
+            LawDispatch::Dynamic(l) => l.name(),
         }
     }
     #[inline(always)]
     fn decide(&mut self, obs: &Observation) -> Decision {
         match self {
-            Compiled::Velocity(l) => l.decide(obs),
-            Compiled::Dynamic(l) => l.decide(obs),
+            LawDispatch::Velocity(l) => l.decide(obs),
+            LawDispatch::Dynamic(l) => l.decide(obs),
         }
     }
 }
@@ -332,7 +334,7 @@ mod tests {
     /// The velocity law is compiled in, any other law is kept, and both decide as the law
     /// they were made of.
     #[test]
-    fn a_compiled_law_decides_as_its_law() {
+    fn a_dispatched_law_decides_as_its_law() {
         let obs = |v1: f64, x1: f64| Observation {
             v1,
             x1,
@@ -346,11 +348,11 @@ mod tests {
             }
         };
         for velocity in [true, false] {
-            let (mut law, mut compiled) = (make(velocity), Compiled::new(make(velocity)));
-            assert_eq!(matches!(compiled, Compiled::Velocity(_)), velocity);
-            assert_eq!(compiled.name(), law.name());
+            let (mut law, mut dispatched) = (make(velocity), LawDispatch::from(make(velocity)));
+            assert_eq!(matches!(dispatched, LawDispatch::Velocity(_)), velocity);
+            assert_eq!(dispatched.name(), law.name());
             for (v1, x1) in [(0.5, -1.0), (-0.5, 1.0), (0.0, -0.1), (-1e-300, 0.0)] {
-                assert_eq!(compiled.decide(&obs(v1, x1)), law.decide(&obs(v1, x1)));
+                assert_eq!(dispatched.decide(&obs(v1, x1)), law.decide(&obs(v1, x1)));
             }
         }
     }

@@ -37,7 +37,7 @@ pub use decimate::MinMaxDecimator;
 pub use disturbance::{BaseMotion, Disturbance, Harmonic, Interpolation, Step, Table};
 pub use engine::{simulate, EnergyBooks, Engine, ExactEngine, Sample};
 pub use law::{
-    Compiled, Decision, DutyCycle, Fixed, Observation, Pid, PsssClosedLoop, PsssOpenLoop,
+    Decision, DutyCycle, Fixed, LawDispatch, Observation, Pid, PsssClosedLoop, PsssOpenLoop,
     ScheduledSwitch, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
 pub use plant::{Oscillator, Plant, State, SubsystemFriction, SwitchState};

@@ -105,9 +105,9 @@ impl Eye {
     /// [rad].
     const ELEVATION: f32 = 25.0 * std::f32::consts::PI / 180.0;
 
-    /// The camera that frames `points`: it looks at the centre of their bounding box from
-    /// far enough that the box's bounding sphere fills 1/1.3 of the view's height (or width,
-    /// for a view as wide as high). `None` without points.
+    /// The camera that frames `points`: it looks at the centre of their bounding box from 1.3
+    /// times the distance at which the box's bounding sphere would touch the view's top and
+    /// bottom (and its sides, in a view as wide as high). `None` without points.
     pub fn framing(points: &[[f32; 3]]) -> Option<Eye> {
         let (lo, hi) = points.iter().fold(
             ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
@@ -450,22 +450,31 @@ pub(crate) fn scene_markdown(info: &RunInfo) -> String {
 mod tests {
     use super::*;
 
-    /// A unit cube's bounding sphere (radius √3/2) seen from the framing distance subtends
-    /// asin(1/1.3 · sin 27.5°) each side of the axis: 1/1.3 of the view's half-height, as
-    /// the doc says; the eye looks at the cube's centre from above.
+    /// A unit cube at (1, 2, 3): the eye looks at its centre from above, every corner lies
+    /// inside the half field of view and the farthest beyond half of it, and the eye stands
+    /// at 1.3 times the distance at which the cube's bounding sphere (radius √3/2) touches
+    /// the view's edges.
     #[test]
     fn framing_puts_the_bounding_sphere_inside_the_view() {
         let cube = Body::new("cube", [0.5; 3], [0; 3]).at([1.0, 2.0, 3.0]);
-        let eye = Eye::framing(&cube.points()).unwrap();
+        let corners = cube.points();
+        let eye = Eye::framing(&corners).unwrap();
         assert_eq!(eye.look_target, [1.0, 2.0, 3.0]);
-        let d: f32 = (0..3)
-            .map(|k| (eye.position[k] - eye.look_target[k]).powi(2))
-            .sum::<f32>()
-            .sqrt();
-        let seen = (3f32.sqrt() / 2.0 / d).asin();
-        let expected = ((0.5 * Eye::FOV_Y).sin() / 1.3).asin();
-        assert!((seen - expected).abs() < 1e-5, "{seen} vs {expected}");
         assert!(eye.position[1] > 2.0);
+        let sub = |a: [f32; 3], b: [f32; 3]| -> [f32; 3] { std::array::from_fn(|k| a[k] - b[k]) };
+        let dot = |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f32>();
+        let axis = sub(eye.look_target, eye.position);
+        let half = 0.5 * Eye::FOV_Y;
+        let widest = corners
+            .iter()
+            .map(|&p| {
+                let d = sub(p, eye.position);
+                (dot(d, axis) / (dot(d, d) * dot(axis, axis)).sqrt()).acos()
+            })
+            .fold(0.0f32, f32::max);
+        assert!(widest < half && widest > 0.5 * half, "{widest} rad");
+        let touching = 3f32.sqrt() / 2.0 / half.sin();
+        assert!((dot(axis, axis).sqrt() / touching - 1.3).abs() < 1e-5);
         assert_eq!(Eye::framing(&[]), None);
     }
 

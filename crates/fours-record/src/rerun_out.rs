@@ -337,6 +337,7 @@ fn send_blueprint(rec: &RecordingStream, layout: &Layout) -> rerun::RecordingStr
         let (stream, chunks) = RecordingStreamBuilder::new(app)
             .recording_id(id.recording_id().clone())
             .blueprint()
+            .send_properties(false)
             .memory()?;
         stream.set_time_sequence("blueprint", 0);
         stream.log(

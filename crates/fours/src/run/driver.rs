@@ -112,12 +112,17 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
         self.out.writes()
     }
 
-    /// Offers the row `row` makes to the decimator, keyed by x1 (made only if it is kept);
-    /// `keep` writes the rows it keeps.
+    /// Offers the row `make_row` makes to the decimator, keyed by x1 (made only when it is a
+    /// new extreme of its bucket so far); `keep` writes the rows it keeps.
     #[inline]
-    pub fn keep(&mut self, x1: f64, row: impl Fn() -> R, mut keep: impl FnMut(&mut Outputs, &R)) {
+    pub fn keep(
+        &mut self,
+        x1: f64,
+        make_row: impl Fn() -> R,
+        mut keep: impl FnMut(&mut Outputs, &R),
+    ) {
         let out = &mut self.out;
-        self.decimator.push_with(x1, row, |r| keep(out, r));
+        self.decimator.push_with(x1, make_row, |r| keep(out, r));
     }
 
     /// Logs a switch when the state differs from the last sample's, described by `text`.

@@ -8,7 +8,7 @@ use super::signals::{sig, values, SignalDef, SignalTable, Unit};
 use super::{identification, shock_criteria, spectrum, RunError, RunOptions, Summary};
 use crate::setup::{Lumped, Setup};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
-use fours_model::{simulate, Compiled, Decision, Engine, ExactEngine, Sample, SwitchState};
+use fours_model::{simulate, Decision, Engine, ExactEngine, LawDispatch, Sample, SwitchState};
 use fours_record::{Body, Pose, Spring, View};
 
 /// One sample offered to the decimator: the state and the law's decision at it.
@@ -111,8 +111,8 @@ fn table() -> SignalTable<Recorded> {
     }
 }
 
-/// What is written of a sample.
-fn write(
+/// What is written of a sample: its switch event, its row for the decimator.
+fn write_sample(
     d: &mut Driver<Row, SwitchState>,
     keep: &mut impl FnMut(&mut Outputs, &Row),
     s: &Sample,
@@ -196,7 +196,7 @@ fn drive(
         out.row(s.n, csv, r.state.bits(), &buf, &bodies);
     };
     let writes = d.writes();
-    let mut law = Compiled::new(setup.switching_law());
+    let mut law = LawDispatch::from(setup.switching_law());
     // The observer is compiled into the run loop, so that the engine computes only the
     // signals read here.
     let result = simulate(
@@ -211,7 +211,7 @@ fn drive(
                 d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
             }
             if writes {
-                write(&mut d, &mut keep, s, dec);
+                write_sample(&mut d, &mut keep, s, dec);
             }
             d.go_on(s.n)
         },

@@ -253,7 +253,8 @@ fn the_rrd_carries_a_blueprint_with_the_figures_views() {
 }
 
 /// The rig's 3D view opens on a camera that frames plate, shaft, ring and base (issue 17): the
-/// blueprint holds one eye, on the "Rig" view, looking at the centre of the bodies' bounding
+/// blueprint holds one eye, on one of its views (the 3D view is the only one with bodies),
+/// looking at the centre of the bodies' bounding
 /// box, and every vertex of the four bodies at rest lies inside its vertical field of view
 /// (Rerun's 55°) and inside the same angle across, so a square view shows them whole.
 #[test]
@@ -274,7 +275,8 @@ fn the_rig_view_opens_on_a_camera_framing_its_bodies() {
             .any(|v| *entity == format!("{v}/EyeControls3D")),
         "{entity} on a view of {views:?}"
     );
-    // The bodies as run/rig.rs draws them at rest: base, shaft, ring, plate up the y axis.
+    // The bodies as run/rig.rs draws them at rest, base, shaft, ring and plate up the y axis:
+    // its heights written here again, so that the test checks them rather than reads them.
     let points: Vec<[f32; 3]> = fours_rig::body_meshes()
         .into_iter()
         .zip([0.0f32, 0.15, 0.2, 0.3])
