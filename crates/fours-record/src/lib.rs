@@ -136,6 +136,27 @@ impl Eye {
             look_target: centre,
         })
     }
+
+    /// The eye's distance from its look target [m].
+    pub fn distance(&self) -> f32 {
+        let axis: [f32; 3] = std::array::from_fn(|k| self.look_target[k] - self.position[k]);
+        axis.iter().map(|a| a * a).sum::<f32>().sqrt()
+    }
+
+    /// The largest angle between the view's axis and a ray from the eye to one of `points`
+    /// [rad]: every point is in view while it stays below half the field of view.
+    pub fn widest(&self, points: &[[f32; 3]]) -> f32 {
+        let axis: [f32; 3] = std::array::from_fn(|k| self.look_target[k] - self.position[k]);
+        let dot = |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f32>();
+        points
+            .iter()
+            .map(|p| {
+                let d: [f32; 3] = std::array::from_fn(|k| p[k] - self.position[k]);
+                let cos = dot(d, axis) / (dot(d, d) * dot(axis, axis)).sqrt();
+                cos.clamp(-1.0, 1.0).acos()
+            })
+            .fold(0.0, f32::max)
+    }
 }
 
 /// A time-series view of the blueprint: a title and the groups it shows.
@@ -461,21 +482,20 @@ mod tests {
         let eye = Eye::framing(&corners).unwrap();
         assert_eq!(eye.look_target, [1.0, 2.0, 3.0]);
         assert!(eye.position[1] > 2.0);
-        let sub = |a: [f32; 3], b: [f32; 3]| -> [f32; 3] { std::array::from_fn(|k| a[k] - b[k]) };
-        let dot = |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f32>();
-        let axis = sub(eye.look_target, eye.position);
         let half = 0.5 * Eye::FOV_Y;
-        let widest = corners
-            .iter()
-            .map(|&p| {
-                let d = sub(p, eye.position);
-                (dot(d, axis) / (dot(d, d) * dot(axis, axis)).sqrt()).acos()
-            })
-            .fold(0.0f32, f32::max);
+        let widest = eye.widest(&corners);
         assert!(widest < half && widest > 0.5 * half, "{widest} rad");
         let touching = 3f32.sqrt() / 2.0 / half.sin();
-        assert!((dot(axis, axis).sqrt() / touching - 1.3).abs() < 1e-5);
+        assert!((eye.distance() / touching - 1.3).abs() < 1e-5);
         assert_eq!(Eye::framing(&[]), None);
+        // On the axis: 0; a point beside the target, at right angles to the axis, at the
+        // eye's distance: 45°.
+        assert_eq!(eye.widest(&[eye.look_target]), 0.0);
+        let (p, t) = (eye.position, eye.look_target);
+        let side = [t[0] + (t[2] - p[2]), t[1], t[2] - (t[0] - p[0])];
+        let ratio = eye.distance() / ((p[0] - t[0]).powi(2) + (p[2] - t[2]).powi(2)).sqrt();
+        let side: [f32; 3] = std::array::from_fn(|k| t[k] + ratio * (side[k] - t[k]));
+        assert!((eye.widest(&[side]) - std::f32::consts::FRAC_PI_4).abs() < 1e-4);
     }
 
     #[test]

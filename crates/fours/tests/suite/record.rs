@@ -297,17 +297,8 @@ fn the_rig_view_opens_on_a_camera_framing_its_bodies() {
             "{eye:?} {lo:?} {hi:?}"
         );
     }
-    let sub = |a: [f32; 3], b: [f32; 3]| -> [f32; 3] { std::array::from_fn(|k| a[k] - b[k]) };
-    let dot = |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f32>();
-    let axis = sub(eye.look_target, eye.position);
     let half_fov = 0.5 * 55f32.to_radians();
-    let widest = points
-        .iter()
-        .map(|&p| {
-            let d = sub(p, eye.position);
-            (dot(d, axis) / (dot(d, d) * dot(axis, axis)).sqrt()).acos()
-        })
-        .fold(0.0f32, f32::max);
+    let widest = eye.widest(&points);
     assert!(
         widest < half_fov,
         "a body's point {widest} rad off the axis"
