@@ -485,7 +485,8 @@ impl<W: Augmented> Core<W> {
         w[STEP] + (0..pairs).map(|j| w[p_index(j)]).sum::<f64>()
     }
 
-    /// Inlined into the run loop, so that what an observer does not read is not computed.
+    /// Inlined into the run loop, which is then one function with no call per sample (every
+    /// field is still computed: the observer is handed the whole sample).
     #[inline(always)]
     fn sample(&self) -> Sample {
         let (u1, u2) = self.deformations();

@@ -137,16 +137,20 @@ impl Eye {
         })
     }
 
+    /// From the eye to its look target [m].
+    fn axis(&self) -> [f32; 3] {
+        std::array::from_fn(|k| self.look_target[k] - self.position[k])
+    }
+
     /// The eye's distance from its look target [m].
     pub fn distance(&self) -> f32 {
-        let axis: [f32; 3] = std::array::from_fn(|k| self.look_target[k] - self.position[k]);
-        axis.iter().map(|a| a * a).sum::<f32>().sqrt()
+        self.axis().iter().map(|a| a * a).sum::<f32>().sqrt()
     }
 
     /// The largest angle between the view's axis and a ray from the eye to one of `points`
     /// [rad]: every point is in view while it stays below half the field of view.
     pub fn widest(&self, points: &[[f32; 3]]) -> f32 {
-        let axis: [f32; 3] = std::array::from_fn(|k| self.look_target[k] - self.position[k]);
+        let axis = self.axis();
         let dot = |a: [f32; 3], b: [f32; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f32>();
         points
             .iter()

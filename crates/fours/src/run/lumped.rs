@@ -197,8 +197,7 @@ fn drive(
     };
     let writes = d.writes();
     let mut law = LawDispatch::from(setup.switching_law());
-    // The observer is compiled into the run loop, so that the engine computes only the
-    // signals read here.
+    // The observer is compiled into the run loop: one function, no call per sample.
     let result = simulate(
         &mut engine,
         &mut law,
