@@ -614,9 +614,10 @@ impl<W: Augmented> Core<W> {
         self.next_break = self.breakpoint();
     }
 
-    /// Applies the law's command at a sampling instant: the clutch events of Sec. 4.2.
+    /// Applies the law's command at a sampling instant: the clutch events of Sec. 4.2. The
+    /// new active deformation.
     #[inline]
-    fn switch_to(&mut self, to: SwitchState) {
+    fn switch_to(&mut self, to: SwitchState) -> f64 {
         let from = self.active;
         let (u1, u2) = self.deformations();
         // A massless connection point carries no momentum.
@@ -624,20 +625,22 @@ impl<W: Augmented> Core<W> {
             self.impact(from, to);
         }
         self.active = to;
-        match to {
+        let u = match to {
             SwitchState::K1 => {
-                self.w_mut()[U] = u1;
                 self.held = u2;
+                u1
             }
             SwitchState::K2 => {
-                self.w_mut()[U] = u2;
                 self.held = u1;
+                u2
             }
             SwitchState::Both => self.join_springs(u1, u2),
-        }
+        };
+        self.w_mut()[U] = u;
         if self.kernels[to.index()].is_none() {
             self.build_kernel();
         }
+        u
     }
 
     /// The velocity jump and kinetic-energy loss when the connection-point mass m2 is
@@ -668,15 +671,17 @@ impl<W: Augmented> Core<W> {
         self.w_mut()[V] = v_new;
     }
 
-    /// S = [1, 1]: the connection point snaps to the equilibrium of Eq. 2.9.
+    /// S = [1, 1]: the connection point snaps to the equilibrium of Eq. 2.9. The joined
+    /// deformation u1 + u2.
     #[inline(never)]
-    fn join_springs(&mut self, u1: f64, u2: f64) {
+    fn join_springs(&mut self, u1: f64, u2: f64) -> f64 {
         let (k1, k2) = (self.plant.k1, self.plant.k2);
         let before = 0.5 * (k1 * u1 * u1 + k2 * u2 * u2);
         self.w_mut()[U] = u1 + u2;
         self.held = 0.0;
         let (n1, n2) = self.deformations();
         self.books.clutch += before - 0.5 * (k1 * n1 * n1 + k2 * n2 * n2);
+        u1 + u2
     }
 
     /// Builds the full-period kernel of the active subsystem if it is frictionless.
@@ -686,7 +691,7 @@ impl<W: Augmented> Core<W> {
         let osc = self.oscs[i];
         if osc.coulomb == 0.0 && self.kernels[i].is_none() {
             let p = Propagator::new(&osc, 0.0, &self.exo, self.ts, self.track_energy);
-            self.kernels[i] = Some(W::kernel(p));
+            self.kernels[i] = Some(W::kernel(p, self.disturbance.step.is_none()));
         }
     }
 
@@ -702,14 +707,17 @@ impl<W: Augmented> Core<W> {
     /// [`ExactEngine::step`].
     #[inline(always)]
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
-        if command != self.active {
-            self.switch_to(command);
-        }
+        // The kernel is handed the switch's new deformation as a value, not by reloading it.
+        let u = if command != self.active {
+            self.switch_to(command)
+        } else {
+            self.w()[U]
+        };
         let i = self.active.index();
         match &self.kernels[i] {
             // The common case, kept free of the friction and breakpoint branches.
             Some(k) if self.t + self.ts <= self.next_break => {
-                let integrals = W::apply(k, &mut self.w);
+                let integrals = W::apply(k, &mut self.w, u);
                 if self.track_energy {
                     let osc = self.oscs[i];
                     self.book(&osc, integrals);
@@ -807,7 +815,8 @@ impl<W: Augmented> Core<W> {
             self.advance_with_friction(&osc, tau);
         } else if tau == self.ts {
             let k = self.kernels[i].as_ref().expect("built on switching");
-            let integrals = W::apply(k, &mut self.w);
+            let u = self.w()[U];
+            let integrals = W::apply(k, &mut self.w, u);
             if self.track_energy {
                 self.book(&osc, integrals);
             }

@@ -207,7 +207,8 @@ impl Propagator {
     /// Advances w by τ in place and returns the integrals over the step.
     #[inline]
     pub fn apply(&self, w: &mut [f64]) -> StepIntegrals {
-        let out = advance(
+        let u = w[U];
+        let out = advance::<false>(
             &self.row_u,
             &self.row_v,
             &self.rot,
@@ -215,6 +216,7 @@ impl Propagator {
             self.vsq.as_deref(),
             self.work_base.as_deref(),
             w,
+            u,
         );
         for r in self.ramps.into_iter().flatten() {
             w[r] += w[r + 1] * self.tau;
@@ -224,14 +226,16 @@ impl Propagator {
 
     /// The velocity after τ, without changing w.
     pub fn velocity_after(&self, w: &[f64]) -> f64 {
-        dot(&self.row_v, w)
+        dot::<false>(&self.row_v, w, 0, w[U])
     }
 }
 
 /// The step w ← e^{Aτ} w with its integrals, written once for the generic propagator and
-/// the unrolled kernels: inlined into the latter, every length is a constant.
+/// the unrolled kernels: inlined into the latter, every length is a constant. A `LEAN` step
+/// skips the entries [`reads`] leaves out, and takes u from `u0` (= w[U]): a switch has just
+/// stored it, and reading it back as part of a wider load would wait for that store.
 #[inline(always)]
-fn advance(
+fn advance<const LEAN: bool>(
     row_u: &[f64],
     row_v: &[f64],
     rot: &[(f64, f64)],
@@ -239,24 +243,34 @@ fn advance(
     vsq: Option<&[f64]>,
     work_base: Option<&[f64]>,
     w: &mut [f64],
+    u0: f64,
 ) -> StepIntegrals {
     let mut out = StepIntegrals::default();
     // F and ẋ0 depend on (F0, p, q) only, so W and B vanish on the (u, v, 1) block.
     if let Some(q) = work {
-        out.work = quadratic(q, w, STEP);
+        out.work = quadratic::<LEAN>(q, w, STEP, u0);
     }
     if let Some(q) = vsq {
-        out.vsq = quadratic(q, w, 0);
+        out.vsq = quadratic::<LEAN>(q, w, 0, u0);
     }
     if let Some(q) = work_base {
-        out.work_base = quadratic(q, w, STEP);
+        out.work_base = quadratic::<LEAN>(q, w, STEP, u0);
     }
-    let u = dot(row_u, w);
-    let v = dot(row_v, w);
+    let u = dot::<LEAN>(row_u, w, 0, u0);
+    let v = dot::<LEAN>(row_v, w, 0, u0);
     w[U] = u;
     w[V] = v;
     rotate(rot, w);
     out
+}
+
+/// Whether a step reads entry `i` of w. A lean step leaves out the constant 1 and the step
+/// level F0: for a frictionless subsystem every coefficient on the 1 is zero (its column of
+/// A is), and without a step F0 stays 0, so their products add nothing but the sign of a
+/// zero, and the remaining terms keep their order.
+#[inline(always)]
+const fn reads<const LEAN: bool>(i: usize) -> bool {
+    !LEAN || (i != ONE && i != STEP)
 }
 
 /// Advances the harmonic states (p_j, q_j) by the rotations in `rot`.
@@ -270,21 +284,36 @@ pub(crate) fn rotate(rot: &[(f64, f64)], w: &mut [f64]) {
     }
 }
 
+/// Σ a_i b_i over the entries a step reads, `first` the index in w of b's first. The whole
+/// step's is the iterator's sum; the lean one leaves terms out of the same fold.
 #[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+fn dot<const LEAN: bool>(a: &[f64], b: &[f64], first: usize, u0: f64) -> f64 {
+    if !LEAN {
+        return a.iter().zip(b).map(|(x, y)| x * y).sum();
+    }
+    // −0 is the identity of +, and the start of `Iterator::sum`.
+    let mut s = -0.0;
+    for i in 0..a.len().min(b.len()) {
+        if reads::<LEAN>(first + i) {
+            s += a[i] * if first + i == U { u0 } else { b[i] };
+        }
+    }
+    s
 }
 
 /// wᵀ G w for a symmetric G packed row-major n×n as its upper triangle with the
 /// off-diagonal entries doubled (the lower triangle is zero and never read): half the
 /// products of the full form. G must vanish on the block of the first `from` indices.
 #[inline(always)]
-fn quadratic(g: &[f64], w: &[f64], from: usize) -> f64 {
+fn quadratic<const LEAN: bool>(g: &[f64], w: &[f64], from: usize, u0: f64) -> f64 {
     let n = w.len();
     let mut s = 0.0;
     for r in 0..n {
-        let c0 = r.max(from);
-        s += w[r] * dot(&g[r * n + c0..(r + 1) * n], &w[c0..]);
+        if reads::<LEAN>(r) {
+            let c0 = r.max(from);
+            let wr = if LEAN && r == U { u0 } else { w[r] };
+            s += wr * dot::<LEAN>(&g[r * n + c0..(r + 1) * n], &w[c0..], c0, u0);
+        }
     }
     s
 }
@@ -308,8 +337,10 @@ pub(crate) trait Augmented: AsRef<[f64]> + AsMut<[f64]> {
     /// The full-period propagator in the same shape.
     type Kernel;
     fn zeros(dim: usize) -> Self;
-    fn kernel(p: Propagator) -> Self::Kernel;
-    fn apply(k: &Self::Kernel, w: &mut Self) -> StepIntegrals;
+    /// `step_free`: the disturbance has no step, so F0 stays 0.
+    fn kernel(p: Propagator, step_free: bool) -> Self::Kernel;
+    /// The full-period step; `u` is w[U], as its caller has it at hand.
+    fn apply(k: &Self::Kernel, w: &mut Self, u: f64) -> StepIntegrals;
 }
 
 impl Augmented for Vec<f64> {
@@ -317,11 +348,11 @@ impl Augmented for Vec<f64> {
     fn zeros(dim: usize) -> Self {
         vec![0.0; dim]
     }
-    fn kernel(p: Propagator) -> Propagator {
+    fn kernel(p: Propagator, _step_free: bool) -> Propagator {
         p
     }
     #[inline]
-    fn apply(k: &Propagator, w: &mut Self) -> StepIntegrals {
+    fn apply(k: &Propagator, w: &mut Self, _u: f64) -> StepIntegrals {
         k.apply(w)
     }
 }
@@ -334,12 +365,12 @@ macro_rules! unrolled {
                 assert_eq!(dim, $d, "dimension of w");
                 [0.0; $d]
             }
-            fn kernel(p: Propagator) -> Self::Kernel {
-                Unrolled::new(&p)
+            fn kernel(p: Propagator, step_free: bool) -> Self::Kernel {
+                Unrolled::new(&p, step_free)
             }
             #[inline(always)]
-            fn apply(k: &Self::Kernel, w: &mut Self) -> StepIntegrals {
-                k.apply(w)
+            fn apply(k: &Self::Kernel, w: &mut Self, u: f64) -> StepIntegrals {
+                k.apply(w, u)
             }
         }
     };
@@ -356,16 +387,25 @@ pub(crate) struct Unrolled<const H: usize, const D: usize> {
     work: Option<[[f64; D]; D]>,
     vsq: Option<[[f64; D]; D]>,
     work_base: Option<[[f64; D]; D]>,
+    /// Whether its steps are lean (see [`reads`]).
+    lean: bool,
 }
 
 impl<const H: usize, const D: usize> Unrolled<H, D> {
-    fn new(p: &Propagator) -> Self {
+    fn new(p: &Propagator, step_free: bool) -> Self {
         const { assert!(D == 4 + 2 * H) };
         assert!(
             p.ramps == [None, None],
             "a table's ramps need the Vec storage"
         );
         let square = |q: &Vec<f64>| std::array::from_fn(|r| std::array::from_fn(|c| q[r * D + c]));
+        // Lean only where every coefficient on the constant 1 is exactly zero.
+        let on_one = |q: &Vec<f64>| (0..D).any(|c| q[ONE * D + c] != 0.0 || q[c * D + ONE] != 0.0);
+        let forms = [&p.work, &p.vsq, &p.work_base];
+        let lean = step_free
+            && p.row_u[ONE] == 0.0
+            && p.row_v[ONE] == 0.0
+            && !forms.iter().any(|f| f.as_ref().is_some_and(on_one));
         Unrolled {
             row_u: p.row_u[..].try_into().expect("dimension"),
             row_v: p.row_v[..].try_into().expect("dimension"),
@@ -373,20 +413,41 @@ impl<const H: usize, const D: usize> Unrolled<H, D> {
             work: p.work.as_ref().map(square),
             vsq: p.vsq.as_ref().map(square),
             work_base: p.work_base.as_ref().map(square),
+            lean,
         }
     }
 
+    /// Compiled twice, lean and whole; the branch goes the same way every sample.
     #[inline(always)]
-    fn apply(&self, w: &mut [f64; D]) -> StepIntegrals {
-        advance(
-            &self.row_u,
-            &self.row_v,
-            &self.rot,
+    fn apply(&self, w: &mut [f64; D], u: f64) -> StepIntegrals {
+        let (work, vsq, work_base) = (
             self.work.as_ref().map(|q| q.as_flattened()),
             self.vsq.as_ref().map(|q| q.as_flattened()),
             self.work_base.as_ref().map(|q| q.as_flattened()),
-            w,
-        )
+        );
+        if self.lean {
+            advance::<true>(
+                &self.row_u,
+                &self.row_v,
+                &self.rot,
+                work,
+                vsq,
+                work_base,
+                w,
+                u,
+            )
+        } else {
+            advance::<false>(
+                &self.row_u,
+                &self.row_v,
+                &self.rot,
+                work,
+                vsq,
+                work_base,
+                w,
+                u,
+            )
+        }
     }
 }
 
@@ -527,5 +588,43 @@ mod tests {
         let phi = free_transition(&osc(0.0), 0.01);
         let det = phi[0][0] * phi[1][1] - phi[0][1] * phi[1][0];
         assert!((det - 1.0).abs() < 4.0 * f64::EPSILON);
+    }
+
+    #[test]
+    fn a_lean_step_equals_the_whole_one_bit_for_bit() {
+        let force = Exo {
+            force: vec![10.0],
+            ..Exo::default()
+        };
+        let base = Exo {
+            base: vec![10.0],
+            ..Exo::default()
+        };
+        let bits = |w: [f64; 6], i: StepIntegrals| {
+            (
+                w.map(f64::to_bits),
+                [i.work, i.vsq, i.work_base].map(f64::to_bits),
+            )
+        };
+        for (exo, d) in [(&force, 0.0), (&force, 0.3), (&base, 0.3)] {
+            let p = Propagator::new(&osc(d), 0.0, exo, 2e-3 * std::f64::consts::PI, true);
+            let lean = Unrolled::<1, 6>::new(&p, true);
+            assert!(
+                lean.lean,
+                "{exo:?}, d = {d}: no coefficient on the constant"
+            );
+            assert!(!Unrolled::<1, 6>::new(&p, false).lean, "a step keeps F0");
+            let whole = Unrolled {
+                lean: false,
+                ..lean.clone()
+            };
+            let mut a = [0.3, -1.2, 1.0, 0.0, 0.7, -0.4];
+            let mut b = a;
+            for n in 0..2000 {
+                let (ua, ub) = (a[U], b[U]);
+                let (ia, ib) = (lean.apply(&mut a, ua), whole.apply(&mut b, ub));
+                assert_eq!(bits(a, ia), bits(b, ib), "{exo:?}, d = {d}, step {n}");
+            }
+        }
     }
 }
