@@ -111,7 +111,9 @@ fn table() -> SignalTable<Recorded> {
     }
 }
 
-/// What is written of a sample: its switch event, its row for the decimator.
+/// What is written of a sample: its switch event, its row for the decimator. Inlined into
+/// the run loop, so that a sample that is no new extreme costs a few comparisons.
+#[inline(always)]
 fn write_sample(
     d: &mut Driver<Row, SwitchState>,
     keep: &mut impl FnMut(&mut Outputs, &Row),

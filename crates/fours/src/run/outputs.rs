@@ -373,21 +373,26 @@ impl Outputs {
         self.switch_to(n, t, || format!("switch to S = [{s1}, {s2}]"));
     }
 
-    /// Logs a switch event described by `text`, up to [`MAX_SWITCH_EVENTS`] of them.
+    /// Logs a switch event described by `text`, up to [`MAX_SWITCH_EVENTS`] of them. Inlined
+    /// into the run loop: past the last one logged, a switch only counts.
+    #[inline(always)]
     pub(crate) fn switch_to(&mut self, n: u64, t: f64, text: impl FnOnce() -> String) {
         self.switch_events += 1;
         if self.switch_events <= MAX_SWITCH_EVENTS {
             self.event(n, t, Level::Info, text());
         } else if self.switch_events == MAX_SWITCH_EVENTS + 1 {
-            self.event(
-                n,
-                t,
-                Level::Warning,
-                format!(
-                    "more than {MAX_SWITCH_EVENTS} switches: the rest are not logged one by one"
-                ),
-            );
+            self.too_many_switches(n, t);
         }
+    }
+
+    #[cold]
+    fn too_many_switches(&mut self, n: u64, t: f64) {
+        self.event(
+            n,
+            t,
+            Level::Warning,
+            format!("more than {MAX_SWITCH_EVENTS} switches: the rest are not logged one by one"),
+        );
     }
 
     /// Closes every output, after a write error too: the CSV is renamed to its name when
