@@ -160,6 +160,8 @@ impl RigWorld {
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = dt;
         world.integration_parameters.num_solver_iterations = solver_iterations.max(1);
+        // No colliders: continuous collision detection has nothing to sweep.
+        world.integration_parameters.max_ccd_substeps = 0;
         let body = |j| {
             RigidBodyBuilder::dynamic()
                 .additional_mass_properties(rotor(j))
