@@ -19,8 +19,9 @@ sample t_n, S = [1, 0] if the plate's absolute speed theta1' >= 0: clutch 2 clam
 the base (spring 1 works); else S = [0, 1]: clutch 1 clamps the plate to the shaft (spring 2
 works). S = [1, 0] before the first decision. A plate stuck on its bearing has theta1' = 0, so
 S = [1, 0]; a solver leaves it creeping at ~1e-6 rad/s of either sign, so a speed below
---stick-speed (default fours' STICK_SPEED, 1e-6 rad/s) counts as 0. With 0 the law takes the
-creep's sign, as fours' rig does (its creep is ~1e-8 rad/s, mostly < 0).
+--stick-speed (default fours' STICK_SPEED, 1e-6 rad/s) counts as 0, as fours' rig reads it.
+With 0 the law takes the creep's sign, as fours' rig did until 2026-12-22 (its creep is ~1e-8
+rad/s, mostly < 0).
 
 Motor (fours' MotorModel::Ideal): M_d at the middle of each step, set as ctrl before every
 mj_step. It turns the plate against the base, so it drives a fixed tendon theta1 = q0 + q1:

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # fours' rig against the MuJoCo peer (rig_peer.py) on Fig. 4.20 with ideal clutches, ideal motor,
 # no encoders, no recording. Each engine runs at the scene's dt and at dt/4; where it is not within
-# 1 % of its own dt/4 run (u1, u2 at the end, θ1 RMS) its step is halved until it is, and the
-# wall times are compared there too ("equal accuracy"). Reference rows: fours' exact engine on the
+# 1 % of its own dt/4 run (u1, u2 at the end, θ1 RMS) its step is halved until it is, where it is
+# its step is doubled while it stays within, and the wall times are compared at each engine's
+# coarsest step within 1 % ("equal accuracy"). Reference rows: fours' exact engine on the
 # same lumped plant, and the peer variants that explain where the engines' end states part.
 #   FOURS   the binary (default target/release/fours; build it first, this script never does)
 #   SCENE   default scenes/rig/fig-4.20-harmonic.toml
@@ -25,6 +26,7 @@ import json, os, re, statistics, subprocess, sys, tempfile, time, tomllib
 fours, scene, repeat, peer = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 IDEAL = ["--set", "rig.clutch=ideal", "--set", "rig.motor=ideal", "--set", "rig.encoders=false"]
 MAX_STEPS = 224  # the finest step tried for "equal accuracy" (its check runs at 4x that)
+MIN_STEPS = 7  # the coarsest
 
 
 def fours_run(steps, n, path=scene, sets=IDEAL):
@@ -56,24 +58,31 @@ subprocess.run([fours, "check", scene, *IDEAL], check=True, capture_output=True)
 with open(scene, "rb") as f:  # both engines start at the scene's steps per sample
     base = tomllib.load(f).get("rig", {}).get("steps_per_sample", 56)
 results = {}
+ok = lambda r: max(r["err"].values()) <= 1.0
 for engine in ("fours", "MuJoCo"):
-    steps, first = base, None
-    while True:
+    def trial(steps):
         if engine == "fours":
             at, fine = fours_run(steps, repeat), fours_run(4 * steps, 1)
         else:
             j = peer_run(steps, repeat)
             at, fine = j["dt"], j["dt/4"]
             results.setdefault("peer", j)
-        r = {"steps": steps, "at": at, "fine": fine, "err": errors(at, fine)}
-        first = first or r
-        if max(r["err"].values()) <= 1.0 or steps >= MAX_STEPS:
+        return {"steps": steps, "at": at, "fine": fine, "err": errors(at, fine)}
+    # The coarsest step within 1 %: halve the step while the engine is not, then, from a step
+    # that is, double it while the engine stays within.
+    first = r = trial(base)
+    while not ok(r) and r["steps"] < MAX_STEPS:
+        r = trial(2 * r["steps"])
+    while ok(first) and r["steps"] % 2 == 0 and r["steps"] // 2 >= MIN_STEPS:
+        coarser = trial(r["steps"] // 2)
+        if not ok(coarser):
             break
-        steps *= 2
+        r = coarser
     results[engine] = (first, r)
 
 # References for the disagreement: fours' exact engine on the same lumped plant (the scene
-# without [rig]), and the peer reading the raw sign of a stuck plate's creep as fours' rig does.
+# without [rig]), and the peer reading the raw sign of a stuck plate's creep, as fours' rig did
+# before it read a speed below its STICK_SPEED as rest (2026-12-22).
 with open(scene) as f:
     text = f.read()
 text = re.sub(r"\n\[rig\]\n.*?(?=\n\[|\Z)", "\n", text, flags=re.S).replace('kind = "rig"', 'kind = "ideal"')

@@ -297,6 +297,9 @@ fn sense(
     } else {
         w1 + phys.0.velocity_extrapolation() * (w1 - applied.omega1_0)
     };
+    // A plate stuck on its dry friction creeps through the solver (≈ 1e-8 rad/s): the ideal
+    // sensor reads it at rest, as the lumped model's θ̇1 = 0.
+    let w1 = if w1.abs() < STICK_SPEED { 0.0 } else { w1 };
     let n = clock.k / s.steps_per_sample as u64;
     let t = n as f64 * s.ts;
     // The base motion is prescribed, so the controller knows it exactly.

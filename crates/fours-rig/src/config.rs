@@ -118,7 +118,8 @@ pub struct RigConfig {
     pub bearings: [BearingConfig; 2],
     pub clutch: ClutchModel,
     pub motor: MotorModel,
-    /// `None`: the controller sees the exact angles and velocity (the lumped model's view).
+    /// `None`: the controller sees the exact angles and velocity (the lumped model's view; a
+    /// plate speed below the stick speed of 1e-6 rad/s, a stuck plate's solver creep, reads 0).
     pub encoders: Option<EncoderConfig>,
     /// Sampling period of the controller T_s [s] (Eq. 2.51, 4.33).
     pub ts: f64,
