@@ -425,28 +425,25 @@ impl<const H: usize, const D: usize> Unrolled<H, D> {
             self.vsq.as_ref().map(|q| q.as_flattened()),
             self.work_base.as_ref().map(|q| q.as_flattened()),
         );
+        // One call, spelt once, compiled for each value of the const.
+        macro_rules! advance_as {
+            ($lean:literal) => {
+                advance::<$lean>(
+                    &self.row_u,
+                    &self.row_v,
+                    &self.rot,
+                    work,
+                    vsq,
+                    work_base,
+                    w,
+                    u,
+                )
+            };
+        }
         if self.lean {
-            advance::<true>(
-                &self.row_u,
-                &self.row_v,
-                &self.rot,
-                work,
-                vsq,
-                work_base,
-                w,
-                u,
-            )
+            advance_as!(true)
         } else {
-            advance::<false>(
-                &self.row_u,
-                &self.row_v,
-                &self.rot,
-                work,
-                vsq,
-                work_base,
-                w,
-                u,
-            )
+            advance_as!(false)
         }
     }
 }
