@@ -8,10 +8,14 @@
 #[derive(Clone, Debug)]
 pub struct MinMaxDecimator<T: Clone> {
     every: u64,
+    /// Samples in the bucket so far; a sample's position in it orders the two rows.
     count: u64,
+    /// The bucket's extremes so far (valid while `count > 0`), apart from their rows so that
+    /// a sample that is no new extreme compares two numbers.
+    lo: f64,
+    hi: f64,
     min: Option<(u64, f64, T)>,
     max: Option<(u64, f64, T)>,
-    seq: u64,
 }
 
 impl<T: Clone> MinMaxDecimator<T> {
@@ -19,9 +23,10 @@ impl<T: Clone> MinMaxDecimator<T> {
         MinMaxDecimator {
             every: every.max(1),
             count: 0,
+            lo: 0.0,
+            hi: 0.0,
             min: None,
             max: None,
-            seq: 0,
         }
     }
 
@@ -53,15 +58,17 @@ impl<T: Clone> MinMaxDecimator<T> {
             out(&item());
             return;
         }
-        let seq = self.seq;
-        self.seq += 1;
-        if self.min.as_ref().is_none_or(|m| key < m.1) {
-            self.min = Some((seq, key, item()));
+        let pos = self.count;
+        // A bucket's first sample is both extremes, whatever its key (a NaN too).
+        if pos == 0 || key < self.lo {
+            self.lo = key;
+            self.min = Some((pos, key, item()));
         }
-        if self.max.as_ref().is_none_or(|m| key > m.1) {
-            self.max = Some((seq, key, item()));
+        if pos == 0 || key > self.hi {
+            self.hi = key;
+            self.max = Some((pos, key, item()));
         }
-        self.count += 1;
+        self.count = pos + 1;
         if self.count == self.every {
             self.flush(out);
         }
@@ -93,5 +100,49 @@ mod tests {
         }
         d.flush(|r| got.push(*r));
         assert_eq!(got, vec![(1, 3.0), (2, -1.0), (4, 5.0), (6, 2.0)]);
+    }
+
+    /// Each bucket's rows as defined: the first sample where the key is smallest (`<` over the
+    /// samples after the bucket's first, so a NaN key is never a new extreme but a first
+    /// sample is kept whatever its key), the first where it is largest, in time order, once if
+    /// they are the same sample.
+    fn by_definition(keys: &[f64], every: usize) -> Vec<usize> {
+        let mut rows = vec![];
+        for (b, bucket) in keys.chunks(every).enumerate() {
+            let (mut lo, mut hi) = (0, 0);
+            for (i, &k) in bucket.iter().enumerate().skip(1) {
+                if k < bucket[lo] {
+                    lo = i;
+                }
+                if k > bucket[hi] {
+                    hi = i;
+                }
+            }
+            let (a, z) = (lo.min(hi), lo.max(hi));
+            rows.push(b * every + a);
+            if z != a {
+                rows.push(b * every + z);
+            }
+        }
+        rows
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn keeps_each_buckets_extremes_by_definition(
+            keys in proptest::collection::vec(
+                proptest::prop_oneof![8 => -10.0..10.0f64, 1 => proptest::strategy::Just(f64::NAN)],
+                0..200,
+            ),
+            every in 1u64..12,
+        ) {
+            let mut d = MinMaxDecimator::new(every);
+            let mut got = vec![];
+            for (i, &k) in keys.iter().enumerate() {
+                d.push(k, &i, |r| got.push(*r));
+            }
+            d.flush(|r| got.push(*r));
+            proptest::prop_assert_eq!(got, by_definition(&keys, every as usize));
+        }
     }
 }
