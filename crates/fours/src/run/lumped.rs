@@ -197,25 +197,44 @@ fn drive(
         });
         out.row(s.n, csv, r.state.bits(), &buf, &bodies);
     };
-    let writes = d.writes();
     let mut law = LawDispatch::from(setup.switching_law());
-    // The observer is compiled into the run loop: one function, no call per sample.
-    let result = simulate(
-        &mut engine,
-        &mut law,
-        setup.samples,
-        #[inline(always)]
-        |s: &Sample, dec: &Decision| {
-            d.collector.push(s.t, s.state.x1, dec.state);
-            d.collector.identify(s.state.x1, s.state.v1, s.force);
-            if d.compares() {
-                d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
-            }
-            if writes {
-                write_sample(&mut d, &mut keep, s, dec);
-            }
-            d.go_on(s.n)
-        },
-    );
+    // A run that writes nothing has a loop of its own, which computes only the signals that
+    // the metrics read.
+    let result = if d.writes() {
+        simulate(
+            &mut engine,
+            &mut law,
+            setup.samples,
+            observer::<true>(&mut d, &mut keep),
+        )
+    } else {
+        simulate(
+            &mut engine,
+            &mut law,
+            setup.samples,
+            observer::<false>(&mut d, &mut keep),
+        )
+    };
     d.finish(keep, engine.sample(), Ending::of(result), vec![], |_| {})
+}
+
+/// What the run loop does with a sample: the metrics, the comparison with a measured log and,
+/// if `WRITES`, the outputs. Compiled into the loop: one function, no call per sample.
+#[inline(always)]
+fn observer<'a, const WRITES: bool>(
+    d: &'a mut Driver<Row, SwitchState>,
+    keep: &'a mut impl FnMut(&mut Outputs, &Row),
+) -> impl FnMut(&Sample, &Decision) -> bool + 'a {
+    #[inline(always)]
+    move |s: &Sample, dec: &Decision| {
+        d.collector.push(s.t, s.state.x1, dec.state);
+        d.collector.identify(s.state.x1, s.state.v1, s.force);
+        if d.compares() {
+            d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
+        }
+        if WRITES {
+            write_sample(d, keep, s, dec);
+        }
+        d.go_on(s.n)
+    }
 }
