@@ -224,7 +224,8 @@ pub struct RigSection {
     /// The motor's K_t = K_e [N·m/A] (Eq. 4.24), 0 < K_t ≤ 10 (default: the DCX32L's
     /// 0.0585); it also turns a current table into torque.
     pub motor_constant: Option<f64>,
-    /// Quantised encoders (16384 and 10000 counts per turn) (default true).
+    /// Quantised encoders (16384 and 10000 counts per turn) (default true); false: the exact
+    /// angles and θ̇1, a speed below the rig's stick speed of 1e-6 rad/s read as 0.
     #[serde(default = "yes")]
     pub encoders: bool,
     /// Physics steps per sampling period, 1 ≤ n ≤ 10000 (default 56: dt ≈ 1 ms at η_s = 100).
