@@ -14,8 +14,9 @@ pub struct MinMaxDecimator<T: Clone> {
     /// a sample that is no new extreme compares two numbers.
     lo: f64,
     hi: f64,
-    min: Option<(u64, f64, T)>,
-    max: Option<(u64, f64, T)>,
+    /// The rows at them, with their positions.
+    min: Option<(u64, T)>,
+    max: Option<(u64, T)>,
 }
 
 impl<T: Clone> MinMaxDecimator<T> {
@@ -62,11 +63,11 @@ impl<T: Clone> MinMaxDecimator<T> {
         // A bucket's first sample is both extremes, whatever its key (a NaN too).
         if pos == 0 || key < self.lo {
             self.lo = key;
-            self.min = Some((pos, key, item()));
+            self.min = Some((pos, item()));
         }
         if pos == 0 || key > self.hi {
             self.hi = key;
-            self.max = Some((pos, key, item()));
+            self.max = Some((pos, item()));
         }
         self.count = pos + 1;
         if self.count == self.every {
@@ -78,9 +79,9 @@ impl<T: Clone> MinMaxDecimator<T> {
     pub fn flush(&mut self, mut out: impl FnMut(&T)) {
         if let (Some(a), Some(b)) = (self.min.take(), self.max.take()) {
             let (first, second) = if a.0 <= b.0 { (a, b) } else { (b, a) };
-            out(&first.2);
+            out(&first.1);
             if second.0 != first.0 {
-                out(&second.2);
+                out(&second.1);
             }
         }
         self.count = 0;
