@@ -246,16 +246,16 @@ impl ExactEngine {
     /// Index of the current sampling instant.
     #[inline]
     pub fn n(&self) -> u64 {
-        with_core!(&self.0, c => c.n)
+        with_core!(&self.0, c => c.hot.n)
     }
     /// Current time t_n = n T_s [s].
     #[inline]
     pub fn time(&self) -> f64 {
-        with_core!(&self.0, c => c.t)
+        with_core!(&self.0, c => c.hot.t)
     }
     /// The switch state currently applied.
     pub fn active(&self) -> SwitchState {
-        with_core!(&self.0, c => c.active)
+        with_core!(&self.0, c => c.hot.active)
     }
     /// The thesis state (x1, ẋ1, x2).
     #[inline]
@@ -279,6 +279,118 @@ impl ExactEngine {
     }
 }
 
+/// What every period changes: the run loop's stretch works on a local copy of it.
+#[derive(Clone)]
+struct Hot<W> {
+    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …, base pairs, ramps]; u_active is u1 (K1), u2
+    /// (K2) or u1 + u2 = x1 − x0 (Both).
+    w: W,
+    books: EnergyBooks,
+    n: u64,
+    /// t_n = n T_s, kept beside n because every sample reads it.
+    t: f64,
+    active: SwitchState,
+    /// The held deformation: u2 while K1 is active, u1 while K2 is active.
+    held: f64,
+}
+
+impl<W: Augmented> Hot<W> {
+    /// Deformations (u1, u2) of `p`.
+    #[inline(always)]
+    fn deformations(&self, p: &Plant) -> (f64, f64) {
+        let u = self.w.as_ref()[U];
+        match self.active {
+            SwitchState::K1 => (u, self.held),
+            SwitchState::K2 => (self.held, u),
+            SwitchState::Both => (u * p.k2 / (p.k1 + p.k2), u * p.k1 / (p.k1 + p.k2)),
+        }
+    }
+
+    /// The clutch events of Sec. 4.2 when the law's command `to` differs from the active
+    /// state of `p`. The new active deformation.
+    #[inline(always)]
+    fn switch(&mut self, p: &Plant, to: SwitchState) -> f64 {
+        let from = self.active;
+        let (u1, u2) = self.deformations(p);
+        // A massless connection point carries no momentum.
+        if p.m2 > 0.0 {
+            self.impact(p, from, to);
+        }
+        self.active = to;
+        let u = match to {
+            SwitchState::K1 => {
+                self.held = u2;
+                u1
+            }
+            SwitchState::K2 => {
+                self.held = u1;
+                u2
+            }
+            SwitchState::Both => self.join_springs(p, u1, u2),
+        };
+        self.w.as_mut()[U] = u;
+        u
+    }
+
+    /// The velocity jump and kinetic-energy loss when the connection-point mass m2 is
+    /// engaged or released.
+    #[inline(never)]
+    fn impact(&mut self, p: &Plant, from: SwitchState, to: SwitchState) {
+        let v = self.w.as_ref()[V];
+        let ke = |m: f64, v: f64| 0.5 * m * v * v;
+        let (v_new, loss) = match (from, to) {
+            // Clutch 1 engages the shaft at rest: plastic impact (Eq. 4.11 inertia).
+            (SwitchState::K1, SwitchState::K2) => {
+                let v_new = p.m1 * v / (p.m1 + p.m2);
+                (v_new, ke(p.m1, v) - ke(p.m1 + p.m2, v_new))
+            }
+            // Released from clutch 1 (shaft clamped to the base or left massless): its
+            // kinetic energy is lost.
+            (SwitchState::K2, _) => (v, ke(p.m2, v)),
+            // The shaft moved with the massless connection point at ẋ2 = k1/(k1+k2) ẋ1.
+            (SwitchState::Both, SwitchState::K2) => {
+                let vs = v * p.k1 / (p.k1 + p.k2);
+                let v_new = (p.m1 * v + p.m2 * vs) / (p.m1 + p.m2);
+                (v_new, ke(p.m1, v) + ke(p.m2, vs) - ke(p.m1 + p.m2, v_new))
+            }
+            _ => return,
+        };
+        self.books.clutch += loss;
+        self.w.as_mut()[V] = v_new;
+    }
+
+    /// S = [1, 1]: the connection point snaps to the equilibrium of Eq. 2.9. The joined
+    /// deformation u1 + u2.
+    #[inline(never)]
+    fn join_springs(&mut self, p: &Plant, u1: f64, u2: f64) -> f64 {
+        let (k1, k2) = (p.k1, p.k2);
+        let before = 0.5 * (k1 * u1 * u1 + k2 * u2 * u2);
+        self.w.as_mut()[U] = u1 + u2;
+        self.held = 0.0;
+        let (n1, n2) = self.deformations(p);
+        self.books.clutch += before - 0.5 * (k1 * n1 * n1 + k2 * n2 * n2);
+        u1 + u2
+    }
+
+    /// The common period: w over T_s by the kernel `k`, the step's integrals into the books
+    /// if `books` (`damping` of the active subsystem [N·s/m]).
+    #[inline(always)]
+    fn lean_step(&mut self, k: &W::Kernel, books: bool, damping: f64, u: f64) {
+        let integrals = W::apply(k, &mut self.w, u);
+        if books {
+            book(&mut self.books, damping, integrals);
+        }
+    }
+
+    /// n and t_n after a period of `ts` [s].
+    #[inline(always)]
+    fn tick(&mut self, ts: f64) {
+        self.n += 1;
+        // n < 2⁶³, and the signed conversion is a single instruction.
+        self.t = self.n as i64 as f64 * ts;
+    }
+}
+
 /// The engine proper, generic over the storage of w so that the per-sample path is
 /// compiled once per dimension.
 struct Core<W: Augmented> {
@@ -295,16 +407,8 @@ struct Core<W: Augmented> {
     kernels: [Option<W::Kernel>; 3],
     /// Full-period propagators per [state][σ slot] for friction, built on first use.
     props: [[Option<Propagator>; 3]; 3],
-    n: u64,
-    /// t_n = n T_s, kept beside n because every sample reads it.
-    t: f64,
-    active: SwitchState,
-    /// w = [u_active, ẋ1, 1, F0, p_1, q_1, …, base pairs, ramps]; u_active is u1 (K1), u2
-    /// (K2) or u1 + u2 = x1 − x0 (Both).
-    w: W,
-    /// The held deformation: u2 while K1 is active, u1 while K2 is active.
-    held: f64,
-    books: EnergyBooks,
+    /// What every period changes.
+    hot: Hot<W>,
     /// t_on while the step is still off, else +∞.
     step_on: f64,
     /// t_off while the base motion is on, else +∞.
@@ -372,12 +476,14 @@ impl<W: Augmented> Core<W> {
             oscs,
             kernels: Default::default(),
             props: Default::default(),
-            n: 0,
-            t: 0.0,
-            active: SwitchState::K1,
-            w,
-            held: initial.x2 - x0,
-            books: EnergyBooks::default(),
+            hot: Hot {
+                w,
+                books: EnergyBooks::default(),
+                n: 0,
+                t: 0.0,
+                active: SwitchState::K1,
+                held: initial.x2 - x0,
+            },
             step_on,
             base_off,
             base_offset,
@@ -398,43 +504,39 @@ impl<W: Augmented> Core<W> {
 
     #[inline(always)]
     fn w(&self) -> &[f64] {
-        self.w.as_ref()
+        self.hot.w.as_ref()
     }
     #[inline(always)]
     fn w_mut(&mut self) -> &mut [f64] {
-        self.w.as_mut()
+        self.hot.w.as_mut()
     }
 
     /// Deformations (u1, u2).
     #[inline]
     fn deformations(&self) -> (f64, f64) {
-        let u = self.w()[U];
-        match self.active {
-            SwitchState::K1 => (u, self.held),
-            SwitchState::K2 => (self.held, u),
-            SwitchState::Both => {
-                let p = &self.plant;
-                (u * p.k2 / (p.k1 + p.k2), u * p.k1 / (p.k1 + p.k2))
-            }
-        }
+        self.hot.deformations(&self.plant)
     }
 
     /// x0 = c0 + Σ p_j over the base pairs.
     #[inline(always)]
     fn base_displacement(&self) -> f64 {
+        self.base_displacement_at(&self.hot)
+    }
+    #[inline(always)]
+    fn base_displacement_at(&self, h: &Hot<W>) -> f64 {
         if !self.has_base {
             return 0.0;
         }
-        self.base_offset + self.exo.base_oscillation(self.w())
+        self.base_offset + self.exo.base_oscillation(h.w.as_ref())
     }
 
     /// ẋ0 = Σ Ω_j q_j over the base pairs.
     #[inline(always)]
-    fn base_velocity(&self) -> f64 {
+    fn base_velocity_at(&self, h: &Hot<W>) -> f64 {
         if !self.has_base {
             return 0.0;
         }
-        self.exo.base_velocity(self.w())
+        self.exo.base_velocity(h.w.as_ref())
     }
 
     #[inline]
@@ -450,20 +552,21 @@ impl<W: Augmented> Core<W> {
 
     #[inline(always)]
     fn observe(&self) -> Observation {
-        let (u1, u2) = self.deformations();
+        self.observe_at(&self.hot)
+    }
+    #[inline(always)]
+    fn observe_at(&self, h: &Hot<W>) -> Observation {
+        let (u1, u2) = h.deformations(&self.plant);
         let (x0, v0) = if self.has_base {
-            (
-                self.base_offset + self.exo.base_oscillation(self.w()),
-                self.exo.base_velocity(self.w()),
-            )
+            (self.base_displacement_at(h), self.base_velocity_at(h))
         } else {
             (0.0, 0.0)
         };
         Observation {
-            n: self.n,
-            t: self.t,
+            n: h.n,
+            t: h.t,
             x1: u1 + u2 + x0,
-            v1: self.w()[V],
+            v1: h.w.as_ref()[V],
             x2: u2 + x0,
             x0,
             v0,
@@ -472,8 +575,8 @@ impl<W: Augmented> Core<W> {
 
     /// F = F0 + Σ p_j over the force pairs (+ the force ramp's r).
     #[inline]
-    fn forcing_now(&self) -> f64 {
-        let w = self.w();
+    fn forcing_at(&self, h: &Hot<W>) -> f64 {
+        let w = h.w.as_ref();
         // Without base pairs or ramps every pair is a force pair (a constant for array
         // storage).
         if self.has_base || self.exo.force_ramp {
@@ -485,18 +588,23 @@ impl<W: Augmented> Core<W> {
         w[STEP] + (0..pairs).map(|j| w[p_index(j)]).sum::<f64>()
     }
 
+    #[inline(always)]
+    fn sample(&self) -> Sample {
+        self.sample_at(&self.hot)
+    }
     /// Inlined into the run loop, which is then one function with no call per sample (every
     /// field is still computed: the observer is handed the whole sample).
     #[inline(always)]
-    fn sample(&self) -> Sample {
-        let (u1, u2) = self.deformations();
+    fn sample_at(&self, h: &Hot<W>) -> Sample {
+        let (u1, u2) = h.deformations(&self.plant);
         let p = &self.plant;
-        let osc = &self.oscs[self.active.index()];
-        let v = self.w()[V];
-        let x0 = self.base_displacement();
+        let osc = &self.oscs[h.active.index()];
+        let w = h.w.as_ref();
+        let v = w[V];
+        let x0 = self.base_displacement_at(h);
         Sample {
-            n: self.n,
-            t: self.t,
+            n: h.n,
+            t: h.t,
             state: State {
                 x1: u1 + u2 + x0,
                 v1: v,
@@ -505,23 +613,23 @@ impl<W: Augmented> Core<W> {
             u1,
             u2,
             x0,
-            v0: self.base_velocity(),
-            force: self.forcing_now(),
-            spring_force: osc.stiffness * self.w()[U],
+            v0: self.base_velocity_at(h),
+            force: self.forcing_at(h),
+            spring_force: osc.stiffness * w[U],
             kinetic: 0.5 * osc.mass * v * v,
             spring1: 0.5 * p.k1 * u1 * u1,
             spring2: 0.5 * p.k2 * u2 * u2,
-            books: self.books,
+            books: h.books,
         }
     }
 
     /// Sets the exosystem states from the disturbance at the current time.
     #[inline(never)]
     fn sync_exosystem(&mut self) {
-        let t = self.t;
+        let t = self.hot.t;
         let level = self.disturbance.step_level(t);
         let on = self.base_is_on();
-        let w = self.w.as_mut();
+        let w = self.hot.w.as_mut();
         w[STEP] = level;
         linear::set_pairs(w, 0, &self.disturbance.harmonics, t, true);
         if let Some(b) = &self.base {
@@ -538,7 +646,7 @@ impl<W: Augmented> Core<W> {
     /// The tables' ramps (r, ṙ) at t from the tables; a base's is zero once it is off.
     fn set_ramps(&mut self, t: f64) {
         let on = self.base_is_on();
-        let w = self.w.as_mut();
+        let w = self.hot.w.as_mut();
         if let (Some(r), Some(tb)) = (self.exo.force_ramp(), &self.disturbance.table) {
             (w[r], w[r + 1]) = (tb.value(t), tb.slope(t));
         }
@@ -607,87 +715,28 @@ impl<W: Augmented> Core<W> {
         }
         if self.switch_at <= t {
             self.switch_at = f64::INFINITY;
-            if self.switch_state != self.active {
+            if self.switch_state != self.hot.active {
                 self.switch_to(self.switch_state);
             }
         }
         self.next_break = self.breakpoint();
     }
 
-    /// Applies the law's command at a sampling instant: the clutch events of Sec. 4.2. The
-    /// new active deformation.
+    /// Applies the law's command at a sampling instant ([`Hot::switch`]), building the new
+    /// subsystem's kernel on its first use. The new active deformation.
     #[inline]
     fn switch_to(&mut self, to: SwitchState) -> f64 {
-        let from = self.active;
-        let (u1, u2) = self.deformations();
-        // A massless connection point carries no momentum.
-        if self.plant.m2 > 0.0 {
-            self.impact(from, to);
-        }
-        self.active = to;
-        let u = match to {
-            SwitchState::K1 => {
-                self.held = u2;
-                u1
-            }
-            SwitchState::K2 => {
-                self.held = u1;
-                u2
-            }
-            SwitchState::Both => self.join_springs(u1, u2),
-        };
-        self.w_mut()[U] = u;
+        let u = self.hot.switch(&self.plant, to);
         if self.kernels[to.index()].is_none() {
             self.build_kernel();
         }
         u
     }
 
-    /// The velocity jump and kinetic-energy loss when the connection-point mass m2 is
-    /// engaged or released.
-    #[inline(never)]
-    fn impact(&mut self, from: SwitchState, to: SwitchState) {
-        let p = &self.plant;
-        let v = self.w()[V];
-        let ke = |m: f64, v: f64| 0.5 * m * v * v;
-        let (v_new, loss) = match (from, to) {
-            // Clutch 1 engages the shaft at rest: plastic impact (Eq. 4.11 inertia).
-            (SwitchState::K1, SwitchState::K2) => {
-                let v_new = p.m1 * v / (p.m1 + p.m2);
-                (v_new, ke(p.m1, v) - ke(p.m1 + p.m2, v_new))
-            }
-            // Released from clutch 1 (shaft clamped to the base or left massless): its
-            // kinetic energy is lost.
-            (SwitchState::K2, _) => (v, ke(p.m2, v)),
-            // The shaft moved with the massless connection point at ẋ2 = k1/(k1+k2) ẋ1.
-            (SwitchState::Both, SwitchState::K2) => {
-                let vs = v * p.k1 / (p.k1 + p.k2);
-                let v_new = (p.m1 * v + p.m2 * vs) / (p.m1 + p.m2);
-                (v_new, ke(p.m1, v) + ke(p.m2, vs) - ke(p.m1 + p.m2, v_new))
-            }
-            _ => return,
-        };
-        self.books.clutch += loss;
-        self.w_mut()[V] = v_new;
-    }
-
-    /// S = [1, 1]: the connection point snaps to the equilibrium of Eq. 2.9. The joined
-    /// deformation u1 + u2.
-    #[inline(never)]
-    fn join_springs(&mut self, u1: f64, u2: f64) -> f64 {
-        let (k1, k2) = (self.plant.k1, self.plant.k2);
-        let before = 0.5 * (k1 * u1 * u1 + k2 * u2 * u2);
-        self.w_mut()[U] = u1 + u2;
-        self.held = 0.0;
-        let (n1, n2) = self.deformations();
-        self.books.clutch += before - 0.5 * (k1 * n1 * n1 + k2 * n2 * n2);
-        u1 + u2
-    }
-
     /// Builds the full-period kernel of the active subsystem if it is frictionless.
     #[inline(never)]
     fn build_kernel(&mut self) {
-        let i = self.active.index();
+        let i = self.hot.active.index();
         let osc = self.oscs[i];
         if osc.coulomb == 0.0 && self.kernels[i].is_none() {
             let p = Propagator::new(&osc, 0.0, &self.exo, self.ts, self.track_energy);
@@ -697,8 +746,8 @@ impl<W: Augmented> Core<W> {
 
     /// The full-period propagator with slip sign σ, built on first use.
     fn propagator(&mut self, sigma: f64) -> &Propagator {
-        let osc = self.oscs[self.active.index()];
-        let slot = &mut self.props[self.active.index()][sigma_slot(sigma)];
+        let osc = self.oscs[self.hot.active.index()];
+        let slot = &mut self.props[self.hot.active.index()][sigma_slot(sigma)];
         slot.get_or_insert_with(|| {
             Propagator::new(&osc, sigma, &self.exo, self.ts, self.track_energy)
         })
@@ -708,44 +757,77 @@ impl<W: Augmented> Core<W> {
     #[inline(always)]
     fn step(&mut self, command: SwitchState) -> Result<(), ModelError> {
         // The kernel is handed the switch's new deformation as a value, not by reloading it.
-        let u = if command != self.active {
+        let u = if command != self.hot.active {
             self.switch_to(command)
         } else {
             self.w()[U]
         };
-        let i = self.active.index();
-        match &self.kernels[i] {
-            // The common case, kept free of the friction and breakpoint branches.
-            Some(k) if self.t + self.ts <= self.next_break => {
-                let integrals = W::apply(k, &mut self.w, u);
-                if self.track_energy {
-                    let osc = self.oscs[i];
-                    self.book(&osc, integrals);
-                }
-            }
-            _ => self.step_general(),
+        if self.lean_fits() {
+            self.lean_step(u);
+        } else {
+            self.step_general();
         }
-        self.n += 1;
-        // n < 2⁶³, and the signed conversion is a single instruction.
-        self.t = self.n as i64 as f64 * self.ts;
-        if self.n.is_multiple_of(RESYNC_EVERY) {
+        self.hot.tick(self.ts);
+        if self.due_at(&self.hot) {
+            self.catch_up();
+        }
+        self.check_bound()
+    }
+
+    /// Whether the next period is one full-period kernel step: the active subsystem is
+    /// frictionless and no breakpoint falls inside the period.
+    #[inline(always)]
+    fn lean_fits(&self) -> bool {
+        self.kernels[self.hot.active.index()].is_some() && self.hot.t + self.ts <= self.next_break
+    }
+
+    /// The common period: the active subsystem's kernel over T_s, its integrals booked.
+    #[inline(always)]
+    fn lean_step(&mut self, u: f64) {
+        let i = self.hot.active.index();
+        let kernel = self.kernels[i].as_ref().expect("lean_fits");
+        self.hot
+            .lean_step(kernel, self.track_energy, self.oscs[i].damping, u);
+    }
+
+    /// Whether the exosystem is due for its resync or a breakpoint on the sampling grid is
+    /// reached ([`Core::catch_up`]).
+    #[inline(always)]
+    fn due_at(&self, h: &Hot<W>) -> bool {
+        h.n.is_multiple_of(RESYNC_EVERY) || self.next_break <= h.t
+    }
+
+    #[inline(never)]
+    fn catch_up(&mut self) {
+        if self.hot.n.is_multiple_of(RESYNC_EVERY) {
             self.sync_exosystem();
         }
-        if self.next_break <= self.t {
+        if self.next_break <= self.hot.t {
             // A breakpoint on the sampling grid acts at the sample (none inside the period).
-            self.apply_breaks(self.t);
+            self.apply_breaks(self.hot.t);
         }
-        let w = self.w();
-        // k_max (u² + held²) + m_max v² bounds twice every energy of the sample, so while it
-        // is finite they are; the books are sums of the same.
+    }
+
+    /// Whether the sample's energies are finite: k_max (u² + held²) + m_max v² bounds twice
+    /// every energy of the sample, so while it is finite they are; the books are sums of
+    /// the same.
+    #[inline(always)]
+    fn bounded_at(&self, h: &Hot<W>) -> bool {
+        let w = h.w.as_ref();
         let (k, m) = self.energy_scale;
-        let b = &self.books;
+        let b = &h.books;
         let books = b.work_disturbance + b.work_base + b.viscous + b.coulomb + b.clutch;
-        let bound = k * (w[U] * w[U] + self.held * self.held) + m * w[V] * w[V] + books;
-        if !bound.is_finite() {
-            return Err(self.diverged());
+        let bound = k * (w[U] * w[U] + h.held * h.held) + m * w[V] * w[V] + books;
+        bound.is_finite()
+    }
+
+    #[inline(always)]
+    fn check_bound(&self) -> Result<(), ModelError> {
+        if self.bounded_at(&self.hot) {
+            Ok(())
+        } else {
+            Err(self.diverged())
         }
-        Ok(())
     }
 
     /// The state's divergence, or the first signal or energy that overflowed.
@@ -759,7 +841,7 @@ impl<W: Augmented> Core<W> {
             }
         }
         ModelError::Diverged {
-            t: self.t,
+            t: self.hot.t,
             x1: s.x1,
             v1: s.v1,
             x2: s.x2,
@@ -774,7 +856,7 @@ impl<W: Augmented> Core<W> {
         command: SwitchState,
         switch: ScheduledSwitch,
     ) -> Result<(), ModelError> {
-        if switch.t > self.t && switch.t <= self.t + self.ts {
+        if switch.t > self.hot.t && switch.t <= self.hot.t + self.ts {
             self.switch_at = switch.t;
             self.switch_state = switch.state;
             self.next_break = self.next_break.min(switch.t);
@@ -792,7 +874,7 @@ impl<W: Augmented> Core<W> {
     /// base motion switching off, a table's knots), split at each.
     #[inline(never)]
     fn step_general(&mut self) {
-        let (t0, t1) = (self.t, self.t + self.ts);
+        let (t0, t1) = (self.hot.t, self.hot.t + self.ts);
         let mut at = t0;
         while self.next_break > at && self.next_break < t1 {
             let tb = self.next_break;
@@ -809,14 +891,14 @@ impl<W: Augmented> Core<W> {
 
     /// Advances by τ ≤ T_s inside one sampling period.
     fn advance(&mut self, tau: f64) {
-        let i = self.active.index();
+        let i = self.hot.active.index();
         let osc = self.oscs[i];
         if osc.coulomb > 0.0 {
             self.advance_with_friction(&osc, tau);
         } else if tau == self.ts {
             let k = self.kernels[i].as_ref().expect("built on switching");
             let u = self.w()[U];
-            let integrals = W::apply(k, &mut self.w, u);
+            let integrals = W::apply(k, &mut self.hot.w, u);
             if self.track_energy {
                 self.book(&osc, integrals);
             }
@@ -827,9 +909,7 @@ impl<W: Augmented> Core<W> {
 
     #[inline]
     fn book(&mut self, osc: &Oscillator, i: linear::StepIntegrals) {
-        self.books.work_disturbance += i.work;
-        self.books.work_base += i.work_base;
-        self.books.viscous += osc.damping * i.vsq;
+        book(&mut self.hot.books, osc.damping, i);
     }
 
     /// Propagates with slip sign σ over τ (any τ), booking work and losses.
@@ -840,14 +920,17 @@ impl<W: Augmented> Core<W> {
         let u0 = self.w()[U];
         let i = if tau == self.ts {
             self.propagator(sigma);
-            let slot = &self.props[self.active.index()][sigma_slot(sigma)];
-            slot.as_ref().expect("built above").apply(self.w.as_mut())
+            let slot = &self.props[self.hot.active.index()][sigma_slot(sigma)];
+            slot.as_ref()
+                .expect("built above")
+                .apply(self.hot.w.as_mut())
         } else {
-            Propagator::new(osc, sigma, &self.exo, tau, self.track_energy).apply(self.w.as_mut())
+            Propagator::new(osc, sigma, &self.exo, tau, self.track_energy)
+                .apply(self.hot.w.as_mut())
         };
         if self.track_energy {
             self.book(osc, i);
-            self.books.coulomb += sigma * osc.coulomb * (self.w()[U] - u0);
+            self.hot.books.coulomb += sigma * osc.coulomb * (self.w()[U] - u0);
         }
     }
 
@@ -913,18 +996,18 @@ impl<W: Augmented> Core<W> {
             .omegas()
             .map(|om| ((om * tau).cos(), (om * tau).sin()))
             .collect();
-        linear::rotate(&rot, self.w.as_mut());
-        self.exo.slide_ramps(self.w.as_mut(), tau);
+        linear::rotate(&rot, self.hot.w.as_mut());
+        self.exo.slide_ramps(self.hot.w.as_mut(), tau);
     }
 
     /// Slips with sign σ until the velocity reverses (then ẋ1 = 0) or for `total`;
     /// returns the time advanced.
     fn slip(&mut self, osc: &Oscillator, sigma: f64, total: f64, h: f64) -> f64 {
         self.propagator(sigma);
-        let full = self.props[self.active.index()][sigma_slot(sigma)]
+        let full = self.props[self.hot.active.index()][sigma_slot(sigma)]
             .as_ref()
             .expect("built above");
-        let w0 = self.w.as_ref();
+        let w0 = self.hot.w.as_ref();
         let v_at = |t: f64| -> f64 {
             if t == full.tau {
                 full.velocity_after(w0)
@@ -945,6 +1028,14 @@ impl<W: Augmented> Core<W> {
             }
         }
     }
+}
+
+/// A step's work and losses into the books; `damping` of the active subsystem [N·s/m].
+#[inline(always)]
+fn book(books: &mut EnergyBooks, damping: f64, i: linear::StepIntegrals) {
+    books.work_disturbance += i.work;
+    books.work_base += i.work_base;
+    books.viscous += damping * i.vsq;
 }
 
 /// The core as an engine: [`Engine::run`]'s loop compiled once per storage, with observe,
@@ -974,6 +1065,82 @@ where
         switch: ScheduledSwitch,
     ) -> Result<(), ModelError> {
         Core::step_scheduled(self, command, switch)
+    }
+    /// [`Engine::run`]: the loop of [`run_loop`], with the common period (one full-period
+    /// kernel step, after a switch between built kernels or not, nothing due) in a stretch of
+    /// its own over a local copy of the core's [`Hot`] state: no call out of line and no
+    /// store into the core per period. Every other period is [`Core::step`]'s.
+    #[inline(always)]
+    fn run<L: SwitchingLaw + ?Sized>(
+        &mut self,
+        law: &mut L,
+        samples: u64,
+        mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+    ) -> Result<(), ModelError> {
+        /// Why a stretch ended.
+        enum Exit {
+            Done,
+            Apply(Decision),
+            CatchUp,
+            Diverged,
+        }
+        let first = self.sample();
+        if let Some(what) = first.non_finite() {
+            return Err(first.diverged(what));
+        }
+        let mut k = 0;
+        loop {
+            let decision = law.decide(&self.observe());
+            if !on_sample(&self.sample(), &decision) || k == samples {
+                return Ok(());
+            }
+            Engine::apply(self, &decision)?;
+            k += 1;
+            if !W::IN_REGISTERS || !self.lean_fits() {
+                continue;
+            }
+            let (next_break, ts, books) = (self.next_break, self.ts, self.track_energy);
+            let mut h = self.hot.clone();
+            let exit = loop {
+                let decision = law.decide(&self.observe_at(&h));
+                if !on_sample(&self.sample_at(&h), &decision) || k == samples {
+                    break Exit::Done;
+                }
+                let to = decision.state.index();
+                let fits = h.t + ts <= next_break;
+                if decision.scheduled.is_some() || !fits || self.kernels[to].is_none() {
+                    break Exit::Apply(decision);
+                }
+                let u = if decision.state != h.active {
+                    h.switch(&self.plant, decision.state)
+                } else {
+                    h.w.as_ref()[U]
+                };
+                let kernel = self.kernels[to].as_ref().expect("built");
+                h.lean_step(kernel, books, self.oscs[to].damping, u);
+                h.tick(ts);
+                k += 1;
+                if self.due_at(&h) {
+                    break Exit::CatchUp;
+                }
+                if !self.bounded_at(&h) {
+                    break Exit::Diverged;
+                }
+            };
+            self.hot = h;
+            match exit {
+                Exit::Done => return Ok(()),
+                Exit::Apply(decision) => {
+                    Engine::apply(self, &decision)?;
+                    k += 1;
+                }
+                Exit::CatchUp => {
+                    self.catch_up();
+                    self.check_bound()?;
+                }
+                Exit::Diverged => return Err(self.diverged()),
+            }
+        }
     }
 }
 
