@@ -762,10 +762,14 @@ impl<W: Augmented> Core<W> {
         } else {
             self.w()[U]
         };
-        if self.lean_fits() {
-            self.lean_step(u);
-        } else {
-            self.step_general();
+        let i = self.hot.active.index();
+        match &self.kernels[i] {
+            // The common case, kept free of the friction and breakpoint branches.
+            Some(k) if self.hot.t + self.ts <= self.next_break => {
+                self.hot
+                    .lean_step(k, self.track_energy, self.oscs[i].damping, u);
+            }
+            _ => self.step_general(),
         }
         self.hot.tick(self.ts);
         if self.due_at(&self.hot) {
@@ -775,19 +779,10 @@ impl<W: Augmented> Core<W> {
     }
 
     /// Whether the next period is one full-period kernel step: the active subsystem is
-    /// frictionless and no breakpoint falls inside the period.
+    /// frictionless and no breakpoint falls inside the period (where the stretch starts).
     #[inline(always)]
     fn lean_fits(&self) -> bool {
         self.kernels[self.hot.active.index()].is_some() && self.hot.t + self.ts <= self.next_break
-    }
-
-    /// The common period: the active subsystem's kernel over T_s, its integrals booked.
-    #[inline(always)]
-    fn lean_step(&mut self, u: f64) {
-        let i = self.hot.active.index();
-        let kernel = self.kernels[i].as_ref().expect("lean_fits");
-        self.hot
-            .lean_step(kernel, self.track_energy, self.oscs[i].damping, u);
     }
 
     /// Whether the exosystem is due for its resync or a breakpoint on the sampling grid is
@@ -1096,7 +1091,7 @@ where
             }
             Engine::apply(self, &decision)?;
             k += 1;
-            if !W::IN_REGISTERS || !self.lean_fits() {
+            if !W::CHEAP_COPY || !self.lean_fits() {
                 continue;
             }
             let (next_break, ts, books) = (self.next_break, self.ts, self.track_energy);
@@ -1108,15 +1103,15 @@ where
                 }
                 let to = decision.state.index();
                 let fits = h.t + ts <= next_break;
-                if decision.scheduled.is_some() || !fits || self.kernels[to].is_none() {
-                    break Exit::Apply(decision);
-                }
+                let kernel = match &self.kernels[to] {
+                    Some(k) if fits && decision.scheduled.is_none() => k,
+                    _ => break Exit::Apply(decision),
+                };
                 let u = if decision.state != h.active {
                     h.switch(&self.plant, decision.state)
                 } else {
                     h.w.as_ref()[U]
                 };
-                let kernel = self.kernels[to].as_ref().expect("built");
                 h.lean_step(kernel, books, self.oscs[to].damping, u);
                 h.tick(ts);
                 k += 1;

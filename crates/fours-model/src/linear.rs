@@ -336,8 +336,8 @@ fn pack_symmetric(g: &[f64], n: usize) -> Vec<f64> {
 pub(crate) trait Augmented: AsRef<[f64]> + AsMut<[f64]> + Clone {
     /// The full-period propagator in the same shape.
     type Kernel;
-    /// Whether a copy of w is cheap (an array: the run loop keeps one in registers).
-    const IN_REGISTERS: bool;
+    /// Whether a copy of w is cheap (an array, not a Vec): the run loop's stretch works on one.
+    const CHEAP_COPY: bool;
     fn zeros(dim: usize) -> Self;
     /// `step_free`: the disturbance has no step, so F0 stays 0.
     fn kernel(p: Propagator, step_free: bool) -> Self::Kernel;
@@ -347,7 +347,7 @@ pub(crate) trait Augmented: AsRef<[f64]> + AsMut<[f64]> + Clone {
 
 impl Augmented for Vec<f64> {
     type Kernel = Propagator;
-    const IN_REGISTERS: bool = false;
+    const CHEAP_COPY: bool = false;
     fn zeros(dim: usize) -> Self {
         vec![0.0; dim]
     }
@@ -364,7 +364,7 @@ macro_rules! unrolled {
     ($h:literal, $d:literal) => {
         impl Augmented for [f64; $d] {
             type Kernel = Unrolled<$h, $d>;
-            const IN_REGISTERS: bool = true;
+            const CHEAP_COPY: bool = true;
             fn zeros(dim: usize) -> Self {
                 assert_eq!(dim, $d, "dimension of w");
                 [0.0; $d]
