@@ -51,23 +51,27 @@ impl<T: Clone> MinMaxDecimator<T> {
     }
 
     /// [`MinMaxDecimator::push`] of the sample `item` makes, made only when it is a new
-    /// extreme of its bucket so far (twice for a bucket's first sample), or passed on
-    /// (`every = 1`).
+    /// extreme of its bucket so far (once, if it is both), or passed on (`every = 1`).
     #[inline]
-    pub fn push_with(&mut self, key: f64, item: impl Fn() -> T, mut out: impl FnMut(&T)) {
+    pub fn push_with(&mut self, key: f64, item: impl FnOnce() -> T, mut out: impl FnMut(&T)) {
         if self.every == 1 {
             out(&item());
             return;
         }
         let pos = self.count;
         // A bucket's first sample is both extremes, whatever its key (a NaN too).
-        if pos == 0 || key < self.lo {
-            self.lo = key;
-            self.min = Some((pos, item()));
-        }
-        if pos == 0 || key > self.hi {
-            self.hi = key;
-            self.max = Some((pos, item()));
+        let lowest = pos == 0 || key < self.lo;
+        let highest = pos == 0 || key > self.hi;
+        if lowest || highest {
+            let row = item();
+            if lowest {
+                self.lo = key;
+                self.min = Some((pos, row.clone()));
+            }
+            if highest {
+                self.hi = key;
+                self.max = Some((pos, row));
+            }
         }
         self.count = pos + 1;
         if self.count == self.every {

@@ -1070,7 +1070,7 @@ where
         &mut self,
         law: &mut L,
         samples: u64,
-        mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+        mut observer: impl Observer,
     ) -> Result<(), ModelError> {
         /// Why a stretch ended.
         enum Exit {
@@ -1086,7 +1086,12 @@ where
         let mut k = 0;
         loop {
             let decision = law.decide(&self.observe());
-            if !on_sample(&self.sample(), &decision) || k == samples {
+            if !observer.on_sample(
+                #[inline(always)]
+                || self.sample(),
+                &decision,
+            ) || k == samples
+            {
                 return Ok(());
             }
             Engine::apply(self, &decision)?;
@@ -1098,7 +1103,12 @@ where
             let mut h = self.hot.clone();
             let exit = loop {
                 let decision = law.decide(&self.observe_at(&h));
-                if !on_sample(&self.sample_at(&h), &decision) || k == samples {
+                if !observer.on_sample(
+                    #[inline(always)]
+                    || self.sample_at(&h),
+                    &decision,
+                ) || k == samples
+                {
                     break Exit::Done;
                 }
                 let to = decision.state.index();
@@ -1237,20 +1247,20 @@ pub trait Engine: Send {
     }
     /// [`simulate`]'s loop, compiled per engine, law and observer; an engine may run it
     /// faster.
-    /// Any non-finite signal or energy ends the run at its sample, before `on_sample` sees it.
+    /// Any non-finite signal or energy ends the run at its sample, before the observer sees it.
     fn run<L: SwitchingLaw + ?Sized>(
         &mut self,
         law: &mut L,
         samples: u64,
-        on_sample: impl FnMut(&Sample, &Decision) -> bool,
+        observer: impl Observer,
     ) -> Result<(), ModelError>
     where
         Self: Sized,
     {
         if self.guards_its_signals() {
-            run_loop::<Self, L, false>(self, law, samples, on_sample)
+            run_loop::<Self, L, false>(self, law, samples, observer)
         } else {
-            run_loop::<Self, L, true>(self, law, samples, on_sample)
+            run_loop::<Self, L, true>(self, law, samples, observer)
         }
     }
 }
@@ -1262,7 +1272,7 @@ fn run_loop<E: Engine + ?Sized, L: SwitchingLaw + ?Sized, const CHECK: bool>(
     engine: &mut E,
     law: &mut L,
     samples: u64,
-    mut on_sample: impl FnMut(&Sample, &Decision) -> bool,
+    mut observer: impl Observer,
 ) -> Result<(), ModelError> {
     // The initial sample too: a guarding engine checks only what its steps make.
     let first = engine.sample();
@@ -1271,13 +1281,24 @@ fn run_loop<E: Engine + ?Sized, L: SwitchingLaw + ?Sized, const CHECK: bool>(
     }
     for k in 0..=samples {
         let decision = law.decide(&engine.observe());
-        let sample = engine.sample();
-        if CHECK {
+        let go_on = if CHECK {
+            let sample = engine.sample();
             if let Some(what) = sample.non_finite() {
                 return Err(sample.diverged(what));
             }
-        }
-        if !on_sample(&sample, &decision) || k == samples {
+            observer.on_sample(
+                #[inline(always)]
+                || sample,
+                &decision,
+            )
+        } else {
+            observer.on_sample(
+                #[inline(always)]
+                || engine.sample(),
+                &decision,
+            )
+        };
+        if !go_on || k == samples {
             break;
         }
         engine.apply(&decision)?;
@@ -1333,9 +1354,9 @@ impl Engine for ExactEngine {
         &mut self,
         law: &mut L,
         samples: u64,
-        on_sample: impl FnMut(&Sample, &Decision) -> bool,
+        observer: impl Observer,
     ) -> Result<(), ModelError> {
-        with_core!(&mut self.0, c => c.run(law, samples, on_sample))
+        with_core!(&mut self.0, c => c.run(law, samples, observer))
     }
 }
 
@@ -1351,6 +1372,24 @@ pub fn simulate<L: SwitchingLaw + ?Sized>(
     on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {
     engine.run(law, samples, on_sample)
+}
+
+/// What a run hands each sample to, with the law's decision at it: [`simulate`]'s closure, or
+/// an observer that needs the whole sample only at some instants (the CLI's decimated
+/// outputs, which keep one sample in thousands).
+pub trait Observer {
+    /// `sample` builds the sample at t_n. Compiled into the loop, it computes the signals the
+    /// observer reads where it reads them: a signal read only in a rare branch costs nothing
+    /// elsewhere (a `&Sample` handed over would be built whole on every sample). Returns
+    /// false to stop the run.
+    fn on_sample(&mut self, sample: impl Fn() -> Sample, decision: &Decision) -> bool;
+}
+
+impl<F: FnMut(&Sample, &Decision) -> bool> Observer for F {
+    #[inline(always)]
+    fn on_sample(&mut self, sample: impl Fn() -> Sample, decision: &Decision) -> bool {
+        self(&sample(), decision)
+    }
 }
 
 #[cfg(test)]
@@ -1477,6 +1516,58 @@ mod tests {
             coulomb2: 0.0,
         }
         .with_damping_ratios(0.023, 0.02)
+    }
+
+    /// Builds the whole sample only at every 97th sample, and only x1 at the others.
+    struct Sparse<'a> {
+        x1: &'a mut Vec<f64>,
+        whole: &'a mut Vec<Sample>,
+    }
+
+    impl Observer for Sparse<'_> {
+        fn on_sample(&mut self, sample: impl Fn() -> Sample, _: &Decision) -> bool {
+            self.x1.push(sample().state.x1);
+            if self.x1.len() % 97 == 1 {
+                self.whole.push(sample());
+            }
+            true
+        }
+    }
+
+    #[test]
+    fn an_observer_that_builds_few_samples_sees_the_same_samples() {
+        let ts = TAU / (100.0 * rig().omega0());
+        let start = State {
+            x1: 0.01,
+            v1: 0.0,
+            x2: 0.0,
+        };
+        let engine =
+            || ExactEngine::new(rig(), Disturbance::harmonic(0.05, 7.0), ts, start, true).unwrap();
+        assert!(
+            !matches!(engine().0, Cores::Any(_)),
+            "the scene should unroll"
+        );
+        let law = SwitchingSurface { lambda: 1.1 };
+        let all = record(engine(), &mut law.clone(), 5_000);
+        let every: Vec<Sample> = all.iter().step_by(97).map(|(s, _)| *s).collect();
+        // The exact engine's own loop (its stretch), and the generic loop of a boxed engine.
+        for boxed in [false, true] {
+            let (mut x1, mut whole) = (vec![], vec![]);
+            let o = Sparse {
+                x1: &mut x1,
+                whole: &mut whole,
+            };
+            if boxed {
+                let mut e: Box<dyn Engine> = Box::new(engine());
+                e.run(&mut law.clone(), 5_000, o).unwrap();
+            } else {
+                engine().run(&mut law.clone(), 5_000, o).unwrap();
+            }
+            assert_eq!(x1.len(), all.len());
+            assert!(x1.iter().zip(&all).all(|(x, (s, _))| *x == s.state.x1));
+            assert_eq!(whole, every);
+        }
     }
 
     #[test]

@@ -118,7 +118,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
     pub fn keep(
         &mut self,
         x1: f64,
-        make_row: impl Fn() -> R,
+        make_row: impl FnOnce() -> R,
         mut keep: impl FnMut(&mut Outputs, &R),
     ) {
         let out = &mut self.out;

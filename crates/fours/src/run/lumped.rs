@@ -8,7 +8,7 @@ use super::signals::{sig, values, SignalDef, SignalTable, Unit};
 use super::{identification, shock_criteria, spectrum, RunError, RunOptions, Summary};
 use crate::setup::{Lumped, Setup};
 use fours_model::analysis::power::{MeanPowers, PowerAverages};
-use fours_model::{simulate, Decision, Engine, ExactEngine, LawDispatch, Sample, SwitchState};
+use fours_model::{Decision, Engine, ExactEngine, LawDispatch, Observer, Sample, SwitchState};
 use fours_record::{Body, Pose, Spring, View};
 
 /// One sample offered to the decimator: the state and the law's decision at it.
@@ -111,27 +111,6 @@ fn table() -> SignalTable<Recorded> {
     }
 }
 
-/// What is written of a sample: its switch event, its row for the decimator. Inlined into
-/// the run loop, so that a sample that is no new extreme costs a few comparisons.
-#[inline(always)]
-fn write_sample(
-    d: &mut Driver<Row, SwitchState>,
-    keep: &mut impl FnMut(&mut Outputs, &Row),
-    s: &Sample,
-    dec: &Decision,
-) {
-    d.state(s.n, s.t, dec.state, |state| {
-        let [s1, s2] = state.bits();
-        format!("switch to S = [{s1}, {s2}]")
-    });
-    let row = || Row {
-        s: *s,
-        state: dec.state,
-        decision: dec.variable,
-    };
-    d.keep(s.state.x1, row, keep);
-}
-
 /// Runs a lumped scene on the exact engine, or on the plugin engine its `[engine]` names.
 pub(super) fn run(setup: &Setup, m: &Lumped, opts: &RunOptions) -> Result<Summary, RunError> {
     match &setup.input.engine {
@@ -200,40 +179,53 @@ fn drive(
     let mut law = LawDispatch::from(setup.switching_law());
     // A run that writes nothing has a loop of its own, which computes only the signals that
     // the metrics read.
+    let samples = setup.samples;
     let result = if d.writes() {
-        simulate(
-            &mut engine,
-            &mut law,
-            setup.samples,
-            observer::<true>(&mut d, &mut keep),
-        )
+        let watch = Watch::<_, true> {
+            d: &mut d,
+            keep: &mut keep,
+        };
+        engine.run(&mut law, samples, watch)
     } else {
-        simulate(
-            &mut engine,
-            &mut law,
-            setup.samples,
-            observer::<false>(&mut d, &mut keep),
-        )
+        let watch = Watch::<_, false> {
+            d: &mut d,
+            keep: &mut keep,
+        };
+        engine.run(&mut law, samples, watch)
     };
     d.finish(keep, engine.sample(), Ending::of(result), vec![], |_| {})
 }
 
 /// What the run loop does with a sample: the metrics, the comparison with a measured log and,
-/// if `WRITES`, the outputs. Compiled into the loop: one function, no call per sample.
-#[inline(always)]
-fn observer<'a, const WRITES: bool>(
+/// if `WRITES`, the outputs (its switch event, its row for the decimator). Compiled into the
+/// loop, one function with no call per sample: the whole sample is built only for a row the
+/// decimator takes, so that a sample that is no new extreme costs a few comparisons.
+struct Watch<'a, K, const WRITES: bool> {
     d: &'a mut Driver<Row, SwitchState>,
-    keep: &'a mut impl FnMut(&mut Outputs, &Row),
-) -> impl FnMut(&Sample, &Decision) -> bool + 'a {
+    keep: &'a mut K,
+}
+
+impl<K: FnMut(&mut Outputs, &Row), const WRITES: bool> Observer for Watch<'_, K, WRITES> {
     #[inline(always)]
-    move |s: &Sample, dec: &Decision| {
+    fn on_sample(&mut self, sample: impl Fn() -> Sample, dec: &Decision) -> bool {
+        let Watch { d, keep } = self;
+        let s = sample();
         d.collector.push(s.t, s.state.x1, dec.state);
         d.collector.identify(s.state.x1, s.state.v1, s.force);
         if d.compares() {
             d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
         }
         if WRITES {
-            write_sample(d, keep, s, dec);
+            d.state(s.n, s.t, dec.state, |state| {
+                let [s1, s2] = state.bits();
+                format!("switch to S = [{s1}, {s2}]")
+            });
+            let row = || Row {
+                s: sample(),
+                state: dec.state,
+                decision: dec.variable,
+            };
+            d.keep(s.state.x1, row, &mut **keep);
         }
         d.go_on(s.n)
     }
