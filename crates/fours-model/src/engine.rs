@@ -592,8 +592,8 @@ impl<W: Augmented> Core<W> {
     fn sample(&self) -> Sample {
         self.sample_at(&self.hot)
     }
-    /// Inlined into the run loop, which is then one function with no call per sample (every
-    /// field is still computed: the observer is handed the whole sample).
+    /// Inlined into the run loop, which is then one function with no call per sample: the
+    /// observer's builder computes only the fields it reads, where it reads them.
     #[inline(always)]
     fn sample_at(&self, h: &Hot<W>) -> Sample {
         let (u1, u2) = h.deformations(&self.plant);
@@ -1371,24 +1371,35 @@ pub fn simulate<L: SwitchingLaw + ?Sized>(
     samples: u64,
     on_sample: impl FnMut(&Sample, &Decision) -> bool,
 ) -> Result<(), ModelError> {
-    engine.run(law, samples, on_sample)
+    engine.run(law, samples, EverySample(on_sample))
 }
 
-/// What a run hands each sample to, with the law's decision at it: [`simulate`]'s closure, or
-/// an observer that needs the whole sample only at some instants (the CLI's decimated
-/// outputs, which keep one sample in thousands).
+/// What a run hands each sample to, with the law's decision at it: [`simulate`]'s closure
+/// (through [`EverySample`]), or an observer that needs the whole sample only at some instants
+/// (the CLI's decimated outputs, which keep one sample in thousands).
 pub trait Observer {
-    /// `sample` builds the sample at t_n. Compiled into the loop, it computes the signals the
-    /// observer reads where it reads them: a signal read only in a rare branch costs nothing
-    /// elsewhere (a `&Sample` handed over would be built whole on every sample). Returns
-    /// false to stop the run.
+    /// `sample` builds the sample at t_n, the same each time it is called. Where the engine's
+    /// loop is compiled with the observer (any engine but a boxed one), it computes the
+    /// signals the observer reads where it reads them: a signal read only in a rare branch
+    /// costs nothing elsewhere, where a `&Sample` handed over is built whole on every sample.
+    /// Returns false to stop the run.
     fn on_sample(&mut self, sample: impl Fn() -> Sample, decision: &Decision) -> bool;
 }
 
-impl<F: FnMut(&Sample, &Decision) -> bool> Observer for F {
+impl<O: Observer + ?Sized> Observer for &mut O {
     #[inline(always)]
     fn on_sample(&mut self, sample: impl Fn() -> Sample, decision: &Decision) -> bool {
-        self(&sample(), decision)
+        (**self).on_sample(sample, decision)
+    }
+}
+
+/// A closure over the whole sample as an [`Observer`]: it is built on every sample.
+pub struct EverySample<F>(pub F);
+
+impl<F: FnMut(&Sample, &Decision) -> bool> Observer for EverySample<F> {
+    #[inline(always)]
+    fn on_sample(&mut self, sample: impl Fn() -> Sample, decision: &Decision) -> bool {
+        (self.0)(&sample(), decision)
     }
 }
 
@@ -1519,12 +1530,13 @@ mod tests {
     }
 
     /// Builds the whole sample only at every 97th sample, and only x1 at the others.
-    struct Sparse<'a> {
-        x1: &'a mut Vec<f64>,
-        whole: &'a mut Vec<Sample>,
+    #[derive(Default)]
+    struct Sparse {
+        x1: Vec<f64>,
+        whole: Vec<Sample>,
     }
 
-    impl Observer for Sparse<'_> {
+    impl Observer for Sparse {
         fn on_sample(&mut self, sample: impl Fn() -> Sample, _: &Decision) -> bool {
             self.x1.push(sample().state.x1);
             if self.x1.len() % 97 == 1 {
@@ -1549,24 +1561,28 @@ mod tests {
             "the scene should unroll"
         );
         let law = SwitchingSurface { lambda: 1.1 };
-        let all = record(engine(), &mut law.clone(), 5_000);
-        let every: Vec<Sample> = all.iter().step_by(97).map(|(s, _)| *s).collect();
+        // The reference: step by step, no run loop.
+        let (mut e, mut l, mut all) = (engine(), law.clone(), vec![]);
+        for k in 0..=5_000 {
+            let d = l.decide(&e.observe());
+            all.push(e.sample());
+            if k < 5_000 {
+                e.apply(&d).unwrap();
+            }
+        }
+        let every: Vec<Sample> = all.iter().step_by(97).copied().collect();
         // The exact engine's own loop (its stretch), and the generic loop of a boxed engine.
         for boxed in [false, true] {
-            let (mut x1, mut whole) = (vec![], vec![]);
-            let o = Sparse {
-                x1: &mut x1,
-                whole: &mut whole,
-            };
+            let mut o = Sparse::default();
             if boxed {
                 let mut e: Box<dyn Engine> = Box::new(engine());
-                e.run(&mut law.clone(), 5_000, o).unwrap();
+                e.run(&mut law.clone(), 5_000, &mut o).unwrap();
             } else {
-                engine().run(&mut law.clone(), 5_000, o).unwrap();
+                engine().run(&mut law.clone(), 5_000, &mut o).unwrap();
             }
-            assert_eq!(x1.len(), all.len());
-            assert!(x1.iter().zip(&all).all(|(x, (s, _))| *x == s.state.x1));
-            assert_eq!(whole, every);
+            assert_eq!(o.x1.len(), all.len());
+            assert!(o.x1.iter().zip(&all).all(|(x, s)| *x == s.state.x1));
+            assert_eq!(o.whole, every);
         }
     }
 

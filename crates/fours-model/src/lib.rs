@@ -35,7 +35,7 @@ pub mod thesis;
 
 pub use decimate::MinMaxDecimator;
 pub use disturbance::{BaseMotion, Disturbance, Harmonic, Interpolation, Step, Table};
-pub use engine::{simulate, EnergyBooks, Engine, ExactEngine, Observer, Sample};
+pub use engine::{simulate, EnergyBooks, Engine, EverySample, ExactEngine, Observer, Sample};
 pub use law::{
     Decision, DutyCycle, Fixed, LawDispatch, Observation, Pid, PsssClosedLoop, PsssOpenLoop,
     ScheduledSwitch, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
