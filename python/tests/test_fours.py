@@ -143,7 +143,9 @@ def test_ctrl_c_from_a_thread_raises_keyboard_interrupt_and_keeps_what_ran(tmp_p
         fours.run(LONG, out=tmp_path, record=True)
     assert time.monotonic() - start < 30
     ran = e.value.run
-    assert ran.interrupted and 0 < ran.samples.t.iloc[-1] < 1e5
+    # Stopped inside the run, wherever this machine's speed had got it to by then.
+    t_end = fours.load_scene(LONG)["run"]["t_end"]
+    assert ran.interrupted and 0 < ran.samples.t.iloc[-1] < t_end
     # The CSV on disk is whole: every row complete, the same rows as the DataFrame's.
     kept = pd.read_csv(tmp_path / "fig-3.7-extended.csv", **fours._EXACT)
     assert kept.equals(ran.samples)
