@@ -302,7 +302,7 @@ impl<W: Augmented> Hot<W> {
         match self.active {
             SwitchState::K1 => (u, self.held),
             SwitchState::K2 => (self.held, u),
-            SwitchState::Both => (u * p.k2 / (p.k1 + p.k2), u * p.k1 / (p.k1 + p.k2)),
+            SwitchState::Both => series_split(p, u),
         }
     }
 
@@ -314,7 +314,10 @@ impl<W: Augmented> Hot<W> {
         let (u1, u2) = self.deformations(p);
         // A massless connection point carries no momentum.
         if p.m2 > 0.0 {
-            self.impact(p, from, to);
+            if let Some((v, loss)) = impact(p, from, to, self.w.as_ref()[V]) {
+                self.books.clutch += loss;
+                self.w.as_mut()[V] = v;
+            }
         }
         self.active = to;
         let u = match to {
@@ -326,52 +329,16 @@ impl<W: Augmented> Hot<W> {
                 self.held = u1;
                 u2
             }
-            SwitchState::Both => self.join_springs(p, u1, u2),
+            SwitchState::Both => {
+                self.held = 0.0;
+                let (u, loss) = join_springs(p, u1, u2);
+                self.books.clutch += loss;
+                u
+            }
         };
         self.w.as_mut()[U] = u;
         u
     }
-
-    /// The velocity jump and kinetic-energy loss when the connection-point mass m2 is
-    /// engaged or released.
-    #[inline(never)]
-    fn impact(&mut self, p: &Plant, from: SwitchState, to: SwitchState) {
-        let v = self.w.as_ref()[V];
-        let ke = |m: f64, v: f64| 0.5 * m * v * v;
-        let (v_new, loss) = match (from, to) {
-            // Clutch 1 engages the shaft at rest: plastic impact (Eq. 4.11 inertia).
-            (SwitchState::K1, SwitchState::K2) => {
-                let v_new = p.m1 * v / (p.m1 + p.m2);
-                (v_new, ke(p.m1, v) - ke(p.m1 + p.m2, v_new))
-            }
-            // Released from clutch 1 (shaft clamped to the base or left massless): its
-            // kinetic energy is lost.
-            (SwitchState::K2, _) => (v, ke(p.m2, v)),
-            // The shaft moved with the massless connection point at ẋ2 = k1/(k1+k2) ẋ1.
-            (SwitchState::Both, SwitchState::K2) => {
-                let vs = v * p.k1 / (p.k1 + p.k2);
-                let v_new = (p.m1 * v + p.m2 * vs) / (p.m1 + p.m2);
-                (v_new, ke(p.m1, v) + ke(p.m2, vs) - ke(p.m1 + p.m2, v_new))
-            }
-            _ => return,
-        };
-        self.books.clutch += loss;
-        self.w.as_mut()[V] = v_new;
-    }
-
-    /// S = [1, 1]: the connection point snaps to the equilibrium of Eq. 2.9. The joined
-    /// deformation u1 + u2.
-    #[inline(never)]
-    fn join_springs(&mut self, p: &Plant, u1: f64, u2: f64) -> f64 {
-        let (k1, k2) = (p.k1, p.k2);
-        let before = 0.5 * (k1 * u1 * u1 + k2 * u2 * u2);
-        self.w.as_mut()[U] = u1 + u2;
-        self.held = 0.0;
-        let (n1, n2) = self.deformations(p);
-        self.books.clutch += before - 0.5 * (k1 * n1 * n1 + k2 * n2 * n2);
-        u1 + u2
-    }
-
     /// The common period: w over T_s by the kernel `k`, the step's integrals into the books
     /// if `books` (`damping` of the active subsystem [N·s/m]).
     #[inline(always)]
@@ -389,6 +356,48 @@ impl<W: Augmented> Hot<W> {
         // n < 2⁶³, and the signed conversion is a single instruction.
         self.t = self.n as i64 as f64 * ts;
     }
+}
+
+/// The velocity jump when the connection-point mass m2 is engaged or released at ẋ1 = `v`:
+/// (the new ẋ1, the kinetic energy lost), or `None` where the switch moves no mass.
+#[inline(never)]
+fn impact(p: &Plant, from: SwitchState, to: SwitchState, v: f64) -> Option<(f64, f64)> {
+    let ke = |m: f64, v: f64| 0.5 * m * v * v;
+    Some(match (from, to) {
+        // Clutch 1 engages the shaft at rest: plastic impact (Eq. 4.11 inertia).
+        (SwitchState::K1, SwitchState::K2) => {
+            let v_new = p.m1 * v / (p.m1 + p.m2);
+            (v_new, ke(p.m1, v) - ke(p.m1 + p.m2, v_new))
+        }
+        // Released from clutch 1 (shaft clamped to the base or left massless): its
+        // kinetic energy is lost.
+        (SwitchState::K2, _) => (v, ke(p.m2, v)),
+        // The shaft moved with the massless connection point at ẋ2 = k1/(k1+k2) ẋ1.
+        (SwitchState::Both, SwitchState::K2) => {
+            let vs = v * p.k1 / (p.k1 + p.k2);
+            let v_new = (p.m1 * v + p.m2 * vs) / (p.m1 + p.m2);
+            (v_new, ke(p.m1, v) + ke(p.m2, vs) - ke(p.m1 + p.m2, v_new))
+        }
+        _ => return None,
+    })
+}
+
+/// S = [1, 1]: (u1, u2) of the joined deformation u = u1 + u2 at the connection point's
+/// equilibrium (Eq. 2.9), k1 u1 = k2 u2.
+#[inline(always)]
+fn series_split(p: &Plant, u: f64) -> (f64, f64) {
+    (u * p.k2 / (p.k1 + p.k2), u * p.k1 / (p.k1 + p.k2))
+}
+
+/// S = [1, 1]: the connection point snaps to the equilibrium of Eq. 2.9. The joined
+/// deformation u = u1 + u2 and the spring energy lost.
+#[inline(never)]
+fn join_springs(p: &Plant, u1: f64, u2: f64) -> (f64, f64) {
+    let (k1, k2) = (p.k1, p.k2);
+    let before = 0.5 * (k1 * u1 * u1 + k2 * u2 * u2);
+    let u = u1 + u2;
+    let (n1, n2) = series_split(p, u);
+    (u, before - 0.5 * (k1 * n1 * n1 + k2 * n2 * n2))
 }
 
 /// The engine proper, generic over the storage of w so that the per-sample path is
@@ -520,11 +529,13 @@ impl<W: Augmented> Core<W> {
     /// x0 = c0 + Σ p_j over the base pairs.
     #[inline(always)]
     fn base_displacement(&self) -> f64 {
-        self.base_displacement_at(&self.hot)
+        self.base_displacement_at::<true>(&self.hot)
     }
+    /// `B`: whether the engine may have a base motion; without (`false`) the signals of one
+    /// are compiled out, and w is read at constant indices only.
     #[inline(always)]
-    fn base_displacement_at(&self, h: &Hot<W>) -> f64 {
-        if !self.has_base {
+    fn base_displacement_at<const B: bool>(&self, h: &Hot<W>) -> f64 {
+        if !(B && self.has_base) {
             return 0.0;
         }
         self.base_offset + self.exo.base_oscillation(h.w.as_ref())
@@ -532,8 +543,8 @@ impl<W: Augmented> Core<W> {
 
     /// ẋ0 = Σ Ω_j q_j over the base pairs.
     #[inline(always)]
-    fn base_velocity_at(&self, h: &Hot<W>) -> f64 {
-        if !self.has_base {
+    fn base_velocity_at<const B: bool>(&self, h: &Hot<W>) -> f64 {
+        if !(B && self.has_base) {
             return 0.0;
         }
         self.exo.base_velocity(h.w.as_ref())
@@ -552,13 +563,16 @@ impl<W: Augmented> Core<W> {
 
     #[inline(always)]
     fn observe(&self) -> Observation {
-        self.observe_at(&self.hot)
+        self.observe_at::<true>(&self.hot)
     }
     #[inline(always)]
-    fn observe_at(&self, h: &Hot<W>) -> Observation {
+    fn observe_at<const B: bool>(&self, h: &Hot<W>) -> Observation {
         let (u1, u2) = h.deformations(&self.plant);
-        let (x0, v0) = if self.has_base {
-            (self.base_displacement_at(h), self.base_velocity_at(h))
+        let (x0, v0) = if B && self.has_base {
+            (
+                self.base_displacement_at::<B>(h),
+                self.base_velocity_at::<B>(h),
+            )
         } else {
             (0.0, 0.0)
         };
@@ -575,11 +589,11 @@ impl<W: Augmented> Core<W> {
 
     /// F = F0 + Σ p_j over the force pairs (+ the force ramp's r).
     #[inline]
-    fn forcing_at(&self, h: &Hot<W>) -> f64 {
+    fn forcing_at<const B: bool>(&self, h: &Hot<W>) -> f64 {
         let w = h.w.as_ref();
         // Without base pairs or ramps every pair is a force pair (a constant for array
         // storage).
-        if self.has_base || self.exo.force_ramp {
+        if (B && self.has_base) || (W::RAMPS && self.exo.force_ramp) {
             let ramp = self.exo.force_ramp().map_or(0.0, |r| w[r]);
             let pairs = self.exo.force.len();
             return ramp + w[STEP] + (0..pairs).map(|j| w[p_index(j)]).sum::<f64>();
@@ -590,18 +604,18 @@ impl<W: Augmented> Core<W> {
 
     #[inline(always)]
     fn sample(&self) -> Sample {
-        self.sample_at(&self.hot)
+        self.sample_at::<true>(&self.hot)
     }
     /// Inlined into the run loop, which is then one function with no call per sample: the
     /// observer's builder computes only the fields it reads, where it reads them.
     #[inline(always)]
-    fn sample_at(&self, h: &Hot<W>) -> Sample {
+    fn sample_at<const B: bool>(&self, h: &Hot<W>) -> Sample {
         let (u1, u2) = h.deformations(&self.plant);
         let p = &self.plant;
         let osc = &self.oscs[h.active.index()];
         let w = h.w.as_ref();
         let v = w[V];
-        let x0 = self.base_displacement_at(h);
+        let x0 = self.base_displacement_at::<B>(h);
         Sample {
             n: h.n,
             t: h.t,
@@ -613,8 +627,8 @@ impl<W: Augmented> Core<W> {
             u1,
             u2,
             x0,
-            v0: self.base_velocity_at(h),
-            force: self.forcing_at(h),
+            v0: self.base_velocity_at::<B>(h),
+            force: self.forcing_at::<B>(h),
             spring_force: osc.stiffness * w[U],
             kinetic: 0.5 * osc.mass * v * v,
             spring1: 0.5 * p.k1 * u1 * u1,
@@ -1026,11 +1040,19 @@ impl<W: Augmented> Core<W> {
 }
 
 /// A step's work and losses into the books; `damping` of the active subsystem [N·s/m].
+/// A form the step lacks is skipped, which leaves its book as adding its zero would: a book
+/// starts at +0 and a sum is −0 only if both terms are, so no book is ever −0.
 #[inline(always)]
 fn book(books: &mut EnergyBooks, damping: f64, i: linear::StepIntegrals) {
-    books.work_disturbance += i.work;
-    books.work_base += i.work_base;
-    books.viscous += damping * i.vsq;
+    if let Some(w) = i.work {
+        books.work_disturbance += w;
+    }
+    if let Some(w) = i.work_base {
+        books.work_base += w;
+    }
+    if let Some(v) = i.vsq {
+        books.viscous += damping * v;
+    }
 }
 
 /// The core as an engine: [`Engine::run`]'s loop compiled once per storage, with observe,
@@ -1072,13 +1094,6 @@ where
         samples: u64,
         mut observer: impl Observer,
     ) -> Result<(), ModelError> {
-        /// Why a stretch ended.
-        enum Exit {
-            Done,
-            Apply(Decision),
-            CatchUp,
-            Diverged,
-        }
         let first = self.sample();
         if let Some(what) = first.non_finite() {
             return Err(first.diverged(what));
@@ -1099,38 +1114,13 @@ where
             if !W::CHEAP_COPY || !self.lean_fits() {
                 continue;
             }
-            let (next_break, ts, books) = (self.next_break, self.ts, self.track_energy);
             let mut h = self.hot.clone();
-            let exit = loop {
-                let decision = law.decide(&self.observe_at(&h));
-                if !observer.on_sample(
-                    #[inline(always)]
-                    || self.sample_at(&h),
-                    &decision,
-                ) || k == samples
-                {
-                    break Exit::Done;
-                }
-                let to = decision.state.index();
-                let fits = h.t + ts <= next_break;
-                let kernel = match &self.kernels[to] {
-                    Some(k) if fits && decision.scheduled.is_none() => k,
-                    _ => break Exit::Apply(decision),
-                };
-                let u = if decision.state != h.active {
-                    h.switch(&self.plant, decision.state)
-                } else {
-                    h.w.as_ref()[U]
-                };
-                h.lean_step(kernel, books, self.oscs[to].damping, u);
-                h.tick(ts);
-                k += 1;
-                if self.due_at(&h) {
-                    break Exit::CatchUp;
-                }
-                if !self.bounded_at(&h) {
-                    break Exit::Diverged;
-                }
+            let stops = Stops::new(self, h.n, h.n + (samples - k));
+            // Compiled apart without a base motion, where w is read at constant indices only.
+            let exit = if self.has_base {
+                self.stretch::<true, _>(&mut h, law, &mut observer, &mut k, samples, &stops)
+            } else {
+                self.stretch::<false, _>(&mut h, law, &mut observer, &mut k, samples, &stops)
             };
             self.hot = h;
             match exit {
@@ -1147,6 +1137,113 @@ where
             }
         }
     }
+}
+
+/// Why a stretch of [`Core::run`] ended.
+enum Exit {
+    Done,
+    Apply(Decision),
+    CatchUp,
+    Diverged,
+}
+
+impl<W: Augmented> Core<W> {
+    /// The common periods from the copy `h` on until `stops` or a period the stretch does not
+    /// take; `k` samples of `samples` done. `B`: whether the engine may have a base motion.
+    #[inline(always)]
+    fn stretch<const B: bool, L: SwitchingLaw + ?Sized>(
+        &self,
+        h: &mut Hot<W>,
+        law: &mut L,
+        observer: &mut impl Observer,
+        k: &mut u64,
+        samples: u64,
+        stops: &Stops,
+    ) -> Exit {
+        let (ts, books) = (self.ts, self.track_energy);
+        loop {
+            let decision = law.decide(&self.observe_at::<B>(h));
+            if !observer.on_sample(
+                #[inline(always)]
+                || self.sample_at::<B>(h),
+                &decision,
+            ) {
+                return Exit::Done;
+            }
+            if h.n == stops.before {
+                // The run's last sample, or a period that would cross the breakpoint.
+                return if *k == samples {
+                    Exit::Done
+                } else {
+                    Exit::Apply(decision)
+                };
+            }
+            let to = decision.state.index();
+            let kernel = match &self.kernels[to] {
+                Some(k) if decision.scheduled.is_none() => k,
+                _ => return Exit::Apply(decision),
+            };
+            let u = if decision.state != h.active {
+                h.switch(&self.plant, decision.state)
+            } else {
+                h.w.as_ref()[U]
+            };
+            h.lean_step(kernel, books, self.oscs[to].damping, u);
+            h.tick(ts);
+            *k += 1;
+            if h.n == stops.due {
+                return Exit::CatchUp;
+            }
+            if !self.bounded_at(h) {
+                return Exit::Diverged;
+            }
+        }
+    }
+}
+
+/// Where the run loop's stretch (from sample `n0`, k and n advancing together) stops, found
+/// once at its start so that a period tests n against two numbers: exactly where the tests of
+/// [`Core::step`] would stop it, since t_n = n T_s and both tests are monotone in n.
+struct Stops {
+    /// The first n ≥ n0 not stepped in the stretch: the run's last sample, or the first whose
+    /// period would cross the next breakpoint (t_n + T_s > the breakpoint).
+    before: u64,
+    /// The first n > n0 at which [`Core::due_at`] holds (the resync, a breakpoint reached).
+    due: u64,
+}
+
+impl Stops {
+    fn new<W: Augmented>(core: &Core<W>, n0: u64, last: u64) -> Self {
+        let (ts, b) = (core.ts, core.next_break);
+        let t = |n: u64| n as i64 as f64 * ts;
+        let guess = b / ts;
+        let crossing = first_where(n0, last, guess - 1.0, |n| t(n) + ts > b);
+        let reached = first_where(n0, last, guess, |n| b <= t(n));
+        let resync = (n0 / RESYNC_EVERY + 1) * RESYNC_EVERY;
+        Stops {
+            before: crossing.min(last),
+            due: reached.min(resync),
+        }
+    }
+}
+
+/// The first n in (from, to] at which the monotone `p` holds (false before, true from there
+/// on), else to + 1; searched from `guess`, which t_n = n T_s puts within a step or two of it.
+fn first_where(from: u64, to: u64, guess: f64, p: impl Fn(u64) -> bool) -> u64 {
+    let mut n = if !(guess > (from + 1) as f64) {
+        from + 1
+    } else if guess >= (to + 1) as f64 {
+        to + 1
+    } else {
+        guess as u64
+    };
+    while n > from + 1 && p(n - 1) {
+        n -= 1;
+    }
+    while n <= to && !p(n) {
+        n += 1;
+    }
+    n
 }
 
 /// The first t in (0, total] where `hit(t)` holds, scanning in steps of at most `h` and
@@ -1586,6 +1683,49 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// `first_where` finds what a scan of (from, to] finds, from any guess.
+        #[test]
+        fn first_where_finds_the_first_n_of_a_monotone_test(
+            from in 0u64..1000,
+            len in 0u64..1000,
+            at in 0u64..2100,
+            guess in -10.0..2100.0f64,
+        ) {
+            let to = from + len;
+            let p = |n: u64| n >= at;
+            let scan = (from + 1..=to).find(|&n| p(n)).unwrap_or(to + 1);
+            proptest::prop_assert_eq!(first_where(from, to, guess, p), scan);
+            proptest::prop_assert_eq!(first_where(from, to, f64::INFINITY, p), scan);
+        }
+
+        /// `book` skips the integrals a step lacks and leaves every book as adding their zero
+        /// would, to the bit, whatever the values and their order.
+        #[test]
+        fn skipping_an_absent_integral_books_what_adding_its_zero_would(
+            steps in proptest::collection::vec(
+                [(); 3].map(|_| proptest::option::of(proptest::prop_oneof![
+                    proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL,
+                    proptest::strategy::Just(0.0),
+                    proptest::strategy::Just(-0.0),
+                ])),
+                0..40,
+            ),
+            damping in 0.0..10.0f64,
+        ) {
+            let (mut skipped, mut added) = (EnergyBooks::default(), EnergyBooks::default());
+            for [work, vsq, work_base] in steps {
+                book(&mut skipped, damping, linear::StepIntegrals { work, vsq, work_base });
+                added.work_disturbance += work.unwrap_or(0.0);
+                added.work_base += work_base.unwrap_or(0.0);
+                added.viscous += damping * vsq.unwrap_or(0.0);
+            }
+            let bits =
+                |b: &EnergyBooks| [b.work_disturbance, b.work_base, b.viscous].map(f64::to_bits);
+            proptest::prop_assert_eq!(bits(&skipped), bits(&added));
+        }
+    }
+
     #[test]
     fn unrolled_path_equals_generic_path() {
         // Table 2.3: one harmonic, velocity law.
@@ -1612,6 +1752,19 @@ mod tests {
             || Box::new(SwitchingSurface { lambda: 1.1 }),
             20_000,
         );
+        // A step late in the run, on the sampling grid (t_on = t_5000: due at that sample) and
+        // inside a period (the stretch stops before the period that crosses it).
+        let fine = TAU / 1000.0;
+        for t_on in [5000.0 * fine, 1500.5 * fine] {
+            same_on_both_storages(
+                Plant::ideal(1.0, 1.0),
+                Disturbance::step(0.3, t_on),
+                fine,
+                State::default(),
+                || Box::new(VelocityZeroCrossing),
+                8_000,
+            );
+        }
         // A phased harmonic on top of a step, PID law.
         let mut d = Disturbance::step(0.02, 3.71 * ts);
         d.harmonics.push(Harmonic {

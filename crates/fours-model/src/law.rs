@@ -80,8 +80,8 @@ impl SwitchingLaw for VelocityZeroCrossing {
     }
 }
 
-/// A scene's law as the run loop calls it: the thesis's velocity law compiled into the loop
-/// (no call per sample), any other through its vtable.
+/// A scene's law sorted once for the run loop: the thesis's velocity law as its own type, for
+/// which the loop is compiled apart and decides with no call; any other through its vtable.
 pub enum LawDispatch {
     Velocity(VelocityZeroCrossing),
     Dynamic(Box<dyn SwitchingLaw>),
@@ -95,22 +95,6 @@ impl From<Box<dyn SwitchingLaw>> for LawDispatch {
             LawDispatch::Velocity(*law.downcast().expect("a velocity law"))
         } else {
             LawDispatch::Dynamic(law)
-        }
-    }
-}
-
-impl SwitchingLaw for LawDispatch {
-    fn name(&self) -> &'static str {
-        match self {
-            LawDispatch::Velocity(l) => l.name(),
-            LawDispatch::Dynamic(l) => l.name(),
-        }
-    }
-    #[inline(always)]
-    fn decide(&mut self, obs: &Observation) -> Decision {
-        match self {
-            LawDispatch::Velocity(l) => l.decide(obs),
-            LawDispatch::Dynamic(l) => l.decide(obs),
         }
     }
 }
@@ -350,9 +334,13 @@ mod tests {
         for velocity in [true, false] {
             let (mut law, mut dispatched) = (make(velocity), LawDispatch::from(make(velocity)));
             assert_eq!(matches!(dispatched, LawDispatch::Velocity(_)), velocity);
-            assert_eq!(dispatched.name(), law.name());
+            let inner: &mut dyn SwitchingLaw = match &mut dispatched {
+                LawDispatch::Velocity(l) => l,
+                LawDispatch::Dynamic(l) => l.as_mut(),
+            };
+            assert_eq!(inner.name(), law.name());
             for (v1, x1) in [(0.5, -1.0), (-0.5, 1.0), (0.0, -0.1), (-1e-300, 0.0)] {
-                assert_eq!(dispatched.decide(&obs(v1, x1)), law.decide(&obs(v1, x1)));
+                assert_eq!(inner.decide(&obs(v1, x1)), law.decide(&obs(v1, x1)));
             }
         }
     }

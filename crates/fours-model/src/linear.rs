@@ -134,12 +134,13 @@ pub(crate) struct Propagator {
     ramps: [Option<usize>; 2],
 }
 
-/// Work of F, ∫(v − ẋ0)² and the work of the base over one propagation.
+/// Work of F, ∫(v − ẋ0)² and the work of the base over one propagation; `None` where the
+/// propagator has no such form (no books, no damping, no base motion).
 #[derive(Copy, Clone, Debug, Default)]
 pub(crate) struct StepIntegrals {
-    pub work: f64,
-    pub vsq: f64,
-    pub work_base: f64,
+    pub work: Option<f64>,
+    pub vsq: Option<f64>,
+    pub work_base: Option<f64>,
 }
 
 impl Propagator {
@@ -248,13 +249,13 @@ fn advance<const LEAN: bool>(
     let mut out = StepIntegrals::default();
     // F and ẋ0 depend on (F0, p, q) only, so W and B vanish on the (u, v, 1) block.
     if let Some(q) = work {
-        out.work = quadratic::<LEAN>(q, w, STEP, u0);
+        out.work = Some(quadratic::<LEAN>(q, w, STEP, u0));
     }
     if let Some(q) = vsq {
-        out.vsq = quadratic::<LEAN>(q, w, 0, u0);
+        out.vsq = Some(quadratic::<LEAN>(q, w, 0, u0));
     }
     if let Some(q) = work_base {
-        out.work_base = quadratic::<LEAN>(q, w, STEP, u0);
+        out.work_base = Some(quadratic::<LEAN>(q, w, STEP, u0));
     }
     let u = dot::<LEAN>(row_u, w, 0, u0);
     let v = dot::<LEAN>(row_v, w, 0, u0);
@@ -338,6 +339,8 @@ pub(crate) trait Augmented: AsRef<[f64]> + AsMut<[f64]> + Clone {
     type Kernel;
     /// Whether a copy of w is cheap (an array, not a Vec): the run loop's stretch works on one.
     const CHEAP_COPY: bool;
+    /// Whether w may carry a table's ramps (only the Vec storage does).
+    const RAMPS: bool;
     fn zeros(dim: usize) -> Self;
     /// `step_free`: the disturbance has no step, so F0 stays 0.
     fn kernel(p: Propagator, step_free: bool) -> Self::Kernel;
@@ -348,6 +351,7 @@ pub(crate) trait Augmented: AsRef<[f64]> + AsMut<[f64]> + Clone {
 impl Augmented for Vec<f64> {
     type Kernel = Propagator;
     const CHEAP_COPY: bool = false;
+    const RAMPS: bool = true;
     fn zeros(dim: usize) -> Self {
         vec![0.0; dim]
     }
@@ -365,6 +369,7 @@ macro_rules! unrolled {
         impl Augmented for [f64; $d] {
             type Kernel = Unrolled<$h, $d>;
             const CHEAP_COPY: bool = true;
+            const RAMPS: bool = false;
             fn zeros(dim: usize) -> Self {
                 assert_eq!(dim, $d, "dimension of w");
                 [0.0; $d]
@@ -604,7 +609,7 @@ mod tests {
         let bits = |w: [f64; 6], i: StepIntegrals| {
             (
                 w.map(f64::to_bits),
-                [i.work, i.vsq, i.work_base].map(f64::to_bits),
+                [i.work, i.vsq, i.work_base].map(|x| x.map(f64::to_bits)),
             )
         };
         for (exo, d) in [(&force, 0.0), (&force, 0.3), (&base, 0.3)] {

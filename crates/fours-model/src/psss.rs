@@ -318,7 +318,10 @@ impl PsssEngine {
         } else {
             Propagator::new(&osc, 0.0, &self.exo, tau, self.track_energy).apply(&mut self.w)
         };
-        self.books.work_base += integrals.work_base;
+        // None without a base: skipped, which leaves the book as adding a zero would.
+        if let Some(w) = integrals.work_base {
+            self.books.work_base += w;
+        }
         if !self.closed {
             let y0 = self.y;
             self.y = if self.psss.delta_d > 0.0 {

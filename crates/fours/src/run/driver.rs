@@ -135,9 +135,10 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
     }
 
     /// After sample `n`: moves the progress bar and looks at the interrupt (every
-    /// `check_mask + 1` samples). Whether the run goes on.
+    /// `check_mask + 1` samples). Whether the run goes on. `WRITES`: whether the loop writes
+    /// to the outputs; one that does not meets no write error, so only the interrupt stops it.
     #[inline]
-    pub fn go_on(&mut self, n: u64) -> bool {
+    pub fn go_on<const WRITES: bool>(&mut self, n: u64) -> bool {
         if n & self.check_mask == 0 {
             if let Some(b) = &self.bar {
                 b.set_position(n);
@@ -147,7 +148,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             }
             self.interrupted |= self.interrupt.is_set();
         }
-        !self.interrupted && self.out.error.is_none()
+        !self.interrupted && !(WRITES && self.out.error.is_some())
     }
 
     /// Flushes the decimator into `keep` and closes the outputs: the ending's error and an

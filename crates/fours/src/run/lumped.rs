@@ -176,22 +176,25 @@ fn drive(
         });
         out.row(s.n, csv, r.state.bits(), &buf, &bodies);
     };
-    let mut law = LawDispatch::from(setup.switching_law());
     // A run that writes nothing has a loop of its own, which computes only the signals that
-    // the metrics read.
+    // the metrics read; the thesis's velocity law has one too, which decides with no call.
     let samples = setup.samples;
+    macro_rules! run_as {
+        ($writes:literal) => {{
+            let watch = Watch::<_, $writes> {
+                d: &mut d,
+                keep: &mut keep,
+            };
+            match LawDispatch::from(setup.switching_law()) {
+                LawDispatch::Velocity(mut law) => engine.run(&mut law, samples, watch),
+                LawDispatch::Dynamic(mut law) => engine.run(law.as_mut(), samples, watch),
+            }
+        }};
+    }
     let result = if d.writes() {
-        let watch = Watch::<_, true> {
-            d: &mut d,
-            keep: &mut keep,
-        };
-        engine.run(&mut law, samples, watch)
+        run_as!(true)
     } else {
-        let watch = Watch::<_, false> {
-            d: &mut d,
-            keep: &mut keep,
-        };
-        engine.run(&mut law, samples, watch)
+        run_as!(false)
     };
     d.finish(keep, engine.sample(), Ending::of(result), vec![], |_| {})
 }
@@ -209,10 +212,15 @@ impl<K: FnMut(&mut Outputs, &Row), const WRITES: bool> Observer for Watch<'_, K,
     #[inline(always)]
     fn on_sample(&mut self, sample: impl Fn() -> Sample, dec: &Decision) -> bool {
         let Watch { d, keep } = self;
+        // What every sample reads; the rest is built again where it is read, so that the
+        // compiler computes it only there.
         let s = sample();
-        d.collector.push(s.t, s.state.x1, dec.state);
-        d.collector.identify(s.state.x1, s.state.v1, s.force);
+        d.collector.push(s.t, s.state.x1, dec.state, || {
+            let s = sample();
+            (s.state.v1, s.force)
+        });
         if d.compares() {
+            let s = sample();
             d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
         }
         if WRITES {
@@ -227,6 +235,6 @@ impl<K: FnMut(&mut Outputs, &Row), const WRITES: bool> Observer for Watch<'_, K,
             };
             d.keep(s.state.x1, row, &mut **keep);
         }
-        d.go_on(s.n)
+        d.go_on::<WRITES>(s.n)
     }
 }

@@ -3,7 +3,7 @@
 
 use crate::registry::{describe, METRICS};
 use fours_model::analysis::identification::Sweep;
-use fours_model::analysis::metrics::{Rms, SwitchCounter, WindowExtremes};
+use fours_model::analysis::metrics::{Extremes, Rms, SwitchCounter};
 use fours_model::analysis::shock::ShockCriteria;
 use fours_model::{Sample, SwitchState};
 
@@ -42,16 +42,21 @@ impl Metrics {
 /// engine's switch state (the 4S's S, the PSSS's s).
 pub struct Collector<S = SwitchState> {
     switches: SwitchCounter<S>,
-    whole: WindowExtremes,
-    late: WindowExtremes,
+    /// x1's extremes before and from `late_from`, the run's last tenth: each sample updates
+    /// one of the two, and the whole run's are both merged.
+    early: Extremes,
+    late: Extremes,
+    late_from: f64,
     rms: Rms,
-    pub shock: Option<ShockCriteria>,
+    /// Whether any of the three analyses below is on: one test a sample while none is.
+    analyses: bool,
+    shock: Option<ShockCriteria>,
     /// Sec. 4.4.1's identification of the run (`[analysis] identification`).
-    pub identification: Option<Sweep>,
+    identification: Option<Sweep>,
     /// Whether the plant is rotational, for the identification's symbols and units.
     rotational: bool,
     /// x1 kept for the spectrum of `[analysis] equivalent_stiffness`.
-    pub spectrum: Option<Spectrum>,
+    spectrum: Option<Spectrum>,
 }
 
 /// x1 at every `stride`-th sample, at most [`Spectrum::MAX`] of them, for k_eq (Fig. 2.6).
@@ -100,9 +105,11 @@ impl<S: Copy + PartialEq> Collector<S> {
     pub fn new(t_end: f64, shock: Option<ShockCriteria>) -> Self {
         Collector {
             switches: SwitchCounter::default(),
-            whole: WindowExtremes::new(f64::NEG_INFINITY, f64::INFINITY),
-            late: WindowExtremes::new(0.9 * t_end, f64::INFINITY),
+            early: Extremes::default(),
+            late: Extremes::default(),
+            late_from: 0.9 * t_end,
             rms: Rms::default(),
+            analyses: shock.is_some(),
             shock,
             identification: None,
             rotational: false,
@@ -113,6 +120,7 @@ impl<S: Copy + PartialEq> Collector<S> {
     /// Keeps x1 for the spectrum of `[analysis] equivalent_stiffness`.
     pub fn spectral(mut self, spectrum: Option<Spectrum>) -> Self {
         self.spectrum = spectrum;
+        self.analyses |= self.spectrum.is_some();
         self
     }
 
@@ -121,27 +129,37 @@ impl<S: Copy + PartialEq> Collector<S> {
     pub fn identifying(mut self, sweep: Option<Sweep>, rotational: bool) -> Self {
         self.identification = sweep;
         self.rotational = rotational;
+        self.analyses |= self.identification.is_some();
         self
     }
 
-    #[inline]
-    pub fn identify(&mut self, x1: f64, v1: f64, force: f64) {
-        if let Some(s) = &mut self.identification {
-            s.push(x1, v1, force);
+    /// The sample at t: x1 for every metric; `identified` gives (ẋ1, the driving force) to
+    /// the identification and is called only while it is on.
+    #[inline(always)]
+    pub fn push(&mut self, t: f64, x1: f64, state: S, identified: impl FnOnce() -> (f64, f64)) {
+        self.switches.push(state);
+        if t >= self.late_from {
+            self.late.push(x1);
+        } else {
+            self.early.push(x1);
+        }
+        self.rms.push(x1);
+        if self.analyses {
+            self.analyse(t, x1, identified);
         }
     }
 
-    #[inline(always)]
-    pub fn push(&mut self, t: f64, x1: f64, state: S) {
-        self.switches.push(state);
-        self.whole.push(t, x1);
-        self.late.push(t, x1);
-        self.rms.push(x1);
+    #[inline]
+    fn analyse(&mut self, t: f64, x1: f64, identified: impl FnOnce() -> (f64, f64)) {
         if let Some(s) = &mut self.spectrum {
             s.push(x1);
         }
         if let Some(c) = &mut self.shock {
             c.push(t, x1);
+        }
+        if let Some(s) = &mut self.identification {
+            let (v1, force) = identified();
+            s.push(x1, v1, force);
         }
     }
 
@@ -150,7 +168,7 @@ impl<S: Copy + PartialEq> Collector<S> {
         let b = &last.books;
         let mut m = Metrics::default();
         for (name, v) in [
-            ("x1_max", self.whole.peak()),
+            ("x1_max", self.early.merged(&self.late).peak()),
             ("x1_rms", self.rms.value()),
             // A run that stopped before its last tenth has no late peak: NaN, not inf.
             ("x1_late_peak", finite_or_nan(self.late.peak())),
@@ -161,7 +179,7 @@ impl<S: Copy + PartialEq> Collector<S> {
             ("work_disturbance", b.work_disturbance),
             ("work_base", b.work_base),
             ("dissipated", b.viscous + b.coulomb + b.clutch),
-            ("switches", self.switches.switches as f64),
+            ("switches", self.switches.switches() as f64),
             ("switch_fraction", self.switches.fraction()),
         ] {
             m.set(name, v);

@@ -106,7 +106,8 @@ pub(super) fn run(setup: &Setup, m: &PsssModel, opts: &RunOptions) -> Result<Sum
     let result = simulate(&mut engine, law.as_mut(), setup.samples, |s, dec| {
         // s is s1 of the 4S's S.
         let closed = dec.state.bits()[0] == 1;
-        d.collector.push(s.t, s.state.x1, closed);
+        d.collector
+            .push(s.t, s.state.x1, closed, || (s.state.v1, s.force));
         if d.compares() {
             d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
         }
@@ -123,7 +124,7 @@ pub(super) fn run(setup: &Setup, m: &PsssModel, opts: &RunOptions) -> Result<Sum
             };
             d.keep(s.state.x1, row, &mut keep);
         }
-        d.go_on(s.n)
+        d.go_on::<true>(s.n)
     });
     d.finish(keep, engine.sample(), Ending::of(result), vec![], |_| {})
 }

@@ -277,16 +277,16 @@ pub(super) fn run(
                     return false;
                 }
                 saturation.push(&mut d.out, s);
-                d.collector.push(s.t, s.theta1, s.state);
+                d.collector
+                    .push(s.t, s.theta1, s.state, || (s.omega1, s.motor_torque));
                 if d.compares() {
                     d.compare(s.t, [s.theta1, s.omega1, s.theta2, s.u1, s.u2]);
                 }
-                d.collector.identify(s.theta1, s.omega1, s.motor_torque);
                 if d.writes() {
                     d.keep(s.theta1, || s.clone(), &mut keep);
                 }
                 last = Some(s.clone());
-                d.go_on(s.n)
+                d.go_on::<true>(s.n)
             },
             |e| {
                 let q = counts.borrow_mut().event(e);
