@@ -113,45 +113,48 @@ fn main() {
     let ts = 2.0 * std::f64::consts::PI / 1000.0 / (K / M1).sqrt();
     let samples = (T_END / ts) as u64;
     println!(
-        "Fig. 3.7, {samples} samples; median of {repeats}; load {}",
+        "Fig. 3.7, {samples} samples; {repeats} rounds; load {}",
         load_average()
     );
-    let mut end = None;
-    let peer = median(
-        (0..repeats)
-            .map(|_| {
-                let t0 = Instant::now();
-                end = Some(std::hint::black_box(exact_map(samples, ts)));
-                t0.elapsed().as_secs_f64()
-            })
-            .collect(),
-    );
-    let end = end.expect("ran");
-    let (mut summary, mut plain) = (String::new(), vec![]);
-    for _ in 0..repeats {
-        let (w, s) = fours(&["--no-record"]);
-        plain.push(w);
-        summary = s;
-    }
-    let plain = median(plain);
+    // Round by round (the peer, then ours without and with recordings), so that a shared
+    // host's drift falls on all three alike; each round's ratios are kept beside the medians.
     let dir = std::env::temp_dir().join(format!("fours-peers-{}", std::process::id()));
     let dir_arg = dir.to_string_lossy().into_owned();
-    let recorded = median(
-        (0..repeats)
-            .map(|_| fours(&["--out", &dir_arg]).0)
-            .collect(),
-    );
+    let (mut end, mut summary) = (None, String::new());
+    let (mut peer, mut plain, mut recorded) = (vec![], vec![], vec![]);
+    let (mut plain_ratio, mut recorded_ratio, mut recording) = (vec![], vec![], vec![]);
+    for _ in 0..repeats {
+        let t0 = Instant::now();
+        end = Some(std::hint::black_box(exact_map(samples, ts)));
+        let p = t0.elapsed().as_secs_f64();
+        let (w, s) = fours(&["--no-record"]);
+        summary = s;
+        let r = fours(&["--out", &dir_arg]).0;
+        peer.push(p);
+        plain.push(w);
+        recorded.push(r);
+        plain_ratio.push(w / p);
+        recorded_ratio.push(r / p);
+        recording.push(100.0 * (r / w - 1.0));
+    }
     let _ = std::fs::remove_dir_all(&dir);
+    let end = end.expect("ran");
+    let (peer, plain, recorded) = (median(peer), median(plain), median(recorded));
+    let (plain_ratio, recorded_ratio) = (median(plain_ratio), median(recorded_ratio));
+    let recording = median(recording);
     println!("| what | fours | peer: hand-written exact map | ratio |");
     println!("|---|---|---|---|");
     println!(
-        "| `fours run {SCENE} --no-record` (books on) | {plain:.3} s | {peer:.3} s | {:.2}× |",
+        "| `fours run {SCENE} --no-record` (books on) | {plain:.3} s | {peer:.3} s | {:.2}× (a round's: {plain_ratio:.2}×) |",
         plain / peer
     );
     println!(
-        "| the same with its recordings (.rrd, .mcap) | {recorded:.3} s | {peer:.3} s | {:.2}× (recording +{:.0} % of the run) |",
+        "| the same with its recordings (.rrd, .mcap) | {recorded:.3} s | {peer:.3} s | {:.2}× (a round's: {recorded_ratio:.2}×; recording +{recording:.0} % of the run) |",
         recorded / peer,
-        100.0 * (recorded / plain - 1.0)
+    );
+    println!(
+        "medians of the rounds; a round's ratio: the median of the ratios within each round; load at the end {}",
+        load_average()
     );
     let line = |key: &str| {
         summary
