@@ -314,6 +314,7 @@ impl<W: Augmented> Hot<W> {
         let (u1, u2) = self.deformations(p);
         // A massless connection point carries no momentum.
         if p.m2 > 0.0 {
+            std::hint::cold_path();
             if let Some((v, loss)) = impact(p, from, to, self.w.as_ref()[V]) {
                 self.books.clutch += loss;
                 self.w.as_mut()[V] = v;

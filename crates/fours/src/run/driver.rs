@@ -140,6 +140,8 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
     #[inline]
     pub fn go_on<const WRITES: bool>(&mut self, n: u64) -> bool {
         if n & self.check_mask == 0 {
+            // Rare: so that the loop's values are spilled around these calls only here.
+            std::hint::cold_path();
             if let Some(b) = &self.bar {
                 b.set_position(n);
             }

@@ -220,6 +220,7 @@ impl<K: FnMut(&mut Outputs, &Row), const WRITES: bool> Observer for Watch<'_, K,
             (s.state.v1, s.force)
         });
         if d.compares() {
+            std::hint::cold_path();
             let s = sample();
             d.compare(s.t, [s.state.x1, s.state.v1, s.state.x2, s.u1, s.u2]);
         }

@@ -145,6 +145,9 @@ impl<S: Copy + PartialEq> Collector<S> {
         }
         self.rms.push(x1);
         if self.analyses {
+            // Off in most runs: marked rare, so that the run loop's values are saved around
+            // the analyses' calls only here.
+            std::hint::cold_path();
             self.analyse(t, x1, identified);
         }
     }
