@@ -343,8 +343,14 @@ impl<W: Augmented> Hot<W> {
     /// The common period: w over T_s by the kernel `k`, the step's integrals into the books
     /// if `books` (`damping` of the active subsystem [N·s/m]).
     #[inline(always)]
-    fn lean_step(&mut self, k: &W::Kernel, books: bool, damping: f64, u: f64) {
-        let integrals = W::apply(k, &mut self.w, u);
+    fn lean_step<const LOSSLESS: bool>(
+        &mut self,
+        k: &W::Kernel,
+        books: bool,
+        damping: f64,
+        u: f64,
+    ) {
+        let integrals = W::apply::<LOSSLESS>(k, &mut self.w, u);
         if books {
             book(&mut self.books, damping, integrals);
         }
@@ -782,7 +788,7 @@ impl<W: Augmented> Core<W> {
             // The common case, kept free of the friction and breakpoint branches.
             Some(k) if self.hot.t + self.ts <= self.next_break => {
                 self.hot
-                    .lean_step(k, self.track_energy, self.oscs[i].damping, u);
+                    .lean_step::<false>(k, self.track_energy, self.oscs[i].damping, u);
             }
             _ => self.step_general(),
         }
@@ -791,6 +797,11 @@ impl<W: Augmented> Core<W> {
             self.catch_up();
         }
         self.check_bound()
+    }
+
+    /// Whether every kernel built so far is [`Augmented::lossless`].
+    fn kernels_lossless(&self) -> bool {
+        self.kernels.iter().flatten().all(W::lossless)
     }
 
     /// Whether the next period is one full-period kernel step: the active subsystem is
@@ -908,7 +919,7 @@ impl<W: Augmented> Core<W> {
         } else if tau == self.ts {
             let k = self.kernels[i].as_ref().expect("built on switching");
             let u = self.w()[U];
-            let integrals = W::apply(k, &mut self.hot.w, u);
+            let integrals = W::apply::<false>(k, &mut self.hot.w, u);
             if self.track_energy {
                 self.book(&osc, integrals);
             }
@@ -1117,11 +1128,27 @@ where
             }
             let mut h = self.hot.clone();
             let stops = Stops::new(self, h.n, h.n + (samples - k));
-            // Compiled apart without a base motion, where w is read at constant indices only.
+            // Compiled apart without a base motion, where w is read at constant indices only,
+            // and for kernels that are all lossless (no shape tested per period): a kernel is
+            // built only outside a stretch, so those it may use are the ones here now.
+            macro_rules! stretch_as {
+                ($b:literal, $lossless:literal) => {
+                    self.stretch::<$b, $lossless, _>(
+                        &mut h,
+                        law,
+                        &mut observer,
+                        &mut k,
+                        samples,
+                        &stops,
+                    )
+                };
+            }
             let exit = if self.has_base {
-                self.stretch::<true, _>(&mut h, law, &mut observer, &mut k, samples, &stops)
+                stretch_as!(true, false)
+            } else if self.kernels_lossless() {
+                stretch_as!(false, true)
             } else {
-                self.stretch::<false, _>(&mut h, law, &mut observer, &mut k, samples, &stops)
+                stretch_as!(false, false)
             };
             self.hot = h;
             match exit {
@@ -1150,9 +1177,10 @@ enum Exit {
 
 impl<W: Augmented> Core<W> {
     /// The common periods from the copy `h` on until `stops` or a period the stretch does not
-    /// take; `k` samples of `samples` done. `B`: whether the engine may have a base motion.
+    /// take; `k` samples of `samples` done. `B`: whether the engine may have a base motion;
+    /// `LOSSLESS`: whether every built kernel is [`Augmented::lossless`].
     #[inline(always)]
-    fn stretch<const B: bool, L: SwitchingLaw + ?Sized>(
+    fn stretch<const B: bool, const LOSSLESS: bool, L: SwitchingLaw + ?Sized>(
         &self,
         h: &mut Hot<W>,
         law: &mut L,
@@ -1189,7 +1217,7 @@ impl<W: Augmented> Core<W> {
             } else {
                 h.w.as_ref()[U]
             };
-            h.lean_step(kernel, books, self.oscs[to].damping, u);
+            h.lean_step::<LOSSLESS>(kernel, books, self.oscs[to].damping, u);
             h.tick(ts);
             *k += 1;
             if h.n == stops.due {
@@ -1644,6 +1672,9 @@ mod tests {
         }
     }
 
+    /// The run loop's samples, read sparsely, against stepping by hand: on the damped rig and
+    /// on the same rig undamped, whose stretch is the one compiled for lossless kernels (the
+    /// connection-point mass's impacts still book the clutch's losses).
     #[test]
     fn an_observer_that_builds_few_samples_sees_the_same_samples() {
         let ts = TAU / (100.0 * rig().omega0());
@@ -1652,35 +1683,55 @@ mod tests {
             v1: 0.0,
             x2: 0.0,
         };
-        let engine =
-            || ExactEngine::new(rig(), Disturbance::harmonic(0.05, 7.0), ts, start, true).unwrap();
-        assert!(
-            !matches!(engine().0, Cores::Any(_)),
-            "the scene should unroll"
-        );
-        let law = SwitchingSurface { lambda: 1.1 };
-        // The reference: step by step, no run loop.
-        let (mut e, mut l, mut all) = (engine(), law.clone(), vec![]);
-        for k in 0..=5_000 {
-            let d = l.decide(&e.observe());
-            all.push(e.sample());
-            if k < 5_000 {
-                e.apply(&d).unwrap();
+        let undamped = Plant {
+            d1: 0.0,
+            d2: 0.0,
+            ..rig()
+        };
+        for (plant, lossless) in [(rig(), false), (undamped, true)] {
+            let engine = || {
+                ExactEngine::new(
+                    plant.clone(),
+                    Disturbance::harmonic(0.05, 7.0),
+                    ts,
+                    start,
+                    true,
+                )
+                .unwrap()
+            };
+            assert!(
+                !matches!(engine().0, Cores::Any(_)),
+                "the scene should unroll"
+            );
+            let law = SwitchingSurface { lambda: 1.1 };
+            // The reference: step by step, no run loop.
+            let (mut e, mut l, mut all) = (engine(), law.clone(), vec![]);
+            for k in 0..=5_000 {
+                let d = l.decide(&e.observe());
+                all.push(e.sample());
+                if k < 5_000 {
+                    e.apply(&d).unwrap();
+                }
             }
-        }
-        let every: Vec<Sample> = all.iter().step_by(97).copied().collect();
-        // The exact engine's own loop (its stretch), and the generic loop of a boxed engine.
-        for boxed in [false, true] {
-            let mut o = Sparse::default();
-            if boxed {
-                let mut e: Box<dyn Engine> = Box::new(engine());
-                e.run(&mut law.clone(), 5_000, &mut o).unwrap();
-            } else {
-                engine().run(&mut law.clone(), 5_000, &mut o).unwrap();
+            let kernels_lossless = with_core!(&e.0, c => {
+                c.kernels.iter().flatten().count() >= 2 && c.kernels_lossless()
+            });
+            assert_eq!(kernels_lossless, lossless, "{plant:?}");
+            assert!(all.last().unwrap().books.clutch > 0.0, "impacts booked");
+            let every: Vec<Sample> = all.iter().step_by(97).copied().collect();
+            // The exact engine's own loop (its stretch), and the generic loop of a boxed engine.
+            for boxed in [false, true] {
+                let mut o = Sparse::default();
+                if boxed {
+                    let mut e: Box<dyn Engine> = Box::new(engine());
+                    e.run(&mut law.clone(), 5_000, &mut o).unwrap();
+                } else {
+                    engine().run(&mut law.clone(), 5_000, &mut o).unwrap();
+                }
+                assert_eq!(o.x1.len(), all.len());
+                assert!(o.x1.iter().zip(&all).all(|(x, s)| *x == s.state.x1));
+                assert_eq!(o.whole, every);
             }
-            assert_eq!(o.x1.len(), all.len());
-            assert!(o.x1.iter().zip(&all).all(|(x, s)| *x == s.state.x1));
-            assert_eq!(o.whole, every);
         }
     }
 

@@ -344,8 +344,12 @@ pub(crate) trait Augmented: AsRef<[f64]> + AsMut<[f64]> + Clone {
     fn zeros(dim: usize) -> Self;
     /// `step_free`: the disturbance has no step, so F0 stays 0.
     fn kernel(p: Propagator, step_free: bool) -> Self::Kernel;
-    /// The full-period step; `u` is w[U], as its caller has it at hand.
-    fn apply(k: &Self::Kernel, w: &mut Self, u: f64) -> StepIntegrals;
+    /// The full-period step; `u` is w[U], as its caller has it at hand. `LOSSLESS`: the
+    /// kernel is [`Augmented::lossless`], so its shape need not be tested.
+    fn apply<const LOSSLESS: bool>(k: &Self::Kernel, w: &mut Self, u: f64) -> StepIntegrals;
+    /// Whether the kernel is lean and has neither a viscous nor a base-work form (an ideal
+    /// plant without a base: the thesis's Chapters 2 and 3).
+    fn lossless(k: &Self::Kernel) -> bool;
 }
 
 impl Augmented for Vec<f64> {
@@ -359,8 +363,11 @@ impl Augmented for Vec<f64> {
         p
     }
     #[inline]
-    fn apply(k: &Propagator, w: &mut Self, _u: f64) -> StepIntegrals {
+    fn apply<const LOSSLESS: bool>(k: &Propagator, w: &mut Self, _u: f64) -> StepIntegrals {
         k.apply(w)
+    }
+    fn lossless(_: &Propagator) -> bool {
+        false
     }
 }
 
@@ -378,8 +385,15 @@ macro_rules! unrolled {
                 Unrolled::new(&p, step_free)
             }
             #[inline(always)]
-            fn apply(k: &Self::Kernel, w: &mut Self, u: f64) -> StepIntegrals {
-                k.apply(w, u)
+            fn apply<const LOSSLESS: bool>(
+                k: &Self::Kernel,
+                w: &mut Self,
+                u: f64,
+            ) -> StepIntegrals {
+                k.apply::<LOSSLESS>(w, u)
+            }
+            fn lossless(k: &Self::Kernel) -> bool {
+                k.lean && k.vsq.is_none() && k.work_base.is_none()
             }
         }
     };
@@ -426,11 +440,16 @@ impl<const H: usize, const D: usize> Unrolled<H, D> {
         }
     }
 
-    /// Compiled twice, lean and whole; the branch goes the same way every sample.
+    /// Compiled twice, lean and whole; the branch goes the same way every sample. A
+    /// `LOSSLESS` kernel's step is the lean one with the work form alone.
     #[inline(always)]
-    fn apply(&self, w: &mut [f64; D], u: f64) -> StepIntegrals {
+    fn apply<const LOSSLESS: bool>(&self, w: &mut [f64; D], u: f64) -> StepIntegrals {
+        let work = self.work.as_ref().map(|q| q.as_flattened());
+        if LOSSLESS {
+            return advance::<true>(&self.row_u, &self.row_v, &self.rot, work, None, None, w, u);
+        }
         let (work, vsq, work_base) = (
-            self.work.as_ref().map(|q| q.as_flattened()),
+            work,
             self.vsq.as_ref().map(|q| q.as_flattened()),
             self.work_base.as_ref().map(|q| q.as_flattened()),
         );
@@ -596,6 +615,8 @@ mod tests {
         assert!((det - 1.0).abs() < 4.0 * f64::EPSILON);
     }
 
+    /// The lean step, and for a kernel with the work form alone the lossless one, equal the
+    /// whole step to the bit.
     #[test]
     fn a_lean_step_equals_the_whole_one_bit_for_bit() {
         let force = Exo {
@@ -624,12 +645,26 @@ mod tests {
                 lean: false,
                 ..lean.clone()
             };
+            let lossless = <[f64; 6] as Augmented>::lossless(&lean);
+            assert_eq!(
+                lossless,
+                d == 0.0 && exo.base.is_empty(),
+                "{exo:?}, d = {d}"
+            );
             let mut a = [0.3, -1.2, 1.0, 0.0, 0.7, -0.4];
-            let mut b = a;
+            let (mut b, mut c) = (a, a);
             for n in 0..2000 {
                 let (ua, ub) = (a[U], b[U]);
-                let (ia, ib) = (lean.apply(&mut a, ua), whole.apply(&mut b, ub));
+                let (ia, ib) = (
+                    lean.apply::<false>(&mut a, ua),
+                    whole.apply::<false>(&mut b, ub),
+                );
                 assert_eq!(bits(a, ia), bits(b, ib), "{exo:?}, d = {d}, step {n}");
+                if lossless {
+                    let uc = c[U];
+                    let ic = lean.apply::<true>(&mut c, uc);
+                    assert_eq!(bits(c, ic), bits(b, ib), "lossless, step {n}");
+                }
             }
         }
     }
