@@ -5,7 +5,7 @@
 # removed), each sweep's and solve's table and printout. A refactor runs this before and after
 # and compares with tests/golden/compare.sh.
 #
-#   tests/golden/run.sh OUT     (after `cargo build --release --workspace --examples`)
+#   tests/golden/run.sh OUT     (after `cargo build --release --workspace --bins --examples`)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:?usage: tests/golden/run.sh OUT}
