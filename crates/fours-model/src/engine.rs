@@ -1126,22 +1126,27 @@ where
             if !W::CHEAP_COPY || !self.lean_fits() {
                 continue;
             }
-            let mut h = self.hot.clone();
-            let stops = Stops::new(self, h.n, h.n + (samples - k));
+            let n = self.hot.n;
+            let stops = Stops::new(self, n, n + (samples - k));
             // Compiled apart without a base motion, where w is read at constant indices only,
             // and for kernels that are all lossless (no shape tested per period): a kernel is
-            // built only outside a stretch, so those it may use are the ones here now.
+            // built only outside a stretch, so those it may use are the ones here now. Each
+            // version has a copy of its own, which the compiler keeps in registers; one copy
+            // shared with the version that reads w at run-time indices would stay in memory.
             macro_rules! stretch_as {
-                ($b:literal, $lossless:literal) => {
-                    self.stretch::<$b, $lossless, _>(
+                ($b:literal, $lossless:literal) => {{
+                    let mut h = self.hot.clone();
+                    let exit = self.stretch::<$b, $lossless, _>(
                         &mut h,
                         law,
                         &mut observer,
                         &mut k,
                         samples,
                         &stops,
-                    )
-                };
+                    );
+                    self.hot = h;
+                    exit
+                }};
             }
             let exit = if self.has_base {
                 stretch_as!(true, false)
@@ -1150,7 +1155,6 @@ where
             } else {
                 stretch_as!(false, false)
             };
-            self.hot = h;
             match exit {
                 Exit::Done => return Ok(()),
                 Exit::Apply(decision) => {
@@ -1207,17 +1211,29 @@ impl<W: Augmented> Core<W> {
                     Exit::Apply(decision)
                 };
             }
-            let to = decision.state.index();
-            let kernel = match &self.kernels[to] {
-                Some(k) if decision.scheduled.is_none() => k,
-                _ => return Exit::Apply(decision),
-            };
-            let u = if decision.state != h.active {
-                h.switch(&self.plant, decision.state)
-            } else {
-                h.w.as_ref()[U]
-            };
-            h.lean_step::<LOSSLESS>(kernel, books, self.oscs[to].damping, u);
+            if decision.scheduled.is_some() {
+                return Exit::Apply(decision);
+            }
+            // One arm a state, each with its kernel at a constant place: the period's loads
+            // wait for the predicted branch, not for the law's decision to be computed.
+            macro_rules! period_in {
+                ($to:expr) => {{
+                    let Some(kernel) = &self.kernels[$to.index()] else {
+                        return Exit::Apply(decision);
+                    };
+                    let u = if $to != h.active {
+                        h.switch(&self.plant, $to)
+                    } else {
+                        h.w.as_ref()[U]
+                    };
+                    h.lean_step::<LOSSLESS>(kernel, books, self.oscs[$to.index()].damping, u);
+                }};
+            }
+            match decision.state {
+                SwitchState::K1 => period_in!(SwitchState::K1),
+                SwitchState::K2 => period_in!(SwitchState::K2),
+                SwitchState::Both => period_in!(SwitchState::Both),
+            }
             h.tick(ts);
             *k += 1;
             if h.n == stops.due {
@@ -1688,7 +1704,30 @@ mod tests {
             d2: 0.0,
             ..rig()
         };
-        for (plant, lossless) in [(rig(), false), (undamped, true)] {
+        /// The surface law, with both springs engaged at every seventh sample: each of the
+        /// stretch's three arms runs.
+        struct ThreeStates(SwitchingSurface);
+        impl SwitchingLaw for ThreeStates {
+            fn name(&self) -> &'static str {
+                "three states"
+            }
+            fn decide(&mut self, obs: &Observation) -> Decision {
+                let d = self.0.decide(obs);
+                if obs.n % 7 == 3 {
+                    Decision::held(SwitchState::Both, d.variable)
+                } else {
+                    d
+                }
+            }
+        }
+        let surface = || SwitchingSurface { lambda: 1.1 };
+        let laws: [&dyn Fn() -> Box<dyn SwitchingLaw>; 2] = [&|| Box::new(surface()), &|| {
+            Box::new(ThreeStates(surface()))
+        }];
+        for ((plant, lossless), new_law) in [(rig(), false), (undamped, true)]
+            .into_iter()
+            .flat_map(|p| laws.iter().map(move |l| (p.clone(), *l)))
+        {
             let engine = || {
                 ExactEngine::new(
                     plant.clone(),
@@ -1703,16 +1742,17 @@ mod tests {
                 !matches!(engine().0, Cores::Any(_)),
                 "the scene should unroll"
             );
-            let law = SwitchingSurface { lambda: 1.1 };
             // The reference: step by step, no run loop.
-            let (mut e, mut l, mut all) = (engine(), law.clone(), vec![]);
+            let (mut e, mut l, mut all, mut states) = (engine(), new_law(), vec![], [false; 3]);
             for k in 0..=5_000 {
                 let d = l.decide(&e.observe());
+                states[d.state.index()] = true;
                 all.push(e.sample());
                 if k < 5_000 {
                     e.apply(&d).unwrap();
                 }
             }
+            assert_eq!(states, [true, true, l.name() == "three states"]);
             let kernels_lossless = with_core!(&e.0, c => {
                 c.kernels.iter().flatten().count() >= 2 && c.kernels_lossless()
             });
@@ -1724,9 +1764,9 @@ mod tests {
                 let mut o = Sparse::default();
                 if boxed {
                     let mut e: Box<dyn Engine> = Box::new(engine());
-                    e.run(&mut law.clone(), 5_000, &mut o).unwrap();
+                    e.run(new_law().as_mut(), 5_000, &mut o).unwrap();
                 } else {
-                    engine().run(&mut law.clone(), 5_000, &mut o).unwrap();
+                    engine().run(new_law().as_mut(), 5_000, &mut o).unwrap();
                 }
                 assert_eq!(o.x1.len(), all.len());
                 assert!(o.x1.iter().zip(&all).all(|(x, s)| *x == s.state.x1));

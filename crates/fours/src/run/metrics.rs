@@ -148,20 +148,22 @@ impl<S: Copy + PartialEq> Collector<S> {
             // Off in most runs: marked rare, so that the run loop's values are saved around
             // the analyses' calls only here.
             std::hint::cold_path();
+            // Called here, not inside `analyse`: a closure handed to a call would pass the
+            // run loop's state by address, which keeps that state in memory on every sample.
+            let identified = self.identification.is_some().then(identified);
             self.analyse(t, x1, identified);
         }
     }
 
     #[inline]
-    fn analyse(&mut self, t: f64, x1: f64, identified: impl FnOnce() -> (f64, f64)) {
+    fn analyse(&mut self, t: f64, x1: f64, identified: Option<(f64, f64)>) {
         if let Some(s) = &mut self.spectrum {
             s.push(x1);
         }
         if let Some(c) = &mut self.shock {
             c.push(t, x1);
         }
-        if let Some(s) = &mut self.identification {
-            let (v1, force) = identified();
+        if let (Some(s), Some((v1, force))) = (&mut self.identification, identified) {
             s.push(x1, v1, force);
         }
     }
