@@ -64,13 +64,21 @@ impl<T: Clone> MinMaxDecimator<T> {
         let highest = pos == 0 || key > self.hi;
         if lowest || highest {
             let row = item();
-            if lowest {
-                self.lo = key;
-                self.min = Some((pos, row.clone()));
-            }
-            if highest {
-                self.hi = key;
-                self.max = Some((pos, row));
+            // Both only at a bucket's first sample: the row is copied only there.
+            match (lowest, highest) {
+                (true, true) => {
+                    (self.lo, self.hi) = (key, key);
+                    self.min = Some((pos, row.clone()));
+                    self.max = Some((pos, row));
+                }
+                (true, false) => {
+                    self.lo = key;
+                    self.min = Some((pos, row));
+                }
+                _ => {
+                    self.hi = key;
+                    self.max = Some((pos, row));
+                }
             }
         }
         self.count = pos + 1;
@@ -136,7 +144,12 @@ mod tests {
         #[test]
         fn keeps_each_buckets_extremes_by_definition(
             keys in proptest::collection::vec(
-                proptest::prop_oneof![8 => -10.0..10.0f64, 1 => proptest::strategy::Just(f64::NAN)],
+                proptest::prop_oneof![
+                    8 => -10.0..10.0f64,
+                    1 => proptest::strategy::Just(f64::NAN),
+                    1 => proptest::strategy::Just(f64::INFINITY),
+                    1 => proptest::strategy::Just(f64::NEG_INFINITY),
+                ],
                 0..200,
             ),
             every in 1u64..12,

@@ -183,7 +183,15 @@ fn a_diverging_rig_run_stops_and_says_where() {
 /// peak of a run stopped before its last tenth is NaN; it printed `inf` and exited 0 before).
 #[test]
 fn ctrl_c_on_a_run_exits_130_with_finite_or_nan_metrics() {
-    let child = spawn(&["run", "scenes/thesis/fig-3.7-extended.toml", "--no-record"]);
+    // Ten times Fig. 3.7's length, so that the run is still going at the signal (the scene
+    // itself now ends in about 1.5 s).
+    let child = spawn(&[
+        "run",
+        "scenes/thesis/fig-3.7-extended.toml",
+        "--no-record",
+        "--set",
+        "run.t_end=1e7",
+    ]);
     std::thread::sleep(std::time::Duration::from_millis(1500));
     ctrl_c(&child);
     let o = child.wait_with_output().unwrap();
