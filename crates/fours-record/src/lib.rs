@@ -6,6 +6,7 @@
 //! bodies to draw) and streams [`Frame`]s and [`Event`]s. Both files are written as the run
 //! goes and flushed regularly, so a killed run leaves what it had flushed readable.
 
+mod background;
 mod mcap_out;
 mod memory;
 pub mod read;
@@ -14,6 +15,7 @@ mod rerun_out;
 mod rrd_file;
 pub use rerun_out::{SAMPLE, SIM_TIME};
 
+pub use background::{Background, Failed, QUEUE};
 pub use mcap_out::McapRecorder;
 pub use memory::{Memory, Recorded};
 pub use rerun_out::RerunRecorder;
@@ -342,7 +344,8 @@ impl RecordError {
     }
 }
 
-/// Frames between flushes to disk: a killed run loses at most this many.
+/// Frames between flushes to disk: a killed run loses at most this many, and what its
+/// [`Background`] queue still held.
 pub const FLUSH_EVERY: usize = 4096;
 
 /// A recording a run streams into, one file per run.

@@ -5,7 +5,7 @@ use super::signals::CSV_COLUMNS;
 use super::{RunError, RunOptions};
 use crate::setup::Setup;
 use fours_model::SwitchState;
-use fours_record::{Cause, Event, Frame, Layout, Level, Pose, Recorders, RunInfo, Target};
+use fours_record::{Background, Cause, Event, Frame, Layout, Level, Pose, Recorders, RunInfo, Target};
 use std::path::{Path, PathBuf};
 
 /// Switch events logged one by one; past this a run logs that it stopped logging them.
@@ -168,7 +168,11 @@ pub(crate) struct Outputs {
     locks: Vec<OutputLock>,
     /// The CSV's name and its writer into `<name>.partial` (`None` once a write failed).
     csv: Option<(PathBuf, Option<csv::Writer<std::fs::File>>)>,
-    recorders: Option<Recorders>,
+    /// The recordings, written on a thread of their own so that the run's loop only hands
+    /// rows over.
+    recorders: Option<Background>,
+    /// The recorders once their thread has ended, to be finished.
+    stopped: Option<Recorders>,
     pub(crate) rows: u64,
     switch_events: u64,
     pub(crate) error: Option<RunError>,
@@ -283,13 +287,14 @@ impl Outputs {
                     layout,
                     viewer: opts.viewer.as_deref(),
                 };
-                Some(Recorders::create(&opts.recorders, &target)?)
+                Some(Recorders::create(&opts.recorders, &target)?.in_background())
             }
         };
         let mut out = Outputs {
             locks: locks.take().unwrap_or_default(),
             csv,
             recorders,
+            stopped: None,
             rows: 0,
             switch_events: 0,
             error: None,
@@ -305,12 +310,12 @@ impl Outputs {
 
     /// Whether anything is written at all (else rows need not be computed).
     pub(crate) fn writes(&self) -> bool {
-        self.csv.is_some() || self.recorders.is_some()
+        self.csv.is_some() || self.records()
     }
 
     /// Whether the recorders want the layout's values.
     pub(crate) fn records(&self) -> bool {
-        self.recorders.is_some()
+        self.recorders.is_some() || self.stopped.is_some()
     }
 
     /// One kept row: the CSV's columns `t,x1,v1,x2,u1,u2` and switch bits, and the layout's
@@ -340,21 +345,34 @@ impl Outputs {
             }
         }
         if let Some(rec) = &mut self.recorders {
-            if let Err(e) = rec.frame(&Frame {
+            let frame = Frame {
                 n,
                 t: csv[0],
                 values,
                 bodies,
-            }) {
-                self.error = Some(e.into());
+            };
+            if rec.frame(&frame).is_err() {
+                self.stop_recording();
+            }
+        }
+    }
+
+    /// A write on the recorders' thread failed: the run stops writing, with that error.
+    #[cold]
+    fn stop_recording(&mut self) {
+        if let Some(rec) = self.recorders.take() {
+            let (recorders, error) = rec.stop();
+            self.stopped = Some(recorders);
+            if let Some(e) = error {
+                self.error.get_or_insert(e.into());
             }
         }
     }
 
     pub(crate) fn event(&mut self, n: u64, t: f64, level: Level, text: String) {
         if let (Some(rec), None) = (&mut self.recorders, &self.error) {
-            if let Err(e) = rec.event(&Event { n, t, level, text }) {
-                self.error = Some(e.into());
+            if rec.event(Event { n, t, level, text }).is_err() {
+                self.stop_recording();
             }
         }
     }
@@ -362,8 +380,8 @@ impl Outputs {
     /// A measured signal beside the run's, for the recorders.
     pub(crate) fn series(&mut self, s: &fours_record::Series) {
         if let (Some(rec), None) = (&mut self.recorders, &self.error) {
-            if let Err(e) = rec.series(s) {
-                self.error = Some(e.into());
+            if rec.series(s).is_err() {
+                self.stop_recording();
             }
         }
     }
@@ -398,7 +416,9 @@ impl Outputs {
     /// Closes every output, after a write error too: the CSV is renamed to its name when
     /// every row of it was written (a CSV that failed stays `.partial`), and each recording is
     /// closed. The first error is returned.
-    pub(crate) fn finish(self) -> Result<Vec<PathBuf>, RunError> {
+    pub(crate) fn finish(mut self) -> Result<Vec<PathBuf>, RunError> {
+        // What is still queued is written first; its error is the run's too.
+        self.stop_recording();
         if self.error.is_some() {
             // Perhaps a full disk: the reserve is what the recordings close into.
             self.locks.iter().for_each(OutputLock::release);
@@ -414,7 +434,7 @@ impl Outputs {
                 first.get_or_insert(e);
             }
         }
-        let recordings = match self.recorders {
+        let recordings = match self.stopped {
             Some(r) => r.finish().map_err(RunError::from),
             None => Ok(vec![]),
         };

@@ -1,0 +1,309 @@
+//! The recorders on a thread of their own. A run hands each frame and event over a bounded
+//! queue and goes on: encoding and compressing them then costs the run's loop nothing while
+//! a core is free, and memory stays bounded, because a full queue makes the run wait.
+
+use crate::{Event, Frame, Pose, RecordError, Recorders, Series};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+/// The most messages the queue holds: a few hundred kB of frames of a few dozen signals.
+pub const QUEUE: usize = 1024;
+
+/// What the run hands over, owned so that the run's buffers are free again at once.
+enum Message {
+    Frame {
+        n: u64,
+        t: f64,
+        values: Vec<f64>,
+        bodies: Vec<Pose>,
+    },
+    Event(Event),
+    Series {
+        group: String,
+        name: String,
+        unit: String,
+        t: Vec<f64>,
+        values: Vec<f64>,
+    },
+}
+
+/// The recorders and the first error they met, as the thread hands them back.
+type Written = (Recorders, Option<RecordError>);
+
+/// [`Recorders`] writing on a thread of their own, made by [`Recorders::in_background`]. A
+/// write that fails there is returned by the next call here; the messages after it are
+/// dropped, as a run stops writing at its first error.
+pub struct Background {
+    queue: SyncSender<Message>,
+    /// Set by the thread at its first error, so that a call here sees it without waiting.
+    failed: Arc<AtomicBool>,
+    thread: JoinHandle<Written>,
+}
+
+impl Recorders {
+    /// Moves the recorders onto a thread of their own.
+    pub fn in_background(self) -> Background {
+        let (queue, messages) = sync_channel::<Message>(QUEUE);
+        let failed = Arc::new(AtomicBool::new(false));
+        let flag = failed.clone();
+        let mut recorders = self;
+        let thread = std::thread::Builder::new()
+            .name("fours-recorders".into())
+            .spawn(move || {
+                let mut error = None;
+                for m in messages {
+                    // After an error, the queue is still emptied: the run must never wait on it.
+                    if error.is_none() {
+                        if let Err(e) = recorders.write(m) {
+                            error = Some(e);
+                            flag.store(true, Ordering::Release);
+                        }
+                    }
+                }
+                (recorders, error)
+            })
+            .expect("the recorders' thread starts");
+        Background {
+            queue,
+            failed,
+            thread,
+        }
+    }
+
+    fn write(&mut self, m: Message) -> Result<(), RecordError> {
+        match m {
+            Message::Frame {
+                n,
+                t,
+                values,
+                bodies,
+            } => self.frame(&Frame {
+                n,
+                t,
+                values: &values,
+                bodies: &bodies,
+            }),
+            Message::Event(e) => self.event(&e),
+            Message::Series {
+                group,
+                name,
+                unit,
+                t,
+                values,
+            } => self.series(&Series {
+                group: &group,
+                name: &name,
+                unit: &unit,
+                t: &t,
+                values: &values,
+            }),
+        }
+    }
+}
+
+impl Background {
+    pub fn frame(&mut self, f: &Frame) -> Result<(), Failed> {
+        self.send(Message::Frame {
+            n: f.n,
+            t: f.t,
+            values: f.values.to_vec(),
+            bodies: f.bodies.to_vec(),
+        })
+    }
+
+    pub fn event(&mut self, e: Event) -> Result<(), Failed> {
+        self.send(Message::Event(e))
+    }
+
+    pub fn series(&mut self, s: &Series) -> Result<(), Failed> {
+        self.send(Message::Series {
+            group: s.group.into(),
+            name: s.name.into(),
+            unit: s.unit.into(),
+            t: s.t.to_vec(),
+            values: s.values.to_vec(),
+        })
+    }
+
+    /// Queues `m`, or says that an earlier write failed (then [`Background::stop`] gives its
+    /// error).
+    fn send(&mut self, m: Message) -> Result<(), Failed> {
+        if self.failed.load(Ordering::Acquire) {
+            return Err(Failed);
+        }
+        // A closed queue is a thread that panicked: `stop` passes the panic on.
+        self.queue.send(m).map_err(|_| Failed)
+    }
+
+    /// Waits until everything queued is written and gives the recorders back, still to be
+    /// finished, with the first error they met. A panic in a recorder is passed on here.
+    pub fn stop(self) -> Written {
+        drop(self.queue);
+        match self.thread.join() {
+            Ok(written) => written,
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    }
+}
+
+/// A write on the recorders' thread failed: [`Background::stop`] gives the error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Failed;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Level, Recorder};
+    use std::path::{Path, PathBuf};
+    use std::sync::Mutex;
+
+    /// Keeps what it is given in a shared log; fails the write of frame `fail_at`.
+    struct Log {
+        log: Arc<Mutex<Vec<String>>>,
+        fail_at: Option<u64>,
+    }
+
+    impl Recorder for Log {
+        fn frame(&mut self, f: &Frame) -> Result<(), RecordError> {
+            if self.fail_at == Some(f.n) {
+                return Err(RecordError::write(Path::new("log"), "disk full"));
+            }
+            let line = format!("frame {} {} {:?} {:?}", f.n, f.t, f.values, f.bodies);
+            self.log.lock().unwrap().push(line);
+            Ok(())
+        }
+        fn event(&mut self, e: &Event) -> Result<(), RecordError> {
+            self.log.lock().unwrap().push(format!("event {} {}", e.n, e.text));
+            Ok(())
+        }
+        fn series(&mut self, s: &Series) -> Result<(), RecordError> {
+            let line = format!("series {}/{} {:?} {:?}", s.group, s.name, s.t, s.values);
+            self.log.lock().unwrap().push(line);
+            Ok(())
+        }
+        fn finish(self: Box<Self>) -> Result<PathBuf, RecordError> {
+            self.log.lock().unwrap().push("finished".into());
+            Ok(PathBuf::from("log"))
+        }
+    }
+
+    fn recorders(fail_at: Option<u64>) -> (Recorders, Arc<Mutex<Vec<String>>>) {
+        let log = Arc::new(Mutex::new(vec![]));
+        let r = Log {
+            log: log.clone(),
+            fail_at,
+        };
+        (Recorders(vec![Box::new(r)]), log)
+    }
+
+    /// What [`feed`] writes into: the recorders called directly, or in the background.
+    trait Sink {
+        fn frame(&mut self, f: &Frame) -> bool;
+        fn event(&mut self, e: Event) -> bool;
+        fn series(&mut self, s: &Series) -> bool;
+    }
+    impl Sink for Recorders {
+        fn frame(&mut self, f: &Frame) -> bool {
+            Recorders::frame(self, f).is_ok()
+        }
+        fn event(&mut self, e: Event) -> bool {
+            Recorders::event(self, &e).is_ok()
+        }
+        fn series(&mut self, s: &Series) -> bool {
+            Recorders::series(self, s).is_ok()
+        }
+    }
+    impl Sink for Background {
+        fn frame(&mut self, f: &Frame) -> bool {
+            Background::frame(self, f).is_ok()
+        }
+        fn event(&mut self, e: Event) -> bool {
+            Background::event(self, e).is_ok()
+        }
+        fn series(&mut self, s: &Series) -> bool {
+            Background::series(self, s).is_ok()
+        }
+    }
+
+    /// Frames, events and a series, several times the queue's length of them, until a write
+    /// is refused; the sample number where it was, or the count of frames.
+    fn feed(into: &mut impl Sink) -> u64 {
+        let pose = Pose {
+            translation: [1.0, 2.0, 3.0],
+            angle: 0.5,
+        };
+        let frames = 3 * QUEUE as u64;
+        for n in 0..frames {
+            let t = n as f64 * 0.25;
+            let values = [t, -t, n as f64];
+            let f = Frame {
+                n,
+                t,
+                values: &values,
+                bodies: &[pose],
+            };
+            if !into.frame(&f) {
+                return n;
+            }
+            let text = format!("switch {n}");
+            let e = Event {
+                n,
+                t,
+                level: Level::Info,
+                text,
+            };
+            if n % 7 == 0 && !into.event(e) {
+                return n;
+            }
+        }
+        into.series(&Series {
+            group: "displacement",
+            name: "x1",
+            unit: "m",
+            t: &[0.0, 1.0],
+            values: &[3.0, 4.0],
+        });
+        frames
+    }
+
+    #[test]
+    fn writes_what_the_recorders_write_in_the_same_order() {
+        let (mut direct, by_hand) = recorders(None);
+        feed(&mut direct);
+        direct.finish().unwrap();
+
+        let (r, queued) = recorders(None);
+        let mut b = r.in_background();
+        feed(&mut b);
+        let (r, error) = b.stop();
+        assert!(error.is_none());
+        assert_eq!(r.finish().unwrap(), [PathBuf::from("log")]);
+        let (a, b) = (by_hand.lock().unwrap(), queued.lock().unwrap());
+        assert_eq!(a.len(), 3 * QUEUE + (3 * QUEUE).div_ceil(7) + 2);
+        assert_eq!(*a, *b);
+    }
+
+    /// The frame that fails is the last one written; a later call says so, `stop` gives the
+    /// error, and the recorders are still there to be finished.
+    #[test]
+    fn a_failed_write_comes_back_and_the_recorders_can_still_be_finished() {
+        let (r, log) = recorders(Some(100));
+        let mut b = r.in_background();
+        let stopped_at = feed(&mut b);
+        // The thread fails at frame 100 while the run has gone on: the run learns of it
+        // later, but no later than the queue's length after it.
+        assert!(
+            (100..=100 + QUEUE as u64 + 1).contains(&stopped_at),
+            "{stopped_at}"
+        );
+        let (r, error) = b.stop();
+        assert_eq!(error.unwrap().to_string(), "log: disk full");
+        r.finish().unwrap();
+        let log = log.lock().unwrap();
+        let frames: Vec<_> = log.iter().filter(|l| l.starts_with("frame")).collect();
+        assert_eq!(frames.len(), 100, "frames 0..100, none after the failed one");
+        assert_eq!(log.last().unwrap(), "finished");
+    }
+}
