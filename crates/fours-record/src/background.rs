@@ -175,7 +175,10 @@ mod tests {
             Ok(())
         }
         fn event(&mut self, e: &Event) -> Result<(), RecordError> {
-            self.log.lock().unwrap().push(format!("event {} {}", e.n, e.text));
+            self.log
+                .lock()
+                .unwrap()
+                .push(format!("event {} {}", e.n, e.text));
             Ok(())
         }
         fn series(&mut self, s: &Series) -> Result<(), RecordError> {
@@ -303,7 +306,11 @@ mod tests {
         r.finish().unwrap();
         let log = log.lock().unwrap();
         let frames: Vec<_> = log.iter().filter(|l| l.starts_with("frame")).collect();
-        assert_eq!(frames.len(), 100, "frames 0..100, none after the failed one");
+        assert_eq!(
+            frames.len(),
+            100,
+            "frames 0..100, none after the failed one"
+        );
         assert_eq!(log.last().unwrap(), "finished");
     }
 }

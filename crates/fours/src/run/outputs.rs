@@ -5,7 +5,9 @@ use super::signals::CSV_COLUMNS;
 use super::{RunError, RunOptions};
 use crate::setup::Setup;
 use fours_model::SwitchState;
-use fours_record::{Background, Cause, Event, Frame, Layout, Level, Pose, Recorders, RunInfo, Target};
+use fours_record::{
+    Background, Cause, Event, Frame, Layout, Level, Pose, Recorders, RunInfo, Target,
+};
 use std::path::{Path, PathBuf};
 
 /// Switch events logged one by one; past this a run logs that it stopped logging them.
