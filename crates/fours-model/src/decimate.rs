@@ -8,13 +8,14 @@
 #[derive(Clone, Debug)]
 pub struct MinMaxDecimator<T: Clone> {
     every: u64,
-    /// Samples in the bucket so far; a sample's position in it orders the two rows.
-    count: u64,
-    /// The bucket's extremes so far (valid while `count > 0`), apart from their rows so that
-    /// a sample that is no new extreme compares two numbers.
+    /// Samples still to come in the bucket: at 0 the next sample opens a bucket, after
+    /// emitting the full one before it. One test a sample, where a count would need two.
+    left: u64,
+    /// The bucket's extremes so far, apart from their rows so that a sample that is no new
+    /// extreme compares two numbers.
     lo: f64,
     hi: f64,
-    /// The rows at them, with their positions.
+    /// The rows at them, with their positions in the bucket (which order the two rows).
     min: Option<(u64, T)>,
     max: Option<(u64, T)>,
 }
@@ -23,7 +24,7 @@ impl<T: Clone> MinMaxDecimator<T> {
     pub fn new(every: u64) -> Self {
         MinMaxDecimator {
             every: every.max(1),
-            count: 0,
+            left: 0,
             lo: 0.0,
             hi: 0.0,
             min: None,
@@ -42,49 +43,45 @@ impl<T: Clone> MinMaxDecimator<T> {
 
     /// Feeds one sample with its key value; emits finished buckets' rows to `out`.
     #[inline]
-    pub fn push(&mut self, key: f64, item: &T, mut out: impl FnMut(&T)) {
-        if self.every == 1 {
-            out(item);
-            return;
-        }
+    pub fn push(&mut self, key: f64, item: &T, out: impl FnMut(&T)) {
         self.push_with(key, || item.clone(), out);
     }
 
     /// [`MinMaxDecimator::push`] of the sample `item` makes, made only when it is a new
-    /// extreme of its bucket so far (once, if it is both), or passed on (`every = 1`).
+    /// extreme of its bucket so far (once at a bucket's first sample, which is both).
     #[inline]
-    pub fn push_with(&mut self, key: f64, item: impl FnOnce() -> T, mut out: impl FnMut(&T)) {
-        if self.every == 1 {
-            out(&item());
+    pub fn push_with(&mut self, key: f64, item: impl FnOnce() -> T, out: impl FnMut(&T)) {
+        if self.left == 0 {
+            self.open(key, item(), out);
             return;
         }
-        let pos = self.count;
-        // A bucket's first sample is both extremes, whatever its key (a NaN too).
-        let lowest = pos == 0 || key < self.lo;
-        let highest = pos == 0 || key > self.hi;
-        if lowest || highest {
-            let row = item();
-            // Both only at a bucket's first sample: the row is copied only there.
-            match (lowest, highest) {
-                (true, true) => {
-                    (self.lo, self.hi) = (key, key);
-                    self.min = Some((pos, row.clone()));
-                    self.max = Some((pos, row));
-                }
-                (true, false) => {
-                    self.lo = key;
-                    self.min = Some((pos, row));
-                }
-                _ => {
-                    self.hi = key;
-                    self.max = Some((pos, row));
-                }
-            }
+        self.left -= 1;
+        // lo ≤ hi, so a sample is at most one new extreme; a NaN key (or NaN bounds, from a
+        // first sample's NaN) is none.
+        if key < self.lo {
+            self.lo = key;
+            self.min = Some((self.position(), item()));
+        } else if key > self.hi {
+            self.hi = key;
+            self.max = Some((self.position(), item()));
         }
-        self.count = pos + 1;
-        if self.count == self.every {
-            self.flush(out);
-        }
+    }
+
+    /// The position in its bucket of the sample just counted.
+    #[inline]
+    fn position(&self) -> u64 {
+        self.every - 1 - self.left
+    }
+
+    /// Emits the full bucket and opens the next at `row`: a bucket's first sample is both
+    /// extremes, whatever its key (a NaN too).
+    #[inline]
+    fn open(&mut self, key: f64, row: T, out: impl FnMut(&T)) {
+        self.flush(out);
+        (self.lo, self.hi) = (key, key);
+        self.min = Some((0, row.clone()));
+        self.max = Some((0, row));
+        self.left = self.every - 1;
     }
 
     /// Emits the partial bucket, if any.
@@ -96,7 +93,7 @@ impl<T: Clone> MinMaxDecimator<T> {
                 out(&second.1);
             }
         }
-        self.count = 0;
+        self.left = 0;
     }
 }
 
@@ -157,7 +154,7 @@ mod tests {
             let mut d = MinMaxDecimator::new(every);
             let mut got = vec![];
             for (i, &k) in keys.iter().enumerate() {
-                d.push(k, &i, |r| got.push(*r));
+                d.push_with(k, || i, |r| got.push(*r));
             }
             d.flush(|r| got.push(*r));
             proptest::prop_assert_eq!(got, by_definition(&keys, every as usize));

@@ -52,6 +52,8 @@ pub(super) struct Driver<R: Clone, S> {
     check_mask: u64,
     interrupted: bool,
     previous: Option<S>,
+    /// Whether the outputs still log switches one by one.
+    logs_switches: bool,
     csv: bool,
     ts: f64,
     omega0: f64,
@@ -84,6 +86,7 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
             check_mask,
             interrupted: false,
             previous: None,
+            logs_switches: true,
             csv: opts.csv.is_some(),
             ts,
             omega0: setup.omega0,
@@ -125,13 +128,16 @@ impl<R: Clone, S: Copy + PartialEq> Driver<R, S> {
         self.decimator.push_with(x1, make_row, |r| keep(out, r));
     }
 
-    /// Logs a switch when the state differs from the last sample's, described by `text`.
+    /// Logs a switch when the state differs from the last sample's, described by `text`;
+    /// once the outputs log no more of them, one test.
     #[inline]
     pub fn state(&mut self, n: u64, t: f64, state: S, text: impl FnOnce(S) -> String) {
-        if self.previous.is_some_and(|p| p != state) {
-            self.out.switch_to(n, t, || text(state));
+        if self.logs_switches {
+            if self.previous.is_some_and(|p| p != state) {
+                self.logs_switches = self.out.switch_to(n, t, || text(state));
+            }
+            self.previous = Some(state);
         }
-        self.previous = Some(state);
     }
 
     /// After sample `n`: moves the progress bar and looks at the interrupt (every

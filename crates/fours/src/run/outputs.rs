@@ -393,16 +393,17 @@ impl Outputs {
         self.switch_to(n, t, || format!("switch to S = [{s1}, {s2}]"));
     }
 
-    /// Logs a switch event described by `text`, up to [`MAX_SWITCH_EVENTS`] of them. Inlined
-    /// into the run loop: past the last one logged, a switch only counts.
+    /// Logs a switch event described by `text`, up to [`MAX_SWITCH_EVENTS`] of them. Whether
+    /// later switches are still logged: past the last one, a caller need not look for them.
     #[inline(always)]
-    pub(crate) fn switch_to(&mut self, n: u64, t: f64, text: impl FnOnce() -> String) {
+    pub(crate) fn switch_to(&mut self, n: u64, t: f64, text: impl FnOnce() -> String) -> bool {
         self.switch_events += 1;
         if self.switch_events <= MAX_SWITCH_EVENTS {
             self.event(n, t, Level::Info, text());
         } else if self.switch_events == MAX_SWITCH_EVENTS + 1 {
             self.too_many_switches(n, t);
         }
+        self.switch_events <= MAX_SWITCH_EVENTS
     }
 
     #[cold]
