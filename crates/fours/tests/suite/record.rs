@@ -514,3 +514,67 @@ fn repair_keeps_every_whole_record_before_any_cut() {
         assert_repaired(&rrd, &mcap, &partial);
     }
 }
+
+/// The recording logs the first 10 000 switches one by one, each the change of S between two
+/// samples that the same run's CSV of every sample shows, then one warning and no more
+/// switches, though the run switches 3 times as often.
+#[test]
+fn the_first_ten_thousand_switches_are_logged_then_one_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = "scenes/thesis/fig-3.7-extended.toml";
+    let short = "run.t_end=500";
+    let o = run(&[
+        "run",
+        scene,
+        "--set",
+        short,
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let events =
+        fours_record::read::mcap_events(&dir.path().join("fig-3.7-extended.mcap")).unwrap();
+
+    let csv = dir.path().join("every-sample.csv");
+    let args = [
+        "run",
+        scene,
+        "--set",
+        short,
+        "--set",
+        "record.rate=0",
+        "--no-record",
+    ];
+    let o = run(&[&args[..], &["--csv", csv.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let states: Vec<(String, String)> = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[6].to_string(), c[7].to_string())
+        })
+        .collect();
+    let changes: Vec<String> = states
+        .windows(2)
+        .filter(|w| w[0] != w[1])
+        .map(|w| format!("switch to S = [{}, {}]", w[1].0, w[1].1))
+        .collect();
+    assert!(changes.len() > 30_000, "{} switches", changes.len());
+
+    let logged: Vec<&String> = events
+        .iter()
+        .filter(|e| e.starts_with("switch to"))
+        .collect();
+    assert_eq!(logged.len(), 10_000);
+    assert!(logged.iter().zip(&changes).all(|(e, c)| *e == c));
+    let last = events
+        .iter()
+        .rposition(|e| e.starts_with("switch to"))
+        .unwrap();
+    assert_eq!(
+        events[last + 1],
+        "more than 10000 switches: the rest are not logged one by one"
+    );
+}
