@@ -36,10 +36,12 @@ type Written = (Recorders, Option<RecordError>);
 /// write that fails there is returned by the next call here; the messages after it are
 /// dropped, as a run stops writing at its first error.
 pub struct Background {
-    queue: SyncSender<Message>,
+    /// `None` only while it is dropped.
+    queue: Option<SyncSender<Message>>,
     /// Set by the thread at its first error, so that a call here sees it without waiting.
     failed: Arc<AtomicBool>,
-    thread: JoinHandle<Written>,
+    /// `None` once stopped.
+    thread: Option<JoinHandle<Written>>,
 }
 
 impl Recorders {
@@ -66,9 +68,9 @@ impl Recorders {
             })
             .expect("the recorders' thread starts");
         Background {
-            queue,
+            queue: Some(queue),
             failed,
-            thread,
+            thread: Some(thread),
         }
     }
 
@@ -134,17 +136,31 @@ impl Background {
             return Err(Failed);
         }
         // A closed queue is a thread that panicked: `stop` passes the panic on.
-        self.queue.send(m).map_err(|_| Failed)
+        let queue = self.queue.as_ref().ok_or(Failed)?;
+        queue.send(m).map_err(|_| Failed)
     }
 
     /// Waits until everything queued is written and gives the recorders back, still to be
     /// finished, with the first error they met. A panic in a recorder is passed on here.
-    pub fn stop(self) -> Written {
-        drop(self.queue);
-        match self.thread.join() {
-            Ok(written) => written,
-            Err(panic) => std::panic::resume_unwind(panic),
+    pub fn stop(mut self) -> Written {
+        match self.join() {
+            Some(Ok(written)) => written,
+            Some(Err(panic)) => std::panic::resume_unwind(panic),
+            None => unreachable!("stopped once: `stop` takes the value"),
         }
+    }
+
+    fn join(&mut self) -> Option<std::thread::Result<Written>> {
+        self.queue = None;
+        self.thread.take().map(JoinHandle::join)
+    }
+}
+
+/// A run that ends without [`Background::stop`] (a panic unwinding through it) still waits
+/// for what it queued and drops the recorders here, as it would have without the thread.
+impl Drop for Background {
+    fn drop(&mut self) {
+        let _ = self.join();
     }
 }
 
@@ -286,6 +302,20 @@ mod tests {
         let (a, b) = (by_hand.lock().unwrap(), queued.lock().unwrap());
         assert_eq!(a.len(), 3 * QUEUE + (3 * QUEUE).div_ceil(7) + 2);
         assert_eq!(*a, *b);
+    }
+
+    /// Dropped without `stop` (a run unwinding from a panic), it still writes what it had
+    /// queued before the drop returns.
+    #[test]
+    fn dropped_it_writes_what_it_had_queued() {
+        let (r, log) = recorders(None);
+        let mut b = r.in_background();
+        let frames = feed(&mut b);
+        drop(b);
+        let log = log.lock().unwrap();
+        let written = log.iter().filter(|l| l.starts_with("frame")).count();
+        assert_eq!(written as u64, frames);
+        assert!(log.last().unwrap().starts_with("series"), "not finished");
     }
 
     /// The frame that fails is the last one written; a later call says so, `stop` gives the
