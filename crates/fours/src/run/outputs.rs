@@ -359,7 +359,8 @@ impl Outputs {
         }
     }
 
-    /// A write on the recorders' thread failed: the run stops writing, with that error.
+    /// Ends the recorders' thread once everything queued is written: after a write there
+    /// failed (the run then stops writing, with that error), or to finish.
     #[cold]
     fn stop_recording(&mut self) {
         if let Some(rec) = self.recorders.take() {
