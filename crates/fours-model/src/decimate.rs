@@ -41,7 +41,8 @@ impl<T: Clone> MinMaxDecimator<T> {
         ((2.0 / rows_per_second) / ts).floor().max(1.0) as u64
     }
 
-    /// Feeds one sample with its key value; emits finished buckets' rows to `out`.
+    /// Feeds one sample with its key value. A full bucket's rows go to `out` at the next
+    /// bucket's first sample, the last bucket's at [`MinMaxDecimator::flush`].
     #[inline]
     pub fn push(&mut self, key: f64, item: &T, out: impl FnMut(&T)) {
         self.push_with(key, || item.clone(), out);
