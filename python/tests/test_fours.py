@@ -199,13 +199,15 @@ def test_progress_shows_as_a_tqdm_bar(monkeypatch):
             self.closed = True
 
     monkeypatch.setattr(fours, "_tqdm", Bar)
-    fours.run(LONG, set={"run.t_end": 300000})
+    # Long enough to outlast the bar's half second on a fast machine: 3·10⁵ s now takes
+    # about that long here.
+    fours.run(LONG, set={"run.t_end": 1000000})
     [bar] = bars
     assert bar.unit == "samples" and bar.closed
     done = [n for n, _ in bar.shown]
     assert done == sorted(done) and 0 < done[-1] <= bar.total
-    # 300000 s at T_s = 2π/η_s (η_s = 1000, ω0 = 1 rad/s): the run's samples.
-    assert bar.total == int(300000 / (2 * np.pi / 1000)) == 47746482
+    # 10⁶ s at T_s = 2π/η_s (η_s = 1000, ω0 = 1 rad/s): the run's samples.
+    assert bar.total == int(1000000 / (2 * np.pi / 1000)) == 159154943
     bars.clear()
     fours.run(LONG, set={"run.t_end": 300000}, progress=False)
     assert bars == []
