@@ -164,7 +164,8 @@ def test_the_gil_is_released_while_a_run_runs():
 
     def one():
         t0 = time.monotonic()
-        fours.run(LONG, set={"run.t_end": 100000})
+        # About half a second each here: long beside the ticks and the threads' start.
+        fours.run(LONG, set={"run.t_end": 300000})
         spans.append((t0, time.monotonic()))
 
     threads = [threading.Thread(target=one) for _ in range(2)]
