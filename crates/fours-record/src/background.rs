@@ -2,7 +2,7 @@
 //! queue and goes on: encoding and compressing them then costs the run's loop nothing while
 //! a core is free, and memory stays bounded, because a full queue makes the run wait.
 
-use crate::{Event, Frame, Pose, RecordError, Recorders, Series};
+use crate::{Event, Frame, RecordError, Recorders, Series};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
@@ -11,23 +11,9 @@ use std::thread::JoinHandle;
 /// The most messages the queue holds: a few hundred kB of frames of a few dozen signals.
 pub const QUEUE: usize = 1024;
 
-/// What the run hands over, owned so that the run's buffers are free again at once.
-enum Message {
-    Frame {
-        n: u64,
-        t: f64,
-        values: Vec<f64>,
-        bodies: Vec<Pose>,
-    },
-    Event(Event),
-    Series {
-        group: String,
-        name: String,
-        unit: String,
-        t: Vec<f64>,
-        values: Vec<f64>,
-    },
-}
+/// A write to run on the thread, owning its data so that the run's buffers are free again
+/// at once.
+type Message = Box<dyn FnOnce(&mut Recorders) -> Result<(), RecordError> + Send>;
 
 /// The recorders and the first error they met, as the thread hands them back.
 type Written = (Recorders, Option<RecordError>);
@@ -58,7 +44,7 @@ impl Recorders {
                 for m in messages {
                     // After an error, the queue is still emptied: the run must never wait on it.
                     if error.is_none() {
-                        if let Err(e) = recorders.write(m) {
+                        if let Err(e) = m(&mut recorders) {
                             error = Some(e);
                             flag.store(true, Ordering::Release);
                         }
@@ -73,60 +59,37 @@ impl Recorders {
             thread: Some(thread),
         }
     }
+}
 
-    fn write(&mut self, m: Message) -> Result<(), RecordError> {
-        match m {
-            Message::Frame {
-                n,
-                t,
-                values,
-                bodies,
-            } => self.frame(&Frame {
+impl Background {
+    pub fn frame(&mut self, f: &Frame) -> Result<(), Failed> {
+        let (n, t, values, bodies) = (f.n, f.t, f.values.to_vec(), f.bodies.to_vec());
+        self.send(Box::new(move |r| {
+            r.frame(&Frame {
                 n,
                 t,
                 values: &values,
                 bodies: &bodies,
-            }),
-            Message::Event(e) => self.event(&e),
-            Message::Series {
-                group,
-                name,
-                unit,
-                t,
-                values,
-            } => self.series(&Series {
+            })
+        }))
+    }
+
+    pub fn event(&mut self, e: Event) -> Result<(), Failed> {
+        self.send(Box::new(move |r| r.event(&e)))
+    }
+
+    pub fn series(&mut self, s: &Series) -> Result<(), Failed> {
+        let (group, name, unit) = (s.group.to_owned(), s.name.to_owned(), s.unit.to_owned());
+        let (t, values) = (s.t.to_vec(), s.values.to_vec());
+        self.send(Box::new(move |r| {
+            r.series(&Series {
                 group: &group,
                 name: &name,
                 unit: &unit,
                 t: &t,
                 values: &values,
-            }),
-        }
-    }
-}
-
-impl Background {
-    pub fn frame(&mut self, f: &Frame) -> Result<(), Failed> {
-        self.send(Message::Frame {
-            n: f.n,
-            t: f.t,
-            values: f.values.to_vec(),
-            bodies: f.bodies.to_vec(),
-        })
-    }
-
-    pub fn event(&mut self, e: Event) -> Result<(), Failed> {
-        self.send(Message::Event(e))
-    }
-
-    pub fn series(&mut self, s: &Series) -> Result<(), Failed> {
-        self.send(Message::Series {
-            group: s.group.into(),
-            name: s.name.into(),
-            unit: s.unit.into(),
-            t: s.t.to_vec(),
-            values: s.values.to_vec(),
-        })
+            })
+        }))
     }
 
     /// Queues `m`, or says that an earlier write failed (then [`Background::stop`] gives its
@@ -171,7 +134,7 @@ pub struct Failed;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Level, Recorder};
+    use crate::{Level, Pose, Recorder};
     use std::path::{Path, PathBuf};
     use std::sync::Mutex;
 
