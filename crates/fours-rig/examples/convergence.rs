@@ -7,14 +7,19 @@
 //!    decisions replayed (the physics step's own error). The coarsest step at which every
 //!    measure is within 1 % there and at every finer step is the converged one.
 //!
-//! `cargo run --release -p fours-rig --example convergence [-- --iterations N --reference M]`
-//! (rapier solver iterations, default the scene's; reference steps per sample, default 896).
+//! 3. with `--elements`: which element limits the step, the same-decisions worst measure at
+//!    T_s/14 … T_s/56 against T_s/224 with the clutches, the motor, the encoders or the bearings'
+//!    dry friction made ideal in turn.
+//!
+//! `cargo run --release -p fours-rig --example convergence [-- --iterations N --reference M
+//! --splits K --elements]` (rapier solver iterations, default the scene's; reference steps per
+//! sample, default 896; the clutches' transit splits of the compared runs, default 2).
 
 use fours_model::{
     simulate, Disturbance, ExactEngine, SwitchingLaw, SwitchingSurface, VelocityZeroCrossing,
 };
 use fours_rig::convergence::{measure, measure_recorded, Replay, RunMeasures};
-use fours_rig::{run_rig, RigConfig};
+use fours_rig::{run_rig, ClutchModel, MotorModel, RigConfig};
 
 fn ideal_error(m: u32, law: &dyn Fn() -> Box<dyn SwitchingLaw>) -> [f64; 3] {
     let mut cfg = RigConfig::ideal_table_5_1();
@@ -53,8 +58,66 @@ fn arg(name: &str) -> Option<u32> {
         .and_then(|i| a.get(i + 1)?.parse().ok())
 }
 
+/// The clutches' transit splits, if electromagnetic.
+fn set_splits(c: &mut RigConfig, k: usize) {
+    if let ClutchModel::Electromagnetic(e) = &mut c.clutch {
+        e.transit_splits = k;
+    }
+}
+
+/// The same-decisions worst measure of Fig. 4.20 per element made ideal.
+fn elements_table() {
+    type Variant = (&'static str, fn(&mut RigConfig));
+    let variants: [Variant; 5] = [
+        ("every element on", |_| {}),
+        ("ideal clutches", |c| {
+            c.clutch = ClutchModel::Ideal { capacity: 1.85 };
+            c.ring = None;
+        }),
+        ("ideal motor", |c| c.motor = MotorModel::Ideal),
+        ("no encoders", |c| c.encoders = None),
+        ("no bearing dry friction", |c| {
+            for b in &mut c.bearings {
+                b.coulomb = 0.0;
+            }
+        }),
+    ];
+    let ms = [14u32, 20, 28, 56];
+    println!("\nWhich element limits the step: same decisions, worst measure against 224 steps/sample, in %");
+    println!(
+        "| | {} |",
+        ms.map(|m| format!("{m} steps/sample")).join(" | ")
+    );
+    println!("|---|{}", "---|".repeat(ms.len()));
+    for (name, f) in variants {
+        let scene = |m: u32| {
+            let mut c = RigConfig::fig_4_20();
+            f(&mut c);
+            c.steps_per_sample = m;
+            c
+        };
+        let (reference, decisions) =
+            measure_recorded(scene(224), Box::new(VelocityZeroCrossing), 20.0).unwrap();
+        let cells = ms.map(|m| {
+            let r = measure(scene(m), Box::new(Replay(decisions.clone())), 20.0).unwrap();
+            let worst = r
+                .relative_differences(&reference)
+                .iter()
+                .map(|x| x.1)
+                .fold(0.0, f64::max);
+            format!("{:.2}", 100.0 * worst)
+        });
+        println!("| {name} | {} |", cells.join(" | "));
+    }
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--elements") {
+        elements_table();
+        return;
+    }
     let iterations = arg("--iterations").map(|n| n as usize);
+    let splits = arg("--splits").map(|n| n as usize);
     let reference_m = arg("--reference").unwrap_or(896);
     let om = (0.15f64 / 0.121).sqrt();
     println!("ideal limit vs ExactEngine, 20 s, max |error| / peak [theta1, u1, u2] in %");
@@ -82,6 +145,9 @@ fn main() {
         c.steps_per_sample = m;
         if let Some(n) = iterations {
             c.solver_iterations = n;
+        }
+        if let Some(k) = splits {
+            set_splits(&mut c, k);
         }
         c
     };
@@ -127,7 +193,7 @@ fn table(reference: &RunMeasures, run: impl Fn(u32) -> (f64, RunMeasures), refer
     println!("| steps/sample | dt [ms] | worst | {} |", names.join(" | "));
     println!("|---|---|---|{}", "---|".repeat(names.len()));
     let mut converged = None;
-    for m in [7u32, 14, 28, 56, 112, 224, 448] {
+    for m in [7u32, 14, 20, 28, 56, 112, 224, 448] {
         if m >= reference_m {
             break;
         }

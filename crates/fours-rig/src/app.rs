@@ -11,7 +11,7 @@ use bevy::ecs::schedule::{
 use fours_model::{Decision, Observation, SwitchState, SwitchingLaw};
 
 use crate::config::{ClutchModel, MotorModel, RigConfig, SpiralSpringConfig};
-use crate::elements::clutch::ClutchPair;
+use crate::elements::clutch::{CapacityParts, ClutchPair};
 use crate::elements::encoder::{quantise, VelocityEstimator};
 use crate::elements::motor::DcMotor;
 use crate::elements::spring;
@@ -191,8 +191,10 @@ pub(crate) struct Command {
 pub(crate) struct Actuation {
     pub(crate) motor_torque: f64,
     pub(crate) motor_current: f64,
-    /// Clamping capacity of clutch 1 (plate DoF) and clutch 2 (shaft DoF) [N·m].
+    /// Clamping capacity of clutch 1 (plate DoF) and clutch 2 (shaft DoF) [N·m], the mean
+    /// over the step, and its means over the step's equal parts.
     pub(crate) capacity: [f64; 2],
+    pub(crate) capacity_parts: CapacityParts,
 }
 
 #[derive(Resource, Default)]
@@ -282,6 +284,7 @@ fn sense(
     clock: Res<Clock>,
     phys: Res<Physics>,
     applied: Res<Applied>,
+    act: Res<Actuation>,
     mut enc: Query<&mut Encoders>,
     mut measured: ResMut<Measured>,
 ) {
@@ -295,7 +298,10 @@ fn sense(
     let w1 = if clock.k == 0 {
         w1
     } else {
-        w1 + phys.0.velocity_extrapolation() * (w1 - applied.omega1_0)
+        w1 + phys
+            .0
+            .velocity_extrapolation(act.capacity_parts.as_slice().len())
+            * (w1 - applied.omega1_0)
     };
     // A plate stuck on its dry friction creeps through the solver (≈ 1e-8 rad/s): the ideal
     // sensor reads it at rest, as the lumped model's θ̇1 = 0.
@@ -344,6 +350,7 @@ impl Plugin for SensePlugin {
             plate: VelocityEstimator::default(),
         });
         app.init_resource::<Measured>()
+            .init_resource::<Actuation>()
             .add_systems(RigStep, sense.in_set(Stage::Sense));
     }
 }
@@ -412,15 +419,18 @@ fn actuate_clutches(
     let want = powered(cmd.decision.state);
     for mut c in &mut q {
         let c = &mut *c;
-        act.capacity = match (&c.model, c.pair.as_mut()) {
-            (ClutchModel::Ideal { capacity }, _) => want.map(|p| if p { *capacity } else { 0.0 }),
-            (ClutchModel::Electromagnetic(cfg), Some(pair)) => {
-                let capacity = pair.advance(cfg, want, h);
-                phys.0.set_ring(pair.x);
-                capacity
+        act.capacity_parts = match (&c.model, c.pair.as_mut()) {
+            (ClutchModel::Ideal { capacity }, _) => {
+                CapacityParts::whole(want.map(|p| if p { *capacity } else { 0.0 }))
             }
-            _ => [0.0; 2],
+            (ClutchModel::Electromagnetic(cfg), Some(pair)) => {
+                let parts = pair.advance_parts(cfg, want, h);
+                phys.0.set_ring(pair.x);
+                parts
+            }
+            _ => CapacityParts::default(),
         };
+        act.capacity = act.capacity_parts.mean();
     }
 }
 
@@ -491,13 +501,15 @@ impl Plugin for MotorPlugin {
 /// Per-step record of what the physics stage applied, for the books.
 #[derive(Resource, Default)]
 pub(crate) struct Applied {
-    /// Dry-friction bound per DoF [shaft, plate] and its clutch share.
+    /// Dry-friction bound per DoF [shaft, plate] and its clutch share, over the part of the
+    /// step being taken (see [`CapacityParts`]), and the bearings' share.
     pub(crate) bound: [f64; 2],
-    /// The bound rose at this step's start (a clamp engaging).
+    pub(crate) coulomb: [f64; 2],
+    /// The bound rose at this part's start (a clamp engaging).
     pub(crate) rose: [bool; 2],
     pub(crate) clutch: [f64; 2],
     pub(crate) damping: [f64; 2],
-    /// q and q̇ before the step [shaft, plate].
+    /// q and q̇ before the step's part being taken [shaft, plate].
     pub(crate) q0: [f64; 2],
     pub(crate) qd0: [f64; 2],
     pub(crate) theta1_0: f64,
@@ -543,7 +555,7 @@ fn apply_loads(
     applied.base_0 = w.base().0;
     // Spring torques, held over the step and so taken at the lead deflection: M_k on the DoF
     // acts −M_k on the child flange, +M_k on the parent.
-    let lead = w.held_torque_lead();
+    let lead = w.held_torque_lead(act.capacity_parts.as_slice().len());
     let (mut plate, mut shaft) = (act.motor_torque + el.plate, el.shaft);
     for mut sp in &mut springs {
         let (q, qd) = w.dof(sp.dof);
@@ -571,19 +583,20 @@ fn apply_loads(
     w.set_torques(plate, shaft);
     // Clutch 1 clamps the plate DoF, clutch 2 the shaft DoF.
     let last_bound = applied.bound;
-    applied.clutch = [act.capacity[1], act.capacity[0]];
-    applied.bound = applied.clutch;
+    applied.coulomb = [0.0; 2];
     applied.damping = [0.0; 2];
     for b in &bearings {
-        applied.bound[idx(b.dof)] += b.coulomb;
+        applied.coulomb[idx(b.dof)] += b.coulomb;
         applied.damping[idx(b.dof)] += b.viscous;
     }
+    applied.set_clutch(act.capacity_parts.as_slice()[0], last_bound);
     for d in [Dof::Shaft, Dof::Plate] {
         w.set_friction(d, applied.bound[idx(d)]);
         w.set_damping(d, applied.damping[idx(d)]);
     }
-    applied.rose = [0, 1].map(|i| applied.bound[i] > last_bound[i]);
-    // The clamps' and the motor's jumps since the last step act from the step's start.
+    // The step's first part is rapier's next step ([`step_physics`]); the clamps' and the
+    // motor's jumps since the last step act from its start.
+    w.world.integration_parameters.dt = h / act.capacity_parts.as_slice().len() as f64;
     if clock.k > 0 {
         let jump = BodyLoads {
             plate: act.motor_torque + el.plate - (applied.motor + applied.elements.plate),
@@ -594,13 +607,7 @@ fn apply_loads(
     for d in [Dof::Shaft, Dof::Plate] {
         (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
     }
-    // A DoF may stick when it has dry friction and its clutch holds it or it is slow: slower
-    // than 1e-3 rad/s, well above the speed of a stuck DoF (3e-10 rad in 10 s for the plate
-    // beside the clamped shaft) and passed within a few steps at a reversal.
-    let may_stick = |i: usize| {
-        applied.bound[i] > 0.0 && (applied.clutch[i] > 0.0 || applied.qd0[i].abs() < 1e-3)
-    };
-    w.set_both_may_stick(may_stick(0) && may_stick(1));
+    w.set_both_may_stick(applied.both_may_stick());
     applied.motor = act.motor_torque;
     applied.elements = el;
     let (th1, w1, th2, w2) = w.angles();
@@ -610,8 +617,94 @@ fn apply_loads(
     applied.momentum_0 = rig.0.j1 * w1 + rig.0.j2 * w2;
 }
 
-fn step_physics(mut phys: ResMut<Physics>) {
-    phys.0.step();
+impl Applied {
+    /// Whether both DoFs may stick over the coming part: a DoF may when it has dry friction and
+    /// its clutch holds it or it is slow, slower than 1e-3 rad/s, well above the speed of a
+    /// stuck DoF (3e-10 rad in 10 s for the plate beside the clamped shaft) and passed within a
+    /// few steps at a reversal.
+    fn both_may_stick(&self) -> bool {
+        let may_stick =
+            |i: usize| self.bound[i] > 0.0 && (self.clutch[i] > 0.0 || self.qd0[i].abs() < 1e-3);
+        may_stick(0) && may_stick(1)
+    }
+
+    /// The clamps' capacities `capacity` [N·m] (clutch 1, clutch 2) on their DoFs over the
+    /// coming part of the step, after the bounds `last` [N·m].
+    fn set_clutch(&mut self, capacity: [f64; 2], last: [f64; 2]) {
+        self.clutch = [capacity[1], capacity[0]];
+        self.bound = [0, 1].map(|i| self.clutch[i] + self.coulomb[i]);
+        self.rose = [0, 1].map(|i| self.bound[i] > last[i]);
+    }
+}
+
+/// The rapier step, in the clutches' parts of it ([`CapacityParts`]): each part with its own
+/// clamp bounds, restarted where they change ([`RigWorld::restart_at_jump`]), and its own
+/// dry-friction work.
+fn step_physics(
+    rig: Res<Rig>,
+    mut phys: ResMut<Physics>,
+    act: Res<Actuation>,
+    mut applied: ResMut<Applied>,
+    mut books: ResMut<Books>,
+) {
+    let w = &mut phys.0;
+    let parts = act.capacity_parts.as_slice();
+    let h = rig.0.dt();
+    let hp = h / parts.len() as f64;
+    for (n, &capacity) in parts.iter().enumerate() {
+        if n > 0 {
+            let last = applied.bound;
+            applied.set_clutch(capacity, last);
+            for d in [Dof::Shaft, Dof::Plate] {
+                w.set_friction(d, applied.bound[idx(d)]);
+            }
+            w.restart_at_jump(last, applied.bound, BodyLoads::default());
+            for d in [Dof::Shaft, Dof::Plate] {
+                (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
+            }
+            w.set_both_may_stick(applied.both_may_stick());
+        }
+        w.step();
+        book_dry_friction(w, &applied, hp, &mut books.0);
+    }
+    w.world.integration_parameters.dt = h;
+}
+
+/// Books the work of the dry-friction rows (bearings and clamps) over the part `h` [s] of a
+/// step just taken, from the state before it in `applied`.
+fn book_dry_friction(w: &RigWorld, applied: &Applied, h: f64, b: &mut RigBooks) {
+    let stuck = |i: usize, qd: f64| qd.abs() < STICK_SPEED && applied.qd0[i].abs() < STICK_SPEED;
+    let held = [Dof::Shaft, Dof::Plate].map(|d| stuck(idx(d), w.dof(d).1));
+    let impulse = w.dry_friction_impulse(applied.qd0);
+    for d in [Dof::Shaft, Dof::Plate] {
+        let i = idx(d);
+        let (q, qd) = w.dof(d);
+        let bound = applied.bound[i];
+        if !(bound > 0.0 && bound.is_finite()) || held[i] {
+            // A DoF stuck through the step (|q̇| below the stick threshold before and after)
+            // only creeps through the solver's compliance and transmits less than the bound,
+            // so its creep is not booked as friction work.
+            continue;
+        }
+        // Dry friction works with the torque it transmits over the slide: its bound while
+        // sliding, less where a clamp far stronger than the load creeps through the solver's
+        // compliance (the torque from the DoFs' momentum balance). A clamp that engages and
+        // stops its DoF in rapier's first substep (an ideal clutch, or a ring seating on a
+        // slow DoF) leaves no slide to show: its work is then the kinetic energy of the stop,
+        // ½ J_stop q̇², as for an impulsive stop.
+        let v0 = applied.qd0[i];
+        let j_stop = w.stopping_inertia(d, held[1 - i]);
+        let slide = (q - applied.q0[i]).abs();
+        let impulsive = applied.rose[i] && slide < 1e-3 * v0.abs() * w.substep();
+        let work = if qd.abs() < STICK_SPEED && impulsive {
+            0.5 * j_stop * v0 * v0
+        } else {
+            bound.min(impulse[i].abs() / h) * slide
+        };
+        let clutch_share = applied.clutch[i] / bound;
+        b.slip += clutch_share * work;
+        b.coulomb += (1.0 - clutch_share) * work;
+    }
 }
 
 /// Energy books and the clutches' lock/slip state after the step.
@@ -653,39 +746,11 @@ fn account(
     b.springs = pot;
     b.kinetic = 0.5 * s.j1 * w1 * w1 + 0.5 * s.j2 * w2 * w2;
     let mut rel = [0.0; 2];
-    let stuck = |i: usize, qd: f64| qd.abs() < STICK_SPEED && applied.qd0[i].abs() < STICK_SPEED;
-    let held = [Dof::Shaft, Dof::Plate].map(|d| stuck(idx(d), w.dof(d).1));
-    let impulse = w.dry_friction_impulse(applied.qd0);
     for d in [Dof::Shaft, Dof::Plate] {
         let i = idx(d);
-        let (q, qd) = w.dof(d);
+        let qd = w.dof(d).1;
         rel[i] = qd;
         b.viscous += applied.damping[i] * qd * qd * h;
-        let bound = applied.bound[i];
-        if !(bound > 0.0 && bound.is_finite()) || held[i] {
-            // A DoF stuck through the step (|q̇| below the stick threshold before and after)
-            // only creeps through the solver's compliance and transmits less than the bound,
-            // so its creep is not booked as friction work.
-            continue;
-        }
-        // Dry friction works with the torque it transmits over the slide: its bound while
-        // sliding, less where a clamp far stronger than the load creeps through the solver's
-        // compliance (the torque from the DoFs' momentum balance). A clamp that engages and
-        // stops its DoF in rapier's first substep (an ideal clutch, or a ring seating on a
-        // slow DoF) leaves no slide to show: its work is then the kinetic energy of the stop,
-        // ½ J_stop q̇², as for an impulsive stop.
-        let v0 = applied.qd0[i];
-        let j_stop = w.stopping_inertia(d, held[1 - i]);
-        let slide = (q - applied.q0[i]).abs();
-        let impulsive = applied.rose[i] && slide < 1e-3 * v0.abs() * w.substep();
-        let work = if qd.abs() < STICK_SPEED && impulsive {
-            0.5 * j_stop * v0 * v0
-        } else {
-            bound.min(impulse[i].abs() / h) * slide
-        };
-        let clutch_share = applied.clutch[i] / bound;
-        b.slip += clutch_share * work;
-        b.coulomb += (1.0 - clutch_share) * work;
     }
     // Clutch j (1: plate DoF, 2: shaft DoF): locked once its ring is seated by command and the
     // DoF has stuck; slipping when a locked clutch's DoF moves again.
@@ -1005,6 +1070,15 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
             return Err(RigError::Config(format!(
                 "the armature ring's inertia {:.4e} kg·m² (mass {} kg, Eq. 4.12) must be below J2 = {:.4e} kg·m², which includes it",
                 r.inertia, r.mass, c.j2
+            )));
+        }
+    }
+    if let ClutchModel::Electromagnetic(e) = &c.clutch {
+        if !(1..=crate::MAX_TRANSIT_SPLITS).contains(&e.transit_splits) {
+            return Err(RigError::Config(format!(
+                "the clutch's transit_splits {} must be within 1 ..= {}",
+                e.transit_splits,
+                crate::MAX_TRANSIT_SPLITS
             )));
         }
     }

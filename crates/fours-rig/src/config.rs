@@ -169,8 +169,9 @@ impl RigConfig {
             motor: MotorModel::CurrentLoop(DcMotorConfig::dcx32l()),
             encoders: Some(EncoderConfig::default()),
             ts: ts_eta(100.0, k1, j1),
-            // With 2 solver iterations: Fig. 4.20 converged to 0.26 % (examples/convergence.rs,
-            // BENCHMARKS.md), as with 3 (0.28 %) since the velocity restart, and ≈ 25 % faster.
+            // With 2 solver iterations and the clutches' transit splits, Fig. 4.20 is converged
+            // to 0.03 % here and to 0.40 % at T_s/20, which its scene runs (examples/convergence.rs,
+            // BENCHMARKS.md); T_s/56 stays the default for the rig's other plants and scenes.
             steps_per_sample: 56,
             duration: 20.0,
             disturbance: Disturbance::none(),

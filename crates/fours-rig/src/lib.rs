@@ -34,6 +34,8 @@ pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,
     RingGeometry, SpiralSpringConfig,
 };
-pub use elements::clutch::{ClutchPair, EmClutchConfig, TriangleSpring};
+pub use elements::clutch::{
+    CapacityParts, ClutchPair, EmClutchConfig, TriangleSpring, MAX_TRANSIT_SPLITS,
+};
 pub use elements::motor::DcMotorConfig;
 pub use physics::{body_meshes, rotor_inertia, BodyLoads, Dof, RigWorld, RingBody};

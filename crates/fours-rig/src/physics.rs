@@ -391,13 +391,14 @@ impl RigWorld {
     }
 
     /// Lead τ [s] at which a state-dependent torque held over the step is evaluated, at
-    /// q + τ q̇: rapier's n substeps (one per solver iteration) move q by dt q̇ + dt² a (n + 1)/(2n)
-    /// under a held acceleration a, so τ = dt (n − 1)/(2n) makes the step's map of a linear
-    /// spring area-preserving (determinant 1, like symplectic Euler's at n = 1, τ = 0), where
-    /// the torque at q gains 0.375 (ω0 dt)² of the energy per step at n = 4.
-    pub fn held_torque_lead(&self) -> f64 {
+    /// q + τ q̇: rapier's n substeps (one per solver iteration, times the step's `parts`)
+    /// move q by dt q̇ + dt² a (n + 1)/(2n) under a held acceleration a, so τ = dt (n − 1)/(2n)
+    /// makes the step's map of a linear spring area-preserving (determinant 1, like symplectic
+    /// Euler's at n = 1, τ = 0), where the torque at q gains 0.375 (ω0 dt)² of the energy per
+    /// step at n = 4.
+    pub fn held_torque_lead(&self, parts: usize) -> f64 {
         let p = &self.world.integration_parameters;
-        let n = p.num_solver_iterations as f64;
+        let n = (p.num_solver_iterations * parts) as f64;
         p.dt * (n - 1.0) / (2.0 * n)
     }
 
@@ -405,9 +406,9 @@ impl RigWorld {
     /// extrapolated to the step's end time: rapier's n substeps leave q̇ at the middle of the
     /// last substep, dt/(2n) behind q (measured on a linear spring with the held torque's
     /// lead: −dt a/(2n), and 1e-7 rad/s after this correction at ω0 dt = 1.1e-3), so
-    /// q̇(t_k) ≈ q̇_k + (q̇_k − q̇_(k−1))/(2n).
-    pub fn velocity_extrapolation(&self) -> f64 {
-        0.5 / self.world.integration_parameters.num_solver_iterations as f64
+    /// q̇(t_k) ≈ q̇_k + (q̇_k − q̇_(k−1))/(2n), with n the substeps of the step's `parts`.
+    pub fn velocity_extrapolation(&self, parts: usize) -> f64 {
+        0.5 / (self.world.integration_parameters.num_solver_iterations * parts) as f64
     }
 
     /// Generalized mass matrix M of (θ2 − θ0, θ1 − θ2) [kg·m²], from T = ½ J2 θ̇2² + ½ J1 θ̇1²

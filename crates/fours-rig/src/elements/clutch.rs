@@ -19,6 +19,13 @@
 //! linear, so a substep spans the rest of the physics step, cut at each comparator switch and
 //! at the release of the ring (located by bisection).
 //!
+//! The rigid-body step sees the clamps as mean capacities. While the pair is in transit (the
+//! ring released, flying or just seated, a coil's current short of its band or decaying) a
+//! physics step comes in [`EmClutchConfig::transit_splits`] parts, each with its own mean and
+//! its own rapier step ([`ClutchPair::advance_parts`]): one mean over the step would move by
+//! up to a step the instant a releasing clamp falls through the torque holding its DoF, and
+//! this, not the springs, is what limited the step (BENCHMARKS.md).
+//!
 //! ## How N, R and A_em are chosen (F_em = 35 N at 1 A and 0.6 mm)
 //! With B = μ0 N i / (2δ) (Eq. 4.18) and F_em = n B² A_em / (2 μ0) (Eq. 4.17),
 //! F_em = n μ0 N² A_em i² / (8 δ²). We pick N = 500 turns (a coil of 0.5 mm copper wire on
@@ -98,6 +105,47 @@ pub struct EmClutchConfig {
     pub clamp_torque: f64,
     /// Substep h [s] while the ring is not held on a plate.
     pub substep: f64,
+    /// Equal parts into which a physics step is split while the pair is in transit (not
+    /// [`ClutchPair::settled`]), each with its own mean clamping capacity and rapier step
+    /// (1 to [`MAX_TRANSIT_SPLITS`]): within a step the capacity of a releasing clamp falls
+    /// through the torque that holds its DoF and a seating clamp's rises under a sliding DoF,
+    /// and one mean over the step moves those instants by up to a step (BENCHMARKS.md).
+    pub transit_splits: usize,
+}
+
+/// The most parts [`EmClutchConfig::transit_splits`] may ask for.
+pub const MAX_TRANSIT_SPLITS: usize = 16;
+
+/// Mean clamping capacities of clutch 1 and 2 [N·m] over the equal parts of a physics step.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct CapacityParts {
+    parts: [[f64; 2]; MAX_TRANSIT_SPLITS],
+    len: usize,
+}
+
+impl CapacityParts {
+    /// The whole step at one capacity.
+    pub fn whole(capacity: [f64; 2]) -> Self {
+        let mut parts = [[0.0; 2]; MAX_TRANSIT_SPLITS];
+        parts[0] = capacity;
+        CapacityParts { parts, len: 1 }
+    }
+
+    pub fn as_slice(&self) -> &[[f64; 2]] {
+        &self.parts[..self.len]
+    }
+
+    /// The mean over the step [N·m].
+    pub fn mean(&self) -> [f64; 2] {
+        let n = self.len as f64;
+        [0, 1].map(|j| self.as_slice().iter().map(|c| c[j]).sum::<f64>() / n)
+    }
+}
+
+impl Default for CapacityParts {
+    fn default() -> Self {
+        Self::whole([0.0; 2])
+    }
 }
 
 impl EmClutchConfig {
@@ -125,6 +173,7 @@ impl EmClutchConfig {
             spring: TriangleSpring::through(0.6e-3, 15.0, 1.0e-3, 45.0, gap / 2.0),
             clamp_torque: table_4_1::CLAMPING_TORQUE,
             substep: 1.0e-5,
+            transit_splits: 2,
         }
     }
 
@@ -308,6 +357,40 @@ impl ClutchPair {
     fn held(&self, cfg: &EmClutchConfig) -> bool {
         let f = self.axial_force(cfg);
         (self.x <= 0.0 && f <= 0.0) || (self.x >= cfg.gap && f >= 0.0)
+    }
+
+    /// Whether nothing is in transit: the ring held on a plate, a powered coil's current in
+    /// or above its hysteresis band and an unpowered coil's at 0 A. Then the capacities only
+    /// ripple with the band over a step.
+    pub fn settled(&self, cfg: &EmClutchConfig, powered: [bool; 2]) -> bool {
+        self.held(cfg)
+            && (0..2).all(|j| {
+                let i = self.coils[j].current;
+                if powered[j] {
+                    i >= cfg.i_ref - 0.5 * cfg.band
+                } else {
+                    i <= 0.0
+                }
+            })
+    }
+
+    /// [`ClutchPair::advance`] over a physics step `dt` [s], in [`EmClutchConfig::transit_splits`]
+    /// equal parts if the pair is in transit at the step's start, else whole.
+    pub fn advance_parts(
+        &mut self,
+        cfg: &EmClutchConfig,
+        powered: [bool; 2],
+        dt: f64,
+    ) -> CapacityParts {
+        let n = cfg.transit_splits.clamp(1, MAX_TRANSIT_SPLITS);
+        if n == 1 || self.settled(cfg, powered) {
+            return CapacityParts::whole(self.advance(cfg, powered, dt));
+        }
+        let mut parts = [[0.0; 2]; MAX_TRANSIT_SPLITS];
+        for p in &mut parts[..n] {
+            *p = self.advance(cfg, powered, dt / n as f64);
+        }
+        CapacityParts { parts, len: n }
     }
 
     /// Advances coils and ring by `dt` with coil j powered if `powered[j]`; returns the

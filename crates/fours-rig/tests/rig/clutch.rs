@@ -2,7 +2,7 @@
 //! a spring torque above the clamping torque makes a locked clutch slip.
 
 use fours_model::{Fixed, State, SwitchState};
-use fours_rig::{ClutchModel, EmClutchConfig, MotorModel, RigConfig, RigEvent};
+use fours_rig::{ClutchModel, ClutchPair, EmClutchConfig, MotorModel, RigConfig, RigEvent};
 
 fn delay(gap: f64) -> f64 {
     let mut cfg = RigConfig::thesis_rig();
@@ -137,4 +137,42 @@ fn armature_ring_is_a_body_turning_with_the_shaft() {
     assert!(twist < 1e-9, "twist {twist}");
     assert!(seen == [true, true], "{seen:?}");
     assert!(diff < 1e-6, "{diff}");
+}
+
+/// A physics step is split while the pair is in transit. Seated on plate 2 with its coil
+/// powered, the pair is settled and takes a 1 ms step whole. Commanded over to plate 1, its
+/// coil 2 decays while the ring is still held: the step comes in `transit_splits` parts, the
+/// later part clamping less. Their mean is the step's mean capacity more closely than the whole
+/// step's trapezoid (against the mean of 64 parts: the trapezoid's error falls 4× a halving;
+/// 2× asked).
+#[test]
+fn a_step_in_transit_comes_in_parts_with_the_steps_mean() {
+    let cfg = EmClutchConfig::thesis();
+    let dt = 1e-3;
+    let mut pair = ClutchPair::seated(&cfg, 1);
+    let hold = [false, true];
+    assert!(pair.settled(&cfg, hold));
+    let whole = pair.clone().advance(&cfg, hold, dt);
+    assert_eq!(
+        pair.clone().advance_parts(&cfg, hold, dt).as_slice(),
+        &[whole]
+    );
+    let command = [true, false];
+    assert!(!pair.settled(&cfg, command));
+    let whole = pair.clone().advance(&cfg, command, dt);
+    let mut fine_pair = pair.clone();
+    let fine = (0..64)
+        .map(|_| fine_pair.advance(&cfg, command, dt / 64.0)[1])
+        .sum::<f64>()
+        / 64.0;
+    let parts = pair.advance_parts(&cfg, command, dt);
+    let p = parts.as_slice();
+    eprintln!("whole {whole:?}, parts {p:?}, 64 parts' mean {fine}");
+    assert_eq!(p.len(), cfg.transit_splits);
+    assert!(p[1][1] < p[0][1] && p[1][1] > 0.0, "{p:?}");
+    assert!(
+        (parts.mean()[1] - fine).abs() < 0.5 * (whole[1] - fine).abs(),
+        "{:?} {whole:?} {fine}",
+        parts.mean()
+    );
 }
