@@ -8,6 +8,7 @@ mod suite {
     mod measured;
     mod record;
     mod report;
+    mod rig;
     mod solve;
     mod sweep;
     mod tables;

@@ -705,10 +705,10 @@ fn runaway_work_is_estimated_and_refused_before_it_starts() {
             ],
             &["would take about 80 min", "95492965855 samples", "--force"],
         ),
-        // A rig run of 1e9 s.
+        // A rig run of 1e9 s: 1.77e10 samples at 20 steps each, 8e4 steps/s.
         (
             &["run", rig, "--no-record", "--set", "run.t_end=1e9"],
-            &["would take about 144 days", "--force"],
+            &["would take about 51 days", "--force"],
         ),
         // Every sample of 1.6·10⁸ into the CSV: 17.5 GB.
         (

@@ -547,7 +547,8 @@ fn rig_scenes_run_through_the_same_cli() {
 /// Fig. 4.20 on the rig with ideal clutches, motor and sensors against the exact engine on the
 /// same lumped plant (the scene without its `[rig]`): the end deformations, θ1's RMS and the
 /// switch count within 1 % (measured −0.12, −0.12, +0.09 % and 1085 against 1086 switches; the
-/// rig at its dt is within 0.02 % of its dt/4 run). Where the plate sticks on its bearing the
+/// rig at T_s/56 is within 0.02 % of its dt/4 run; the scene's T_s/20 is converged for its
+/// electromagnetic clutches, not for these ideal ones). Where the plate sticks on its bearing the
 /// solver leaves it creeping at ~1e-8 rad/s; read as a velocity, that sign picked S = [0, 1]
 /// where θ̇1 = 0 picks [1, 0], and the rig ended 1.35 % off on u1 and 5.5 % on u2.
 #[test]
@@ -565,7 +566,13 @@ fn ideal_rig_agrees_with_the_exact_engine_through_a_stuck_plate() {
     let dir = tempfile::tempdir().unwrap();
     let lumped = scene_file(dir.path(), &lumped);
     let exact = run_metrics(lumped.to_str().unwrap(), &[]);
-    let ideal = ["rig.clutch=ideal", "rig.motor=ideal", "rig.encoders=false"].map(String::from);
+    let ideal = [
+        "rig.clutch=ideal",
+        "rig.motor=ideal",
+        "rig.encoders=false",
+        "rig.steps_per_sample=56",
+    ]
+    .map(String::from);
     let rig = run_metrics(RIG, &ideal);
     for name in ["u1_end", "u2_end", "x1_rms", "switches"] {
         let (r, e) = (metric(&rig, name), metric(&exact, name));
