@@ -517,6 +517,8 @@ pub(crate) struct Applied {
     pub(crate) omega1_0: f64,
     /// Angular momentum J1 θ̇1 + J2 θ̇2 and base angle θ0 before the step.
     pub(crate) momentum_0: f64,
+    /// |Torque| [N·m] each DoF's dry-friction row transmitted over the step's last part.
+    pub(crate) transmitted: [f64; 2],
     pub(crate) base_0: f64,
     /// Motor torque M_d held over the step [N·m].
     pub(crate) motor: f64,
@@ -665,14 +667,16 @@ fn step_physics(
             w.set_both_may_stick(applied.both_may_stick());
         }
         w.step();
-        book_dry_friction(w, &applied, hp, &mut books.0);
+        let transmitted = book_dry_friction(w, &applied, hp, &mut books.0);
+        applied.transmitted = transmitted;
     }
     w.world.integration_parameters.dt = h;
 }
 
 /// Books the work of the dry-friction rows (bearings and clamps) over the part `h` [s] of a
-/// step just taken, from the state before it in `applied`.
-fn book_dry_friction(w: &RigWorld, applied: &Applied, h: f64, b: &mut RigBooks) {
+/// step just taken, from the state before it in `applied`; returns the |torque| [N·m] each
+/// row transmitted.
+fn book_dry_friction(w: &RigWorld, applied: &Applied, h: f64, b: &mut RigBooks) -> [f64; 2] {
     let stuck = |i: usize, qd: f64| qd.abs() < STICK_SPEED && applied.qd0[i].abs() < STICK_SPEED;
     let held = [Dof::Shaft, Dof::Plate].map(|d| stuck(idx(d), w.dof(d).1));
     let impulse = w.dry_friction_impulse(applied.qd0);
@@ -705,6 +709,7 @@ fn book_dry_friction(w: &RigWorld, applied: &Applied, h: f64, b: &mut RigBooks) 
         b.slip += clutch_share * work;
         b.coulomb += (1.0 - clutch_share) * work;
     }
+    impulse.map(|x| x.abs() / h)
 }
 
 /// Energy books and the clutches' lock/slip state after the step.
@@ -753,7 +758,9 @@ fn account(
         b.viscous += applied.damping[i] * qd * qd * h;
     }
     // Clutch j (1: plate DoF, 2: shaft DoF): locked once its ring is seated by command and the
-    // DoF has stuck; slipping when a locked clutch's DoF moves again.
+    // DoF has stuck; slipping when a locked clutch's DoF moves again with its friction row at
+    // the row's bound (Eq. 4.15). A clamped DoF that moves below it creeps through the solver
+    // (above SLIP at T_s/20, with 0.02–0.06 N·m through a 1.83 N·m clamp): no slip.
     const SLIP: f64 = 1e-4;
     let want = powered(cmd.decision.state);
     for mut c in &mut clutches {
@@ -775,7 +782,10 @@ fn account(
                         delay: t - cmd.since,
                     });
                 }
-            } else if !c.slipping[j] && v > SLIP {
+            } else if !c.slipping[j]
+                && v > SLIP
+                && applied.transmitted[dof_i] >= 0.999 * applied.bound[dof_i]
+            {
                 c.slipping[j] = true;
                 out.events.push(RigEvent::SlipStart {
                     t,

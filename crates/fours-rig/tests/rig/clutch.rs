@@ -176,3 +176,28 @@ fn a_step_in_transit_comes_in_parts_with_the_steps_mean() {
         parts.mean()
     );
 }
+
+/// Fig. 4.20 at T_s/20: the springs load a clamp with at most |M_k1| + |M_k2| (≈ 0.1 N·m), far
+/// below its clamping torque, so by Eq. 4.15 no clutch slips. A clamped DoF still creeps
+/// through the solver, above `SLIP` = 1e-4 rad/s at this step; that is not reported as a slip
+/// (it was, 61 times, before a slip asked for the DoF's friction row at its bound).
+#[test]
+fn a_clamped_dofs_creep_is_no_slip() {
+    let mut cfg = RigConfig::fig_4_20();
+    cfg.steps_per_sample = 20;
+    let (samples, events, _) = super::run(cfg, Box::new(fours_model::VelocityZeroCrossing));
+    let load = samples
+        .iter()
+        .map(|s| s.spring_torques[0].abs() + s.spring_torques[1].abs())
+        .fold(0.0, f64::max);
+    eprintln!("largest |M_k1| + |M_k2|: {load:.4} N·m");
+    assert!(
+        load < 0.5 * fours_model::thesis::table_4_1::CLAMPING_TORQUE,
+        "{load}"
+    );
+    let slips = events
+        .iter()
+        .filter(|e| matches!(e, RigEvent::SlipStart { .. }))
+        .count();
+    assert_eq!(slips, 0);
+}
