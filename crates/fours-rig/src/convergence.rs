@@ -179,3 +179,54 @@ pub fn measure(
     crate::app::run_rig(scene, law, |s| acc.push(s), |_| {})?;
     Ok(acc.finish(&keep, end))
 }
+
+/// A run's measures against a finer run's, the coarse run replaying the fine run's decisions.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// The fine run's measures.
+    pub reference: RunMeasures,
+    /// Each measure's relative difference from the reference's.
+    pub differences: Vec<(String, f64)>,
+}
+
+impl Comparison {
+    /// The largest relative difference and its measure.
+    pub fn worst(&self) -> (&str, f64) {
+        self.differences
+            .iter()
+            .map(|(n, d)| (n.as_str(), *d))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("measures")
+    }
+}
+
+impl std::fmt::Display for Comparison {
+    /// The relative differences in %.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let cells: Vec<String> = self
+            .differences
+            .iter()
+            .map(|(n, d)| format!("{n} {:.3}", 100.0 * d))
+            .collect();
+        write!(f, "{} %", cells.join(", "))
+    }
+}
+
+/// `coarse` against the same scene at `factor`× its steps per sample under `law`, the coarse
+/// run replaying the fine run's decisions (windows of `window` [s]).
+pub fn against_finer(
+    coarse: RigConfig,
+    law: Box<dyn SwitchingLaw>,
+    factor: u32,
+    window: f64,
+) -> Result<Comparison, RigError> {
+    let mut fine = coarse.clone();
+    fine.steps_per_sample *= factor;
+    let (reference, decisions) = measure_recorded(fine, law, window)?;
+    let run = measure(coarse, Box::new(Replay(decisions)), window)?;
+    let differences = run.relative_differences(&reference);
+    Ok(Comparison {
+        reference,
+        differences,
+    })
+}

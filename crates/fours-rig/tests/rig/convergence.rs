@@ -1,7 +1,7 @@
 //! The physics step's convergence on the Fig. 4.20 scene (issue 3).
 
 use fours_model::VelocityZeroCrossing;
-use fours_rig::convergence::{measure, measure_recorded, Replay};
+use fours_rig::convergence::against_finer;
 use fours_rig::RigConfig;
 
 /// At `RigConfig::thesis_rig`'s step (T_s / 56 ≈ 1 ms) the Fig. 4.20 measures (20 s
@@ -16,20 +16,14 @@ use fours_rig::RigConfig;
 /// Fig. 4.20 scene runs T_s/20: the CLI's `suite::rig` test holds that step to the same 1 %.
 #[test]
 fn default_step_converged_to_one_percent_fig_4_20() {
-    let coarse = RigConfig::fig_4_20();
-    let mut fine = coarse.clone();
-    fine.steps_per_sample *= 4;
-    let (reference, decisions) =
-        measure_recorded(fine, Box::new(VelocityZeroCrossing), 20.0).expect("fine run");
-    let run = measure(coarse, Box::new(Replay(decisions)), 20.0).expect("coarse run");
-    let d = run.relative_differences(&reference);
-    let worst = d.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
-    eprintln!(
-        "default step vs 4x finer, relative differences in %: {:?}",
-        d.iter()
-            .map(|(n, x)| format!("{n} {:.3}", 100.0 * x))
-            .collect::<Vec<_>>()
-    );
-    assert_eq!(reference.u1_means.len(), 6, "{reference:?}");
-    assert!(worst.1 < 0.01, "{worst:?}");
+    let c = against_finer(
+        RigConfig::fig_4_20(),
+        Box::new(VelocityZeroCrossing),
+        4,
+        20.0,
+    )
+    .expect("runs");
+    eprintln!("default step vs 4x finer, relative differences: {c}");
+    assert_eq!(c.reference.u1_means.len(), 6, "{:?}", c.reference);
+    assert!(c.worst().1 < 0.01, "{:?}", c.worst());
 }

@@ -1,7 +1,7 @@
 //! The physics step of the shipped rig scenes.
 
 use fours::{load, PlantSetup, Plugins};
-use fours_rig::convergence::{measure, measure_recorded, Replay};
+use fours_rig::convergence::against_finer;
 use std::path::Path;
 
 /// The Fig. 4.20 scene runs at T_s/20 (≈ 2.8 ms), its clutches' steps split in two while they
@@ -18,22 +18,10 @@ fn the_fig_4_20_scenes_step_is_converged_to_one_percent() {
     let PlantSetup::Rig(coarse) = &setup.plant else {
         panic!("a rig scene");
     };
-    let coarse = (**coarse).clone();
     assert_eq!(coarse.steps_per_sample, 20);
-    let mut fine = coarse.clone();
-    fine.steps_per_sample *= 4;
-    let (reference, decisions) =
-        measure_recorded(fine, setup.switching_law(), 20.0).expect("fine run");
-    let run = measure(coarse, Box::new(Replay(decisions)), 20.0).expect("coarse run");
-    let d = run.relative_differences(&reference);
-    eprintln!(
-        "T_s/20 against T_s/80, relative differences in %: {:?}",
-        d.iter()
-            .map(|(n, x)| format!("{n} {:.3}", 100.0 * x))
-            .collect::<Vec<_>>()
-    );
+    let c = against_finer((**coarse).clone(), setup.switching_law(), 4, 20.0).expect("runs");
+    eprintln!("T_s/20 against T_s/80, relative differences: {c}");
     // The scene's 2126 samples end at 119.98 s: five whole windows.
-    assert_eq!(reference.u1_means.len(), 5, "{reference:?}");
-    let worst = d.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
-    assert!(worst.1 < 0.01, "{worst:?}");
+    assert_eq!(c.reference.u1_means.len(), 5, "{:?}", c.reference);
+    assert!(c.worst().1 < 0.01, "{:?}", c.worst());
 }
