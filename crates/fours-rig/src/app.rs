@@ -583,33 +583,23 @@ fn apply_loads(
         }
     }
     w.set_torques(plate, shaft);
-    // Clutch 1 clamps the plate DoF, clutch 2 the shaft DoF.
-    let last_bound = applied.bound;
     applied.coulomb = [0.0; 2];
     applied.damping = [0.0; 2];
     for b in &bearings {
         applied.coulomb[idx(b.dof)] += b.coulomb;
         applied.damping[idx(b.dof)] += b.viscous;
     }
-    applied.set_clutch(act.capacity_parts.as_slice()[0], last_bound);
     for d in [Dof::Shaft, Dof::Plate] {
-        w.set_friction(d, applied.bound[idx(d)]);
         w.set_damping(d, applied.damping[idx(d)]);
     }
     // The step's first part is rapier's next step ([`step_physics`]); the clamps' and the
     // motor's jumps since the last step act from its start.
     w.world.integration_parameters.dt = h / act.capacity_parts.as_slice().len() as f64;
-    if clock.k > 0 {
-        let jump = BodyLoads {
-            plate: act.motor_torque + el.plate - (applied.motor + applied.elements.plate),
-            shaft: el.shaft - applied.elements.shaft,
-        };
-        w.restart_at_jump(last_bound, applied.bound, jump);
-    }
-    for d in [Dof::Shaft, Dof::Plate] {
-        (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
-    }
-    w.set_both_may_stick(applied.both_may_stick());
+    let jump = (clock.k > 0).then(|| BodyLoads {
+        plate: act.motor_torque + el.plate - (applied.motor + applied.elements.plate),
+        shaft: el.shaft - applied.elements.shaft,
+    });
+    applied.begin_part(w, act.capacity_parts.as_slice()[0], jump);
     applied.motor = act.motor_torque;
     applied.elements = el;
     let (th1, w1, th2, w2) = w.angles();
@@ -630,12 +620,25 @@ impl Applied {
         may_stick(0) && may_stick(1)
     }
 
-    /// The clamps' capacities `capacity` [N·m] (clutch 1, clutch 2) on their DoFs over the
-    /// coming part of the step, after the bounds `last` [N·m].
-    fn set_clutch(&mut self, capacity: [f64; 2], last: [f64; 2]) {
+    /// Readies the coming part of the step: the clamps' capacities `capacity` [N·m] (clutch 1
+    /// on the plate DoF, clutch 2 on the shaft DoF) on top of the bearings' dry friction, the
+    /// velocities restarted where the bounds or the body torques (`jump` [N·m], `None`: no
+    /// restart) change, and the state before the part.
+    fn begin_part(&mut self, w: &mut RigWorld, capacity: [f64; 2], jump: Option<BodyLoads>) {
+        let last = self.bound;
         self.clutch = [capacity[1], capacity[0]];
         self.bound = [0, 1].map(|i| self.clutch[i] + self.coulomb[i]);
         self.rose = [0, 1].map(|i| self.bound[i] > last[i]);
+        for d in [Dof::Shaft, Dof::Plate] {
+            w.set_friction(d, self.bound[idx(d)]);
+        }
+        if let Some(jump) = jump {
+            w.restart_at_jump(last, self.bound, jump);
+        }
+        for d in [Dof::Shaft, Dof::Plate] {
+            (self.q0[idx(d)], self.qd0[idx(d)]) = w.dof(d);
+        }
+        w.set_both_may_stick(self.both_may_stick());
     }
 }
 
@@ -655,16 +658,7 @@ fn step_physics(
     let hp = h / parts.len() as f64;
     for (n, &capacity) in parts.iter().enumerate() {
         if n > 0 {
-            let last = applied.bound;
-            applied.set_clutch(capacity, last);
-            for d in [Dof::Shaft, Dof::Plate] {
-                w.set_friction(d, applied.bound[idx(d)]);
-            }
-            w.restart_at_jump(last, applied.bound, BodyLoads::default());
-            for d in [Dof::Shaft, Dof::Plate] {
-                (applied.q0[idx(d)], applied.qd0[idx(d)]) = w.dof(d);
-            }
-            w.set_both_may_stick(applied.both_may_stick());
+            applied.begin_part(w, capacity, Some(BodyLoads::default()));
         }
         w.step();
         let transmitted = book_dry_friction(w, &applied, hp, &mut books.0);
