@@ -1,29 +1,115 @@
-//! The recorders on a thread of their own. A run hands each frame and event over a bounded
-//! queue and goes on: encoding and compressing them then costs the run's loop nothing while
-//! a core is free, and memory stays bounded, because a full queue makes the run wait.
+//! The recorders on a thread of their own. A run hands its frames and events over a bounded
+//! queue in batches and goes on: encoding and compressing them then costs the run's loop
+//! nothing while a core is free, and memory stays bounded, because a full queue makes the run
+//! wait. Batches, not single frames, because each hand-over may wake the thread: once a
+//! frame, that wake-up was a tenth of a recorded rig run.
 
-use crate::{Event, Frame, RecordError, Recorders, Series};
+use crate::{Event, Frame, Pose, RecordError, Recorders, Series};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-/// The most messages the queue holds: a few hundred kB of frames of a few dozen signals.
-pub const QUEUE: usize = 1024;
+/// Frames in a batch: the run hands one over when it holds this many.
+pub const BATCH: usize = 64;
 
-/// A write to run on the thread, owning its data so that the run's buffers are free again
-/// at once.
-type Message = Box<dyn FnOnce(&mut Recorders) -> Result<(), RecordError> + Send>;
+/// The most batches the queue holds: with [`BATCH`], a few hundred kB of frames of a few
+/// dozen signals.
+pub const QUEUE: usize = 16;
+
+/// Writes to run on the thread, in order, owning their data so that the run's buffers are
+/// free again at once: the frames' values and poses end to end, so that a batch costs a few
+/// allocations, not a few per frame.
+#[derive(Default)]
+struct Batch {
+    items: Vec<Item>,
+    values: Vec<f64>,
+    bodies: Vec<Pose>,
+    frames: usize,
+}
+
+enum Item {
+    /// A frame whose values and poses are the batch's next `values` and `bodies`.
+    Frame {
+        n: u64,
+        t: f64,
+        values: usize,
+        bodies: usize,
+    },
+    Event(Event),
+    Series {
+        group: String,
+        name: String,
+        unit: String,
+        t: Vec<f64>,
+        values: Vec<f64>,
+    },
+}
+
+impl Batch {
+    fn frame(&mut self, f: &Frame) {
+        self.items.push(Item::Frame {
+            n: f.n,
+            t: f.t,
+            values: f.values.len(),
+            bodies: f.bodies.len(),
+        });
+        self.values.extend_from_slice(f.values);
+        self.bodies.extend_from_slice(f.bodies);
+        self.frames += 1;
+    }
+
+    /// Writes the batch in order, up to its first error.
+    fn write(&self, r: &mut Recorders) -> Result<(), RecordError> {
+        let (mut v, mut b) = (0, 0);
+        for item in &self.items {
+            match item {
+                Item::Frame {
+                    n,
+                    t,
+                    values,
+                    bodies,
+                } => {
+                    r.frame(&Frame {
+                        n: *n,
+                        t: *t,
+                        values: &self.values[v..v + values],
+                        bodies: &self.bodies[b..b + bodies],
+                    })?;
+                    v += values;
+                    b += bodies;
+                }
+                Item::Event(e) => r.event(e)?,
+                Item::Series {
+                    group,
+                    name,
+                    unit,
+                    t,
+                    values,
+                } => r.series(&Series {
+                    group,
+                    name,
+                    unit,
+                    t,
+                    values,
+                })?,
+            }
+        }
+        Ok(())
+    }
+}
 
 /// The recorders and the first error they met, as the thread hands them back.
 type Written = (Recorders, Option<RecordError>);
 
 /// [`Recorders`] writing on a thread of their own, made by [`Recorders::in_background`]. A
-/// write that fails there is returned by the next call here; the messages after it are
+/// write that fails there is returned by a later call here; the writes after it are
 /// dropped, as a run stops writing at its first error.
 pub struct Background {
     /// `None` only while it is dropped.
-    queue: Option<SyncSender<Message>>,
+    queue: Option<SyncSender<Batch>>,
+    /// What is not handed over yet.
+    pending: Batch,
     /// Set by the thread at its first error, so that a call here sees it without waiting.
     failed: Arc<AtomicBool>,
     /// `None` once stopped.
@@ -33,7 +119,7 @@ pub struct Background {
 impl Recorders {
     /// Moves the recorders onto a thread of their own.
     pub fn in_background(self) -> Background {
-        let (queue, messages) = sync_channel::<Message>(QUEUE);
+        let (queue, batches) = sync_channel::<Batch>(QUEUE);
         let failed = Arc::new(AtomicBool::new(false));
         let flag = failed.clone();
         let mut recorders = self;
@@ -41,10 +127,10 @@ impl Recorders {
             .name("fours-recorders".into())
             .spawn(move || {
                 let mut error = None;
-                for m in messages {
+                for batch in batches {
                     // After an error, the queue is still emptied: the run must never wait on it.
                     if error.is_none() {
-                        if let Err(e) = m(&mut recorders) {
+                        if let Err(e) = batch.write(&mut recorders) {
                             error = Some(e);
                             flag.store(true, Ordering::Release);
                         }
@@ -55,6 +141,7 @@ impl Recorders {
             .expect("the recorders' thread starts");
         Background {
             queue: Some(queue),
+            pending: Batch::default(),
             failed,
             thread: Some(thread),
         }
@@ -63,44 +150,46 @@ impl Recorders {
 
 impl Background {
     pub fn frame(&mut self, f: &Frame) -> Result<(), Failed> {
-        let (n, t, values, bodies) = (f.n, f.t, f.values.to_vec(), f.bodies.to_vec());
-        self.send(Box::new(move |r| {
-            r.frame(&Frame {
-                n,
-                t,
-                values: &values,
-                bodies: &bodies,
-            })
-        }))
+        self.check()?;
+        self.pending.frame(f);
+        if self.pending.frames >= BATCH {
+            self.hand_over()?;
+        }
+        Ok(())
     }
 
     pub fn event(&mut self, e: Event) -> Result<(), Failed> {
-        self.send(Box::new(move |r| r.event(&e)))
+        self.check()?;
+        self.pending.items.push(Item::Event(e));
+        Ok(())
     }
 
     pub fn series(&mut self, s: &Series) -> Result<(), Failed> {
-        let (group, name, unit) = (s.group.to_owned(), s.name.to_owned(), s.unit.to_owned());
-        let (t, values) = (s.t.to_vec(), s.values.to_vec());
-        self.send(Box::new(move |r| {
-            r.series(&Series {
-                group: &group,
-                name: &name,
-                unit: &unit,
-                t: &t,
-                values: &values,
-            })
-        }))
+        self.check()?;
+        self.pending.items.push(Item::Series {
+            group: s.group.to_owned(),
+            name: s.name.to_owned(),
+            unit: s.unit.to_owned(),
+            t: s.t.to_vec(),
+            values: s.values.to_vec(),
+        });
+        Ok(())
     }
 
-    /// Queues `m`, or says that an earlier write failed (then [`Background::stop`] gives its
-    /// error).
-    fn send(&mut self, m: Message) -> Result<(), Failed> {
+    /// Says that an earlier write failed (then [`Background::stop`] gives its error).
+    fn check(&self) -> Result<(), Failed> {
         if self.failed.load(Ordering::Acquire) {
             return Err(Failed);
         }
+        Ok(())
+    }
+
+    /// Queues what is pending, waiting while the queue is full.
+    fn hand_over(&mut self) -> Result<(), Failed> {
+        let batch = std::mem::take(&mut self.pending);
         // A closed queue is a thread that panicked: `stop` passes the panic on.
         let queue = self.queue.as_ref().ok_or(Failed)?;
-        queue.send(m).map_err(|_| Failed)
+        queue.send(batch).map_err(|_| Failed)
     }
 
     /// Waits until everything queued is written and gives the recorders back, still to be
@@ -114,6 +203,9 @@ impl Background {
     }
 
     fn join(&mut self) -> Option<std::thread::Result<Written>> {
+        if !self.pending.items.is_empty() {
+            let _ = self.hand_over();
+        }
         self.queue = None;
         self.thread.take().map(JoinHandle::join)
     }
@@ -209,6 +301,9 @@ mod tests {
         }
     }
 
+    /// Three full queues' frames.
+    const FRAMES: usize = 3 * QUEUE * BATCH;
+
     /// Frames, events and a series, several times the queue's length of them, until a write
     /// is refused; the sample number where it was, or the count of frames.
     fn feed(into: &mut impl Sink) -> u64 {
@@ -216,7 +311,7 @@ mod tests {
             translation: [1.0, 2.0, 3.0],
             angle: 0.5,
         };
-        let frames = 3 * QUEUE as u64;
+        let frames = FRAMES as u64;
         for n in 0..frames {
             let t = n as f64 * 0.25;
             let values = [t, -t, n as f64];
@@ -263,7 +358,7 @@ mod tests {
         assert!(error.is_none());
         assert_eq!(r.finish().unwrap(), [PathBuf::from("log")]);
         let (a, b) = (by_hand.lock().unwrap(), queued.lock().unwrap());
-        assert_eq!(a.len(), 3 * QUEUE + (3 * QUEUE).div_ceil(7) + 2);
+        assert_eq!(a.len(), FRAMES + FRAMES.div_ceil(7) + 2);
         assert_eq!(*a, *b);
     }
 
@@ -289,9 +384,10 @@ mod tests {
         let mut b = r.in_background();
         let stopped_at = feed(&mut b);
         // The thread fails at frame 100 while the run has gone on: the run learns of it
-        // later, but no later than the queue's length after it.
+        // later, but no later than a full queue, the batch it waits to queue and the one it
+        // fills after the failed one's.
         assert!(
-            (100..=100 + QUEUE as u64 + 1).contains(&stopped_at),
+            (100..=((QUEUE + 3) * BATCH) as u64).contains(&stopped_at),
             "{stopped_at}"
         );
         let (r, error) = b.stop();

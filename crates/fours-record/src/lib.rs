@@ -15,7 +15,7 @@ mod rerun_out;
 mod rrd_file;
 pub use rerun_out::{SAMPLE, SIM_TIME};
 
-pub use background::{Background, Failed, QUEUE};
+pub use background::{Background, Failed, BATCH, QUEUE};
 pub use mcap_out::McapRecorder;
 pub use memory::{Memory, Recorded};
 pub use rerun_out::RerunRecorder;
