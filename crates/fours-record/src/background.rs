@@ -10,7 +10,8 @@ use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
-/// Frames in a batch: the run hands one over when it holds this many.
+/// Frames in a batch: the run hands one over when it holds this many, or four times as many
+/// writes of any kind (events between frames).
 pub const BATCH: usize = 64;
 
 /// The most batches the queue holds: with [`BATCH`], a few hundred kB of frames of a few
@@ -152,16 +153,13 @@ impl Background {
     pub fn frame(&mut self, f: &Frame) -> Result<(), Failed> {
         self.check()?;
         self.pending.frame(f);
-        if self.pending.frames >= BATCH {
-            self.hand_over()?;
-        }
-        Ok(())
+        self.hand_over_if_full()
     }
 
     pub fn event(&mut self, e: Event) -> Result<(), Failed> {
         self.check()?;
         self.pending.items.push(Item::Event(e));
-        Ok(())
+        self.hand_over_if_full()
     }
 
     pub fn series(&mut self, s: &Series) -> Result<(), Failed> {
@@ -173,13 +171,20 @@ impl Background {
             t: s.t.to_vec(),
             values: s.values.to_vec(),
         });
-        Ok(())
+        self.hand_over_if_full()
     }
 
     /// Says that an earlier write failed (then [`Background::stop`] gives its error).
     fn check(&self) -> Result<(), Failed> {
         if self.failed.load(Ordering::Acquire) {
             return Err(Failed);
+        }
+        Ok(())
+    }
+
+    fn hand_over_if_full(&mut self) -> Result<(), Failed> {
+        if self.pending.frames >= BATCH || self.pending.items.len() >= 4 * BATCH {
+            self.hand_over()?;
         }
         Ok(())
     }
@@ -360,6 +365,28 @@ mod tests {
         let (a, b) = (by_hand.lock().unwrap(), queued.lock().unwrap());
         assert_eq!(a.len(), FRAMES + FRAMES.div_ceil(7) + 2);
         assert_eq!(*a, *b);
+    }
+
+    /// Events with no frames between them are handed over in batches too: what the run
+    /// holds stays bounded.
+    #[test]
+    fn events_alone_are_handed_over_in_bounded_batches() {
+        let (r, log) = recorders(None);
+        let mut b = r.in_background();
+        for n in 0..(10 * BATCH) as u64 {
+            let e = Event {
+                n,
+                t: 0.0,
+                level: Level::Info,
+                text: String::new(),
+            };
+            b.event(e).unwrap();
+            assert!(b.pending.items.len() < 4 * BATCH);
+        }
+        let (r, error) = b.stop();
+        assert!(error.is_none());
+        r.finish().unwrap();
+        assert_eq!(log.lock().unwrap().len(), 10 * BATCH + 1);
     }
 
     /// Dropped without `stop` (a run unwinding from a panic), it still writes what it had
