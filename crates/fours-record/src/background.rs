@@ -19,8 +19,8 @@ pub const BATCH: usize = 64;
 pub const QUEUE: usize = 16;
 
 /// Writes to run on the thread, in order, owning their data so that the run's buffers are
-/// free again at once: the frames' values and poses end to end, so that a batch costs a few
-/// allocations, not a few per frame.
+/// free again at once: the frames' values and poses end to end, so that a batch costs three
+/// allocations, not three per frame.
 #[derive(Default)]
 struct Batch {
     items: Vec<Item>,
@@ -38,17 +38,27 @@ enum Item {
         bodies: usize,
     },
     Event(Event),
-    Series {
-        group: String,
-        name: String,
-        unit: String,
-        t: Vec<f64>,
-        values: Vec<f64>,
-    },
+    /// Boxed: a series is rare, and the items stay small.
+    Series(Box<OwnedSeries>),
+}
+
+/// A [`Series`] owning its data.
+struct OwnedSeries {
+    group: String,
+    name: String,
+    unit: String,
+    t: Vec<f64>,
+    values: Vec<f64>,
 }
 
 impl Batch {
     fn frame(&mut self, f: &Frame) {
+        if self.frames == 0 {
+            // Room for the whole batch at once, not grown frame by frame.
+            self.items.reserve(BATCH);
+            self.values.reserve(BATCH * f.values.len());
+            self.bodies.reserve(BATCH * f.bodies.len());
+        }
         self.items.push(Item::Frame {
             n: f.n,
             t: f.t,
@@ -81,18 +91,12 @@ impl Batch {
                     b += bodies;
                 }
                 Item::Event(e) => r.event(e)?,
-                Item::Series {
-                    group,
-                    name,
-                    unit,
-                    t,
-                    values,
-                } => r.series(&Series {
-                    group,
-                    name,
-                    unit,
-                    t,
-                    values,
+                Item::Series(s) => r.series(&Series {
+                    group: &s.group,
+                    name: &s.name,
+                    unit: &s.unit,
+                    t: &s.t,
+                    values: &s.values,
                 })?,
             }
         }
@@ -164,13 +168,13 @@ impl Background {
 
     pub fn series(&mut self, s: &Series) -> Result<(), Failed> {
         self.check()?;
-        self.pending.items.push(Item::Series {
+        self.pending.items.push(Item::Series(Box::new(OwnedSeries {
             group: s.group.to_owned(),
             name: s.name.to_owned(),
             unit: s.unit.to_owned(),
             t: s.t.to_vec(),
             values: s.values.to_vec(),
-        });
+        })));
         self.hand_over_if_full()
     }
 
@@ -309,17 +313,20 @@ mod tests {
     /// Three full queues' frames.
     const FRAMES: usize = 3 * QUEUE * BATCH;
 
+    /// Events at frame 5: more than a batch holds.
+    const BURST: usize = 5 * BATCH;
+
     /// Frames, events and a series, several times the queue's length of them, until a write
     /// is refused; the sample number where it was, or the count of frames.
     fn feed(into: &mut impl Sink) -> u64 {
-        let pose = Pose {
-            translation: [1.0, 2.0, 3.0],
-            angle: 0.5,
-        };
         let frames = FRAMES as u64;
         for n in 0..frames {
             let t = n as f64 * 0.25;
             let values = [t, -t, n as f64];
+            let pose = Pose {
+                translation: [1.0, 2.0, t],
+                angle: 0.5 * t,
+            };
             let f = Frame {
                 n,
                 t,
@@ -329,15 +336,22 @@ mod tests {
             if !into.frame(&f) {
                 return n;
             }
-            let text = format!("switch {n}");
-            let e = Event {
-                n,
-                t,
-                level: Level::Info,
-                text,
+            // One event every 7 frames, and at frame 5 a burst that fills a batch by itself.
+            let events = match n {
+                5 => BURST,
+                n if n % 7 == 0 => 1,
+                _ => 0,
             };
-            if n % 7 == 0 && !into.event(e) {
-                return n;
+            for k in 0..events {
+                let e = Event {
+                    n,
+                    t,
+                    level: Level::Info,
+                    text: format!("switch {n}.{k}"),
+                };
+                if !into.event(e) {
+                    return n;
+                }
             }
         }
         into.series(&Series {
@@ -363,8 +377,27 @@ mod tests {
         assert!(error.is_none());
         assert_eq!(r.finish().unwrap(), [PathBuf::from("log")]);
         let (a, b) = (by_hand.lock().unwrap(), queued.lock().unwrap());
-        assert_eq!(a.len(), FRAMES + FRAMES.div_ceil(7) + 2);
+        assert_eq!(a.len(), FRAMES + FRAMES.div_ceil(7) + BURST + 2);
         assert_eq!(*a, *b);
+    }
+
+    /// A batch goes over at its 64th frame, not before.
+    #[test]
+    fn a_batch_goes_over_at_its_last_frame() {
+        let (r, _) = recorders(None);
+        let mut b = r.in_background();
+        for n in 0..BATCH as u64 {
+            assert_eq!(b.pending.frames, n as usize);
+            let f = Frame {
+                n,
+                t: 0.0,
+                values: &[1.0],
+                bodies: &[],
+            };
+            b.frame(&f).unwrap();
+        }
+        assert!(b.pending.items.is_empty() && b.pending.values.is_empty());
+        assert!(b.stop().1.is_none());
     }
 
     /// Events with no frames between them are handed over in batches too: what the run
@@ -410,11 +443,14 @@ mod tests {
         let (r, log) = recorders(Some(100));
         let mut b = r.in_background();
         let stopped_at = feed(&mut b);
-        // The thread fails at frame 100 while the run has gone on: the run learns of it
-        // later, but no later than a full queue, the batch it waits to queue and the one it
-        // fills after the failed one's.
+        // The thread fails at frame 100, in a batch handed over once full, while the run has
+        // gone on: the run learns of it no earlier than the frame after that batch and no
+        // later than the batches up to the failed one's, a full queue behind it and the one
+        // it blocks sending.
+        let failed_batch = 100 / BATCH as u64;
+        let (first, last) = ((failed_batch + 1), (failed_batch + QUEUE as u64 + 2));
         assert!(
-            (100..=((QUEUE + 3) * BATCH) as u64).contains(&stopped_at),
+            (first * BATCH as u64..=last * BATCH as u64).contains(&stopped_at),
             "{stopped_at}"
         );
         let (r, error) = b.stop();

@@ -345,7 +345,7 @@ impl RecordError {
 }
 
 /// Frames between flushes to disk: a killed run loses at most this many, and what its
-/// [`Background`] queue still held.
+/// [`Background`] still held (at most `(QUEUE + 2) * BATCH` frames).
 pub const FLUSH_EVERY: usize = 4096;
 
 /// A recording a run streams into, one file per run.

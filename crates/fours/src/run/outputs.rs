@@ -167,14 +167,15 @@ fn folder(dir: &Path) -> &Path {
 
 /// Everything a run writes: the CSV, the recordings, and their first error.
 pub(crate) struct Outputs {
-    locks: Vec<OutputLock>,
-    /// The CSV's name and its writer into `<name>.partial` (`None` once a write failed).
-    csv: Option<(PathBuf, Option<csv::Writer<std::fs::File>>)>,
     /// The recordings, written on a thread of their own so that the run's loop only hands
-    /// rows over.
+    /// rows over. Before the locks: a run unwinding from a panic drops the fields in this
+    /// order, and its recorders write what they still hold while the folders are locked.
     recorders: Option<Background>,
     /// The recorders once their thread has ended, to be finished.
     stopped: Option<Recorders>,
+    /// The CSV's name and its writer into `<name>.partial` (`None` once a write failed).
+    csv: Option<(PathBuf, Option<csv::Writer<std::fs::File>>)>,
+    locks: Vec<OutputLock>,
     pub(crate) rows: u64,
     switch_events: u64,
     pub(crate) error: Option<RunError>,
