@@ -661,8 +661,7 @@ fn step_physics(
             applied.begin_part(w, capacity, Some(BodyLoads::default()));
         }
         w.step();
-        let transmitted = book_dry_friction(w, &applied, hp, &mut books.0);
-        applied.transmitted = transmitted;
+        applied.transmitted = book_dry_friction(w, &applied, hp, &mut books.0);
     }
     w.world.integration_parameters.dt = h;
 }
