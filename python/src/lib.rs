@@ -42,6 +42,17 @@ fn run_error(message: String) -> PyErr {
     ))
 }
 
+/// Says so when the work ends, returned or panicked: a panic that never said so would leave
+/// its caller waiting for ever.
+struct Finished<'a>(&'a (Mutex<bool>, Condvar));
+
+impl Drop for Finished<'_> {
+    fn drop(&mut self) {
+        *self.0 .0.lock().unwrap_or_else(|p| p.into_inner()) = true;
+        self.0 .1.notify_all();
+    }
+}
+
 /// Runs `work` on a thread of its own while this one waits without the GIL; a signal's
 /// exception in the meantime (Ctrl-C's KeyboardInterrupt) triggers `interrupt`, and is returned
 /// with the work's result once the work has stopped, so nothing it wrote is lost.
@@ -54,10 +65,8 @@ fn detached<T: Send>(
     let done = (Mutex::new(false), Condvar::new());
     std::thread::scope(|s| {
         let worker = s.spawn(|| {
-            let out = work();
-            *done.0.lock().unwrap_or_else(|p| p.into_inner()) = true;
-            done.1.notify_all();
-            out
+            let _done = Finished(&done);
+            work()
         });
         let mut signal = None;
         loop {
