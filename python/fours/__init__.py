@@ -17,6 +17,7 @@ import json
 import os
 import re
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -97,30 +98,43 @@ class Run:
 
 
 class _Bar:
-    """A tqdm bar for work that goes on for over half a second, when tqdm is installed; the
-    native side calls it with (done, total) while the work runs."""
+    """A tqdm bar for work that goes on for over half a second, when tqdm is installed. The
+    native side calls it with (done, total) while the work runs; a thread of its own draws
+    the bar. Not the caller's thread: on the main thread Ctrl-C's KeyboardInterrupt can be
+    raised anywhere, inside tqdm's locks too, and would leave them held, every later bar of the
+    process then waiting for ever. Signal handlers never run on other threads."""
 
     def __init__(self, unit: str, wanted: Optional[bool]):
-        self.unit, self.bar, self.start = unit, None, time.monotonic()
-        self.on = _tqdm is not None and wanted is not False
+        self.unit, self.progress = unit, (0, 0)
+        self.ended = threading.Event()
+        on = _tqdm is not None and wanted is not False
+        self.drawer = threading.Thread(target=self._draw, name="fours-progress", daemon=True) if on else None
 
     def __call__(self, done: int, total: int) -> None:
-        if not self.on or total == 0:
-            return
-        if self.bar is None:
-            if time.monotonic() - self.start < 0.5:
-                return
-            self.bar = _tqdm(total=total, unit=self.unit, unit_scale=True, leave=False)
-        self.bar.total = total
-        self.bar.n = done
-        self.bar.refresh()
+        self.progress = (done, total)
+
+    def _draw(self) -> None:
+        bar, start = None, time.monotonic()
+        while not self.ended.wait(0.05):
+            done, total = self.progress
+            if total == 0 or (bar is None and time.monotonic() - start < 0.5):
+                continue
+            if bar is None:
+                bar = _tqdm(total=total, unit=self.unit, unit_scale=True, leave=False)
+            bar.total, bar.n = total, done
+            bar.refresh()
+        if bar is not None:
+            bar.close()
 
     def __enter__(self) -> "_Bar":
+        if self.drawer is not None:
+            self.drawer.start()
         return self
 
     def __exit__(self, *exc) -> None:
-        if self.bar is not None:
-            self.bar.close()
+        if self.drawer is not None:
+            self.ended.set()
+            self.drawer.join()
 
 
 def _value(v: Any) -> str:

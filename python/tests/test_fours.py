@@ -185,18 +185,21 @@ def test_the_gil_is_released_while_a_run_runs():
     assert ticks > 10
 
 
-def test_progress_shows_as_a_tqdm_bar(monkeypatch):
+def test_progress_shows_as_a_tqdm_bar_drawn_off_the_main_thread(monkeypatch):
     bars = []
 
-    class Bar:  # records what tqdm would draw
+    class Bar:  # records what tqdm would draw, and on which threads
         def __init__(self, total, unit, **_):
             self.total, self.unit, self.n, self.shown, self.closed = total, unit, 0, [], False
+            self.threads = {threading.current_thread()}
             bars.append(self)
 
         def refresh(self):
+            self.threads.add(threading.current_thread())
             self.shown.append((self.n, self.total))
 
         def close(self):
+            self.threads.add(threading.current_thread())
             self.closed = True
 
     monkeypatch.setattr(fours, "_tqdm", Bar)
@@ -209,6 +212,9 @@ def test_progress_shows_as_a_tqdm_bar(monkeypatch):
     assert done == sorted(done) and 0 < done[-1] <= bar.total
     # 10⁶ s at T_s = 2π/η_s (η_s = 1000, ω0 = 1 rad/s): the run's samples.
     assert bar.total == int(1000000 / (2 * np.pi / 1000)) == 159154943
+    # Ctrl-C raises KeyboardInterrupt only on the main thread, and raised inside tqdm's two
+    # locks it left one held: the next run's bars then waited for ever (a CI run hung so).
+    assert threading.main_thread() not in bar.threads
     bars.clear()
     fours.run(LONG, set={"run.t_end": 300000}, progress=False)
     assert bars == []
