@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # fours' rig against the MuJoCo peer (rig_peer.py) on Fig. 4.20 with ideal clutches, ideal motor,
-# no encoders, no recording. Each engine runs at the scene's dt and at dt/4; where it is not within
-# 1 % of its own dt/4 run (u1, u2 at the end, θ1 RMS) its step is halved until it is, where it is
-# its step is doubled while it stays within, and the wall times are compared at each engine's
-# coarsest step within 1 % ("equal accuracy"). Reference rows: fours' exact engine on the
-# same lumped plant, and the peer variants that explain where the engines' end states part.
+# no encoders, no recording. Each engine runs at the scene's dt, and on one grid of steps √2
+# apart (T_s/7 to T_s/448), each step against its own dt/4 run (u1, u2 at the end, θ1 RMS).
+# "Equal accuracy" is each engine's coarsest grid step within 1 % whose next finer step is within
+# too (the error is not monotone in the step: a lone coarse step can land within by chance);
+# the wall times are compared there. Both engines are scanned alike from the coarsest, so the
+# figure does not depend on the scene's step. Reference rows: fours' exact engine on the same
+# lumped plant, and the peer variants that explain where the engines' end states part.
 #   FOURS   the binary (default target/release/fours; build it first, this script never does)
 #   SCENE   default scenes/rig/fig-4.20-harmonic.toml
 #   VENV    default target/bench-venv (made here, with mujoco==$MUJOCO_VERSION from PyPI)
@@ -25,8 +27,7 @@ import json, os, re, statistics, subprocess, sys, tempfile, time, tomllib
 
 fours, scene, repeat, peer = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 IDEAL = ["--set", "rig.clutch=ideal", "--set", "rig.motor=ideal", "--set", "rig.encoders=false"]
-MAX_STEPS = 224  # the finest step tried for "equal accuracy" (its check runs at 4x that)
-MIN_STEPS = 7  # the coarsest
+GRID = (7, 10, 14, 20, 28, 40, 56, 80, 112, 160, 224, 320, 448)  # steps per sample, ×√2 apart
 
 
 def fours_run(steps, n, path=scene, sets=IDEAL):
@@ -60,24 +61,25 @@ with open(scene, "rb") as f:  # both engines start at the scene's steps per samp
 results = {}
 ok = lambda r: max(r["err"].values()) <= 1.0
 for engine in ("fours", "MuJoCo"):
-    def trial(steps):
+    def trial(steps, n):
         if engine == "fours":
-            at, fine = fours_run(steps, repeat), fours_run(4 * steps, 1)
+            at, fine = fours_run(steps, n), fours_run(4 * steps, 1)
         else:
-            j = peer_run(steps, repeat)
+            j = peer_run(steps, n)
             at, fine = j["dt"], j["dt/4"]
             results.setdefault("peer", j)
         return {"steps": steps, "at": at, "fine": fine, "err": errors(at, fine)}
-    # The coarsest step within 1 %: halve the step while the engine is not, then, from a step
-    # that is, double it while the engine stays within.
-    first = r = trial(base)
-    while not ok(r) and r["steps"] < MAX_STEPS:
-        r = trial(2 * r["steps"])
-    while ok(first) and r["steps"] % 2 == 0 and r["steps"] // 2 >= MIN_STEPS:
-        coarser = trial(r["steps"] // 2)
-        if not ok(coarser):
-            break
-        r = coarser
+    first = trial(base, repeat)
+    tried = {}
+    def within(steps):
+        if steps not in tried:
+            tried[steps] = trial(steps, 1)
+            print(f"{engine}: T_s/{steps}: " + ", ".join(f"{k} {v:.2f} %" for k, v in
+                  tried[steps]["err"].items()), file=sys.stderr)
+        return ok(tried[steps])
+    chosen = next((s for s, finer in zip(GRID, GRID[1:]) if within(s) and within(finer)), None)
+    # Timed with the repeats; with no such step, the finest, marked "still > 1 %" below.
+    r = trial(chosen or GRID[-1], repeat)
     results[engine] = (first, r)
 
 # References for the disagreement: fours' exact engine on the same lumped plant (the scene
