@@ -231,6 +231,10 @@ pub struct RigSection {
     /// Physics steps per sampling period, 1 ≤ n ≤ 10000 (default 56: dt ≈ 1 ms at η_s = 100).
     #[serde(default = "default_steps")]
     pub steps_per_sample: u32,
+    /// Equal parts a physics step comes in while an electromagnetic clutch is in transit, each
+    /// with its own mean clamping capacity and rapier step, 1 ≤ n ≤ 16 (default 2: at J1/J2 =
+    /// 50 and 56 steps a sample, 0.50 % off a finer run, 1.69 % with 1; BENCHMARKS.md).
+    pub transit_splits: Option<u32>,
     /// Rapier solver iterations per step, 1 ≤ n ≤ 100 (default 2: the Fig. 4.20 scene has
     /// converged to 1 % at 56 steps a sample with it, `fours-rig`'s convergence test).
     #[serde(default = "default_iterations")]
@@ -1246,6 +1250,21 @@ impl Scene {
                     (1.0..=100.0).contains(&i),
                     "1 <= solver_iterations <= 100",
                 );
+                if let Some(n) = r.transit_splits {
+                    let most = fours_rig::MAX_TRANSIT_SPLITS as u32;
+                    c.check(
+                        "rig.transit_splits",
+                        n as f64,
+                        (1..=most).contains(&n),
+                        &format!("1 <= transit_splits <= {most}"),
+                    );
+                    if r.clutch == RigClutch::Ideal {
+                        c.fail(
+                            "rig.transit_splits",
+                            "splits the steps of an electromagnetic clutch's transit: an ideal clutch has none (clutch = \"electromagnetic\")".into(),
+                        );
+                    }
+                }
                 match (r.housing_angle, r.housing_stiffness) {
                     (Some(a), Some(k)) => {
                         c.positive("rig.housing_angle", a);

@@ -35,6 +35,7 @@ pub(super) fn config(scene: &Scene, model: &Lumped) -> RigConfig {
             let mut e = EmClutchConfig::design(r.air_gap, table_4_1::DESIGN_FORCE);
             e.clamp_torque = r.clamping_torque;
             e.residual_gap = r.residual_gap.unwrap_or(e.residual_gap);
+            e.transit_splits = r.transit_splits.map_or(e.transit_splits, |n| n as usize);
             ClutchModel::Electromagnetic(e)
         }
     };

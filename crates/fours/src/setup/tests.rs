@@ -170,6 +170,14 @@ fn rig_keys_name_the_key_and_the_range() {
             ["rig.solver_iterations", "1 <= solver_iterations"],
         ),
         (
+            "rig.transit_splits=0",
+            ["rig.transit_splits", "1 <= transit_splits <= 16"],
+        ),
+        (
+            "rig.transit_splits=17",
+            ["rig.transit_splits", "1 <= transit_splits <= 16"],
+        ),
+        (
             "rig.housing_angle=0.5",
             ["rig.housing_angle", "together with rig.housing_stiffness"],
         ),
@@ -198,6 +206,11 @@ fn rig_keys_name_the_key_and_the_range() {
         &["rig.housing_angle=0.5", "rig.housing_stiffness=0"],
         &["rig.housing_stiffness", "> 0"],
     );
+    rejects(
+        &text,
+        &["rig.clutch=\"ideal\"", "rig.transit_splits=4"],
+        &["rig.transit_splits", "an ideal clutch has none"],
+    );
     // Names that do not exist list those that do.
     rejects(
         &text,
@@ -221,6 +234,24 @@ fn rig_keys_name_the_key_and_the_range() {
         &[],
         &["rig", "only for plant kind rig"],
     );
+}
+
+#[test]
+fn transit_splits_reach_the_electromagnetic_clutch() {
+    let text = shipped("rig/fig-4.20-harmonic.toml");
+    let splits = |set: &[&str]| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let s = crate::setup::parse(Path::new("s.toml"), &text, &set, &Plugins::builtin()).unwrap();
+        let crate::setup::PlantSetup::Rig(c) = &s.plant else {
+            panic!("a rig scene")
+        };
+        let fours_rig::ClutchModel::Electromagnetic(e) = &c.clutch else {
+            panic!("electromagnetic clutches")
+        };
+        e.transit_splits
+    };
+    assert_eq!(splits(&[]), 2, "the default");
+    assert_eq!(splits(&["rig.transit_splits=5"]), 5);
 }
 
 #[test]
