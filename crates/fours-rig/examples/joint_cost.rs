@@ -38,6 +38,28 @@ fn motor(n: usize) -> f64 {
     0.05 * (3.0 * 1.113 * n as f64 * DT).sin()
 }
 
+/// STEPS steps under the springs' and the motor's torques: the wall time [s] and the end
+/// angles θ1, θ2 [rad].
+fn drive(mut w: PhysicsWorld, plate: RigidBodyHandle, shaft: RigidBodyHandle) -> (f64, [f64; 2]) {
+    let angle = |w: &PhysicsWorld, h: RigidBodyHandle| w.bodies[h].rotation().to_scaled_axis().y;
+    let t = Instant::now();
+    for n in 0..STEPS {
+        let (th1, th2) = (angle(&w, plate), angle(&w, shaft));
+        let (m1, m2) = (-K1 * (th1 - th2), -K2 * th2);
+        let m = motor(n);
+        for (h, torque) in [(plate, m1 + m), (shaft, m2 - m1)] {
+            let rb = &mut w.bodies[h];
+            rb.reset_torques(false);
+            rb.add_torque(Vector::Y * torque, true);
+        }
+        w.step();
+    }
+    (
+        t.elapsed().as_secs_f64(),
+        [angle(&w, plate), angle(&w, shaft)],
+    )
+}
+
 /// The rig's model: q = (θ2, θ1 − θ2) as the multibody's coordinates.
 fn multibody(ring_link: bool) -> (f64, [f64; 2]) {
     let mut w = world();
@@ -66,23 +88,7 @@ fn multibody(ring_link: bool) -> (f64, [f64; 2]) {
         mb.damping_mut()[i] = 0.0;
         mb.frictions_mut()[i] = bound;
     }
-    let angle = |w: &PhysicsWorld, h: RigidBodyHandle| w.bodies[h].rotation().to_scaled_axis().y;
-    let t = Instant::now();
-    for n in 0..STEPS {
-        let (th1, th2) = (angle(&w, plate), angle(&w, shaft));
-        let (m1, m2) = (-K1 * (th1 - th2), -K2 * th2);
-        let m = motor(n);
-        for (h, torque) in [(plate, m1 + m), (shaft, m2 - m1)] {
-            let rb = &mut w.bodies[h];
-            rb.reset_torques(false);
-            rb.add_torque(Vector::Y * torque, true);
-        }
-        w.step();
-    }
-    (
-        t.elapsed().as_secs_f64(),
-        [angle(&w, plate), angle(&w, shaft)],
-    )
+    drive(w, plate, shaft)
 }
 
 /// Two rotors about y with every other axis locked; each dry friction a velocity motor on a
@@ -108,23 +114,7 @@ fn locked_rotors() -> (f64, [f64; 2]) {
     };
     w.insert_impulse_joint(base, shaft, friction(BOUND[0]));
     w.insert_impulse_joint(shaft, plate, friction(BOUND[1]));
-    let angle = |w: &PhysicsWorld, h: RigidBodyHandle| w.bodies[h].rotation().to_scaled_axis().y;
-    let t = Instant::now();
-    for n in 0..STEPS {
-        let (th1, th2) = (angle(&w, plate), angle(&w, shaft));
-        let (m1, m2) = (-K1 * (th1 - th2), -K2 * th2);
-        let m = motor(n);
-        for (h, torque) in [(plate, m1 + m), (shaft, m2 - m1)] {
-            let rb = &mut w.bodies[h];
-            rb.reset_torques(false);
-            rb.add_torque(Vector::Y * torque, true);
-        }
-        w.step();
-    }
-    (
-        t.elapsed().as_secs_f64(),
-        [angle(&w, plate), angle(&w, shaft)],
-    )
+    drive(w, plate, shaft)
 }
 
 fn main() {
