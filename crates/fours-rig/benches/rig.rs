@@ -1,7 +1,8 @@
 //! Speed of the multibody rig (issue 3), on one core, `cargo bench -p fours-rig`:
 //! 1. baselines: bare rapier3d-f64, two dynamic bodies on four revolute impulse joints (two
 //!    bearings per body) at the default solver settings and with 1 solver iteration, and the
-//!    rig's own two-DoF multibody (`RigWorld`) alone, per solver iteration count;
+//!    rig's own rapier world (`RigWorld`: two locked rotors, a dry-friction row each) alone, per
+//!    solver iteration count;
 //! 2. the bevy schedule's overhead: the Fig. 4.20 app with every stage switched off by a run
 //!    condition (the executor alone), with the physics stage off (executor + sense, control,
 //!    actuate, record), and whole;
@@ -156,9 +157,9 @@ fn bare_impulse(iterations: Option<usize>) -> (f64, f64, u64) {
     })
 }
 
-/// The rig's multibody alone: explicit spring torques, per-DoF damping and dry friction set
+/// The rig's rapier world alone: explicit spring torques, per-DoF damping and dry friction set
 /// every step as the physics stage does.
-fn bare_multibody(iterations: usize) -> (f64, f64, u64) {
+fn bare_rig_world(iterations: usize) -> (f64, f64, u64) {
     let mut rig = RigWorld::new(0.121, 0.008, None, 1e-3, iterations, false);
     rig.set_state(Dof::Plate, 0.0, 1.0);
     timed(|| {
@@ -204,9 +205,9 @@ fn main() {
     );
     for it in [4, 2, 1] {
         per_step(
-            &format!("rig multibody alone (RigWorld), {it} solver iterations"),
+            &format!("rig world alone (RigWorld), {it} solver iterations"),
             STEPS,
-            || bare_multibody(it),
+            || bare_rig_world(it),
         );
     }
 

@@ -1076,6 +1076,14 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
             )));
         }
     }
+    let d = [c.bearings[0].viscous, c.bearings[1].viscous];
+    let longest = crate::physics::max_viscous_step(c.j1, c.j2, d);
+    if c.dt() > longest {
+        return Err(RigError::Config(format!(
+            "the bearings' viscous damping (d1 = {:e}, d2 = {:e} N·m·s/rad, taken explicitly over a step) needs dt <= {:.4e} s with J1 = {:e}, J2 = {:e} kg·m²: steps_per_sample {} gives dt = {:.4e} s; take steps_per_sample >= {}",
+            d[0], d[1], longest, c.j1, c.j2, c.steps_per_sample, c.dt(), (c.ts / longest).ceil()
+        )));
+    }
     if let ClutchModel::Electromagnetic(e) = &c.clutch {
         if !(1..=crate::MAX_TRANSIT_SPLITS).contains(&e.transit_splits) {
             return Err(RigError::Config(format!(

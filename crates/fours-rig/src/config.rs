@@ -135,8 +135,8 @@ pub struct RigConfig {
     /// Initial absolute (θ1, θ̇1, θ2) [rad, rad/s, rad]; the shaft starts at rest relative to
     /// the base.
     pub initial: State,
-    /// Rapier solver iterations per step: each is a substep of dt for the multibody and its
-    /// friction constraints.
+    /// Rapier solver iterations per step: each is a substep of dt for the rotors and their
+    /// friction rows.
     pub solver_iterations: usize,
 }
 

@@ -1,34 +1,37 @@
-//! The rapier3d-f64 multibody: fixed base → armature shaft (J2, revolute about the rig axis
-//! y, coordinate θ2 = u2) → primary plate (J1, revolute, coordinate θ1 − θ2 = u1); and, on
-//! the shaft, the armature ring (mass m2): a link fixed to the shaft in rotation, its share of
-//! J2 its own body's inertia (the shaft body carries the rest), at its axial position x from
-//! electromagnet plate 1 across the working air gap.
+//! The rig in rapier3d-f64: three coaxial rigid bodies turning about the rig axis y, the base
+//! (fixed, or driven along θ0(t)), the armature shaft (J2) and the primary plate (J1), each a
+//! rotor with every other axis locked (rapier's `LockedAxes`), and the rows between them. The
+//! generalized coordinates are those of Eq. 4.2: the shaft DoF q = θ2 − θ0 = u2 and the plate DoF
+//! q = θ1 − θ2 = u1, read from the bodies' poses (their angles unwound across turns).
 //!
-//! The ring's axial motion (Eq. 4.12) is the clutch element's: it is integrated with the coils
-//! on a 10 µs substep (crate::elements::clutch), far below the rigid-body step, and the ring's
-//! joint is moved to it each step it moves ([`RigWorld::set_ring`]). A fixed joint with a
-//! moving anchor rather than a prismatic DoF: the axial motion does not couple to the
-//! rotations, and a DoF in rapier's multibody would cost every step (+25 % on the Fig. 4.20
-//! scene, measured, against +6–11 % for the fixed link; BENCHMARKS.md).
+//! Each element of Eq. 4.2–4.5 acts on one DoF, as one small component (Modelica's
+//! Rotational library): spring 1, bearing 1 (d1 (θ̇1 − θ̇2), M_fc1) and clutch 1 on the plate
+//! DoF; spring 2, bearing 2 (d2 θ̇2, M_fc2) and clutch 2 on the shaft DoF.
+//! - Dry friction, the bearings' Coulomb torque and the clutch's clamp on top of it, is one row
+//!   per DoF between its two bodies: a velocity motor toward zero relative speed, bounded by the
+//!   friction torque ([`friction_row`]), which sticks below the bound and slides with the bound
+//!   above it.
+//! - The springs and the viscous damping are body torques held over the step: the springs
+//!   taken ahead by [`RigWorld::held_torque_lead`] (so that they can stiffen at the housing), the
+//!   damping explicit ([`RigWorld::step`]).
+//! - Where a clamp's bound or the motor's torque jumps between steps the velocities are
+//!   restarted ([`RigWorld::restart_at_jump`]).
 //!
-//! With a prescribed base rotation θ0(t) (issue 5, Sec. 7.2) the base is a dynamic body on a
-//! revolute joint to a fixed ground, velocity-driven along θ0(t) (see [`RigWorld::drive_base`]):
-//! the shaft and plate joints stay relative to it, so spring 2, bearing 2 and clutch 2 act on
-//! θ2 − θ0, and the multibody carries the base's acceleration into the shaft and plate. (A
-//! kinematic root would not do: rapier's multibody gives a non-dynamic root zero velocity and
-//! acceleration in its dynamics and only copies its pose.)
+//! Locked rotors with one row per DoF, not a multibody of two revolute joints: the chain's
+//! hinges share one axis, so a multibody's mass matrix is constant, yet rapier rebuilds it and
+//! its kinematics every substep (16.8 % and 8.2 % of a step). The rotors cost 0.57 of the
+//! multibody's instructions on a design-map run, and converge to the same runs (BENCHMARKS.md).
 //!
-//! Choosing the plate's joint relative to the shaft makes each element of Eq. 4.2–4.5 act on
-//! one generalized coordinate: spring 1, bearing 1 (d1 (θ̇1 − θ̇2), M_fc1) and clutch 1
-//! (shaft–plate) on the plate DoF; spring 2, bearing 2 (d2 θ̇2, M_fc2) and clutch 2
-//! (shaft–base) on the shaft DoF. Viscous damping is the multibody's per-DoF (implicit)
-//! damping; Coulomb friction and the clutch clamp are its per-DoF dry friction (rapier's
-//! `frictionloss`): a velocity constraint bounded by the friction torque, which sticks below
-//! the bound and slides with the bound above it. The springs are explicit joint torques
-//! (body torques on the two flanges), so that they can stiffen at the housing; they are held
-//! over rapier's substeps and taken ahead by [`RigWorld::held_torque_lead`]. Where a clamp's
-//! bound or the motor's torque jumps between steps the velocities are restarted
-//! ([`RigWorld::restart_at_jump`]).
+//! The armature ring (mass m2) is a kinematic body placed on the shaft: turned with it, at its
+//! axial position x from electromagnet plate 1 across the working air gap
+//! ([`RigWorld::set_ring`]), its axial inertia part of the shaft's J2. The ring's axial motion
+//! (Eq. 4.12) is the clutch element's, integrated with the coils on a 10 µs substep
+//! (crate::elements::clutch), far below the rigid-body step; it does not couple to the
+//! rotations.
+//!
+//! With a prescribed base rotation θ0(t) (issue 5, Sec. 7.2) the base is a rotor of inertia
+//! 1e6 (J1 + J2), torque-driven along θ0(t) (see [`RigWorld::drive_base`]): spring 2, bearing 2
+//! and clutch 2 act on θ2 − θ0, and the rows carry the base's motion into the shaft and plate.
 
 use parry3d_f64::mass_properties::MassProperties;
 use rapier3d_f64::prelude::*;
@@ -63,17 +66,29 @@ pub struct RigWorld {
     pub base: RigidBodyHandle,
     pub shaft: RigidBodyHandle,
     pub plate: RigidBodyHandle,
-    joints: [MultibodyJointHandle; 2],
-    /// The armature ring and its prismatic joint on the shaft.
-    ring: Option<(RigidBodyHandle, MultibodyJointHandle)>,
-    /// The driven base's joint to the ground and its inertia [kg·m²].
-    base_joint: Option<(MultibodyJointHandle, f64)>,
+    /// The dry-friction rows: base–shaft (bearing 2, clutch 2) and shaft–plate (bearing 1,
+    /// clutch 1).
+    rows: [ImpulseJointHandle; 2],
+    /// The armature ring's kinematic body and its position x from plate 1 [m].
+    ring: Option<(RigidBodyHandle, f64)>,
+    /// The driven base's inertia [kg·m²].
+    base_inertia: Option<f64>,
     /// J1 and J2 [kg·m²].
     j1: f64,
     j2: f64,
-    /// Generalized torques of the last [`RigWorld::set_torques`] on the shaft and plate DoFs
-    /// [N·m], and the driven base's acceleration of the coming step [rad/s²].
+    /// The angles [rad] and speeds [rad/s] of the base, the shaft and the plate, read from the
+    /// bodies (the angles unwound from their poses) after each change.
+    state: [(f64, f64); 3],
+    /// Per-DoF viscous coefficient [N·m·s/rad] and dry-friction bound [N·m] (shaft, plate).
+    damping: [f64; 2],
+    friction: [f64; 2],
+    /// The external torques of the last [`RigWorld::set_torques`] on the bodies [N·m], the same
+    /// as generalized torques on the shaft and plate DoFs, and the viscous torques held over
+    /// the last step on the DoFs [N·m].
+    loads: BodyLoads,
     torques: [f64; 2],
+    viscous: [f64; 2],
+    /// The driven base's acceleration of the coming step [rad/s²].
     base_acceleration: f64,
 }
 
@@ -103,15 +118,15 @@ pub const STICK_SPEED: f64 = 1e-6;
 
 /// Inertia of a driven base relative to J1 + J2: the torque through clutch 2 and bearing 2
 /// changes its acceleration within a step by at most 1e-6 of that torque's effect on the
-/// shaft, while the mass matrix stays well conditioned in f64.
+/// shaft.
 const DRIVEN_BASE_INERTIA: f64 = 1e6;
 
 /// Projected Gauss–Seidel passes over the dry-friction rows per substep while both DoFs may
-/// stick (see [`RigWorld::set_both_may_stick`]). Two stuck DoFs are coupled through the mass
-/// matrix, and each pass only cuts the error of their rows by J1/(J1 + J2) (0.938 for Table
-/// 4.2; rapier starts each substep from zero impulses): a shaft clamped beside a stuck plate
-/// creeps 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7 with 96 (3 solver
-/// iterations). Each pass costs ≈ 0.04 µs per substep (BENCHMARKS.md).
+/// stick (see [`RigWorld::set_both_may_stick`]). Two stuck DoFs are coupled through the plate's
+/// row, and each pass only cuts the error of their rows by J1/(J1 + J2) (0.938 for Table 4.2;
+/// rapier starts each substep from zero impulses): a shaft clamped beside a stuck plate creeps
+/// 9.7e-4 rad in 10 s with 1 pass, 2.1e-6 with 64, 2.7e-7 with 96 (3 solver iterations). Each
+/// pass costs ≈ 0.04 µs per substep (BENCHMARKS.md).
 const PGS_PASSES_STUCK: usize = 96;
 
 /// Passes otherwise: with one DoF sliding, its row sits at its bound from the first pass on
@@ -120,10 +135,29 @@ const PGS_PASSES_STUCK: usize = 96;
 /// 1.21 % with one).
 const PGS_PASSES_SLIDING: usize = 2;
 
-/// Rotor mass properties about the y axis: inertia `j` [kg·m²] (the unit mass is immaterial,
-/// the translations are held by the joints).
-fn rotor(j: f64) -> MassProperties {
-    MassProperties::new(Vector::ZERO, 1.0, Vector::new(j, j, j))
+/// The rig axis y's rotations only: every other axis of a rotor is locked.
+fn rotor_axes() -> LockedAxes {
+    LockedAxes::TRANSLATION_LOCKED | LockedAxes::ROTATION_LOCKED_X | LockedAxes::ROTATION_LOCKED_Z
+}
+
+/// A rotor about y of inertia `j` [kg·m²] (the unit mass is immaterial: the translations are
+/// locked).
+fn rotor(j: f64) -> RigidBodyBuilder {
+    RigidBodyBuilder::dynamic()
+        .additional_mass_properties(MassProperties::new(Vector::ZERO, 1.0, Vector::new(j, j, j)))
+        .locked_axes(rotor_axes())
+        .can_sleep(false)
+}
+
+/// A dry-friction row between two coaxial rotors (Modelica's bearing friction): a velocity
+/// motor on their relative rotation about y toward zero, stiff (no compliance: a row within
+/// its bound holds the relative speed at zero) and bounded by the friction torque, so that it
+/// sticks below the bound and slides with the bound above it. It locks no axis.
+fn friction_row() -> GenericJointBuilder {
+    GenericJointBuilder::new(JointAxesMask::empty())
+        .motor_model(JointAxis::AngY, MotorModel::ForceBased)
+        .motor_velocity(JointAxis::AngY, 0.0, f64::MAX)
+        .motor_max_force(JointAxis::AngY, 0.0)
 }
 
 /// Axial moment of inertia [kg·m²] of a rotor from its geometry through parry's mass
@@ -141,6 +175,32 @@ pub fn rotor_inertia(rho: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
         axial(r_out)
     } else {
         axial(r_out) - axial(r_in)
+    }
+}
+
+/// The longest step [s] over which the viscous damping `d` [N·m·s/rad] of bearing 1 (the plate
+/// DoF) and 2 (the shaft DoF), taken explicitly, does not reverse its DoF's speed: d dt / J ≤ 1,
+/// J the DoF's inertia with the other DoF free (J1 J2/(J1 + J2) for the plate, J2 for the
+/// shaft) [kg·m²].
+pub fn max_viscous_step(j1: f64, j2: f64, d: [f64; 2]) -> f64 {
+    let j = [j1 * j2 / (j1 + j2), j2];
+    (0..2)
+        .map(|i| j[i] / d[i])
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// `a` [rad] moved by whole turns to within half a turn of `near` [rad] (exactly `a` when it
+/// is within half a turn already).
+fn unwind(a: f64, near: f64) -> f64 {
+    use std::f64::consts::TAU;
+    a - TAU * ((a - near) / TAU).round()
+}
+
+/// The index of a DoF in (shaft, plate) arrays.
+fn at(d: Dof) -> usize {
+    match d {
+        Dof::Shaft => 0,
+        Dof::Plate => 1,
     }
 }
 
@@ -162,127 +222,106 @@ impl RigWorld {
         world.integration_parameters.num_solver_iterations = solver_iterations.max(1);
         // No colliders: continuous collision detection has nothing to sweep.
         world.integration_parameters.max_ccd_substeps = 0;
-        let body = |j| {
-            RigidBodyBuilder::dynamic()
-                .additional_mass_properties(rotor(j))
-                .can_sleep(false)
-        };
-        let (base, base_joint) = if driven_base {
-            let ground = world.insert_body(RigidBodyBuilder::fixed());
+        let (base, base_inertia) = if driven_base {
             let jb = DRIVEN_BASE_INERTIA * (j1 + j2);
-            let base = world.insert_body(body(jb));
-            let joint = world
-                .insert_multibody_joint(ground, base, RevoluteJointBuilder::new(Vector::Y))
-                .expect("ground-base joint");
-            (base, Some((joint, jb)))
+            (world.insert_body(rotor(jb)), Some(jb))
         } else {
             (world.insert_body(RigidBodyBuilder::fixed()), None)
         };
-        let j_ring = ring.map_or(0.0, |r| r.inertia);
-        let shaft = world.insert_body(body(j2 - j_ring));
-        let plate = world.insert_body(body(j1));
-        let j_shaft = world
-            .insert_multibody_joint(base, shaft, RevoluteJointBuilder::new(Vector::Y))
-            .expect("base-shaft joint");
-        let j_plate = world
-            .insert_multibody_joint(shaft, plate, RevoluteJointBuilder::new(Vector::Y))
-            .expect("shaft-plate joint");
+        let shaft = world.insert_body(rotor(j2));
+        let plate = world.insert_body(rotor(j1));
+        let rows = [
+            world.insert_impulse_joint(base, shaft, friction_row()),
+            world.insert_impulse_joint(shaft, plate, friction_row()),
+        ];
         let ring = ring.map(|r| {
-            let b = world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .additional_mass_properties(MassProperties::new(
-                        Vector::ZERO,
-                        r.mass,
-                        Vector::new(0.5 * r.inertia, r.inertia, 0.5 * r.inertia),
-                    ))
-                    .can_sleep(false),
+            let body = RigidBodyBuilder::kinematic_position_based().additional_mass_properties(
+                MassProperties::new(
+                    Vector::ZERO,
+                    r.mass,
+                    Vector::new(0.5 * r.inertia, r.inertia, 0.5 * r.inertia),
+                ),
             );
-            let j = world
-                .insert_multibody_joint(shaft, b, FixedJointBuilder::new())
-                .expect("shaft-ring joint");
-            (b, j)
+            (world.insert_body(body), 0.0)
         });
         let mut rig = RigWorld {
             world,
             base,
             shaft,
             plate,
-            joints: [j_shaft, j_plate],
+            rows,
             ring,
-            base_joint,
+            base_inertia,
             j1,
             j2,
+            state: [(0.0, 0.0); 3],
+            damping: [0.0; 2],
+            friction: [0.0; 2],
+            loads: BodyLoads::default(),
             torques: [0.0; 2],
+            viscous: [0.0; 2],
             base_acceleration: 0.0,
         };
-        // No default joint damping: all losses are the scene's.
-        for d in [Dof::Shaft, Dof::Plate] {
-            rig.set_damping(d, 0.0);
-            rig.set_friction(d, 0.0);
-        }
-        if let Some((h, _)) = rig.base_joint {
-            rig.with_joint(h, |mb, i| {
-                mb.damping_mut()[i] = 0.0;
-                mb.frictions_mut()[i] = 0.0;
-            });
-        }
+        rig.place_ring();
         rig
     }
 
-    fn handle(&self, d: Dof) -> MultibodyJointHandle {
-        match d {
-            Dof::Shaft => self.joints[0],
-            Dof::Plate => self.joints[1],
+    /// Reads the bodies' angles and speeds into `state`, each angle unwound near its last. A
+    /// body whose state went non-finite in the step is held and disabled by rapier (its
+    /// quarantine): the rig's state then reads NaN, so that the run stops as diverged.
+    fn read_bodies(&mut self) {
+        if !self.world.quarantine().is_empty() {
+            self.state = [(f64::NAN, f64::NAN); 3];
+            return;
+        }
+        let handles = [self.base, self.shaft, self.plate];
+        for (k, h) in handles.into_iter().enumerate() {
+            let rb = &self.world.bodies[h];
+            // A rotation about y alone: the quaternion (0, sin(θ/2), 0, cos(θ/2)).
+            let r = rb.rotation();
+            let theta = 2.0 * r.y.atan2(r.w);
+            self.state[k] = (unwind(theta, self.state[k].0), rb.angvel().y);
         }
     }
 
     /// (q, q̇) of one DoF [rad, rad/s].
     pub fn dof(&self, d: Dof) -> (f64, f64) {
-        self.coordinate(self.handle(d))
+        let [b, s, p] = self.state;
+        match d {
+            Dof::Shaft => (s.0 - b.0, s.1 - b.1),
+            Dof::Plate => (p.0 - s.0, p.1 - s.1),
+        }
     }
 
-    /// A revolute joint's angle and speed (its free DoF is the joint frame's x rotation).
-    fn coordinate(&self, h: MultibodyJointHandle) -> (f64, f64) {
-        let (mb, id) = self.world.multibody_joints.get(h).expect("joint");
-        let link = mb.link(id).expect("link");
-        (
-            link.joint().coords()[3],
-            mb.generalized_velocity()[link.assembly_id()],
-        )
+    /// Puts the bodies at the base's (θ0, θ̇0) and the DoFs' `q` = (q, q̇) [shaft, plate].
+    fn place(&mut self, base: (f64, f64), q: [(f64, f64); 2]) {
+        let shaft = (base.0 + q[0].0, base.1 + q[0].1);
+        let plate = (shaft.0 + q[1].0, shaft.1 + q[1].1);
+        let mut bodies = vec![(self.shaft, shaft), (self.plate, plate)];
+        if self.base_inertia.is_some() {
+            bodies.push((self.base, base));
+        }
+        for (h, (theta, omega)) in bodies {
+            let rb = &mut self.world.bodies[h];
+            rb.set_rotation(Rotation::from_rotation_y(theta), false);
+            rb.set_angvel(Vector::Y * omega, false);
+        }
+        self.state = [base, shaft, plate];
+        self.read_bodies();
+        self.place_ring();
     }
 
-    /// f(multibody, assembly index) per DoF [shaft, plate].
-    fn with_multibody<T>(
-        &self,
-        f: impl Fn(&rapier3d_f64::dynamics::Multibody, usize) -> T,
-    ) -> [T; 2] {
-        [Dof::Shaft, Dof::Plate].map(|d| {
-            let (mb, id) = self
-                .world
-                .multibody_joints
-                .get(self.handle(d))
-                .expect("joint");
-            f(mb, mb.link(id).expect("link").assembly_id())
-        })
-    }
-
-    fn with_dof(&mut self, d: Dof, f: impl FnOnce(&mut rapier3d_f64::dynamics::Multibody, usize)) {
-        self.with_joint(self.handle(d), f);
-    }
-
-    fn with_joint(
-        &mut self,
-        h: MultibodyJointHandle,
-        f: impl FnOnce(&mut rapier3d_f64::dynamics::Multibody, usize),
-    ) {
-        let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
-        let idx = mb.link(id).expect("link").assembly_id();
-        f(mb, idx);
+    /// The ring's body on the shaft: turned with it, at x from plate 1 along the axis.
+    fn place_ring(&mut self) {
+        if let Some((h, x)) = self.ring {
+            let rotation = *self.world.bodies[self.shaft].rotation();
+            self.world.bodies[h].set_position(Pose::from_parts(Vector::new(0.0, x, 0.0), rotation), false);
+        }
     }
 
     /// Per-DoF viscous coefficient [N·m·s/rad].
     pub fn set_damping(&mut self, d: Dof, c: f64) {
-        self.with_dof(d, |mb, i| mb.damping_mut()[i] = c);
+        self.damping[at(d)] = c;
     }
 
     /// Solves the dry-friction rows with [`PGS_PASSES_STUCK`] passes per substep when both DoFs
@@ -299,87 +338,69 @@ impl RigWorld {
 
     /// Per-DoF dry-friction bound [N·m].
     pub fn set_friction(&mut self, d: Dof, m: f64) {
-        self.with_dof(d, |mb, i| mb.frictions_mut()[i] = m);
+        let i = at(d);
+        if self.friction[i] != m {
+            self.friction[i] = m;
+            let row = self.world.impulse_joints.get_mut(self.rows[i], false).expect("row");
+            row.data.set_motor_max_force(JointAxis::AngY, m);
+        }
     }
 
-    /// Sets q and q̇ of one DoF.
+    /// Sets q and q̇ of one DoF; the other DoF's (q, q̇) stay.
     pub fn set_state(&mut self, d: Dof, q: f64, qd: f64) {
-        self.set_coordinate(self.handle(d), q, qd);
-    }
-
-    fn set_coordinate(&mut self, h: MultibodyJointHandle, q: f64, qd: f64) {
-        let (q0, _) = self.coordinate(h);
-        let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
-        let idx = mb.link(id).expect("link").assembly_id();
-        let mut disp = vec![0.0; mb.ndofs()];
-        disp[idx] = q - q0;
-        mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut()[idx] = qd;
-        mb.forward_kinematics(&self.world.bodies, false);
-        mb.update_rigid_bodies(&mut self.world.bodies, false);
+        let mut dofs = [self.dof(Dof::Shaft), self.dof(Dof::Plate)];
+        dofs[at(d)] = (q, qd);
+        self.place(self.base(), dofs);
     }
 
     /// Places the armature ring at `x` [m] from electromagnet plate 1 (the clutch element's
     /// ring position). A no-op without a ring body.
     pub fn set_ring(&mut self, x: f64) {
-        if let Some((_, h)) = self.ring {
-            if self.ring_x(h) != x {
-                let (mb, id) = self.world.multibody_joints.get_mut(h).expect("joint");
-                mb.link_mut(id)
-                    .expect("link")
-                    .joint
-                    .data
-                    .set_local_anchor1(Vector::new(0.0, x, 0.0));
-                mb.forward_kinematics(&self.world.bodies, false);
-                mb.update_rigid_bodies(&mut self.world.bodies, false);
+        if let Some((_, at)) = &mut self.ring {
+            if *at != x {
+                *at = x;
+                self.place_ring();
             }
         }
-    }
-
-    fn ring_x(&self, h: MultibodyJointHandle) -> f64 {
-        let (mb, id) = self.world.multibody_joints.get(h).expect("joint");
-        mb.link(id).expect("link").joint().data.local_anchor1().y
     }
 
     /// The ring body's position from plate 1 [m] and its twist against the shaft [rad] (0:
     /// it turns with the shaft), read from the bodies' poses; `None` without a ring body.
     pub fn ring(&self) -> Option<(f64, f64)> {
-        let (b, h) = self.ring?;
-        let x = self.ring_x(h);
-        let twist =
-            self.world.bodies[self.shaft].rotation().inverse() * *self.world.bodies[b].rotation();
-        Some((x, twist.to_axis_angle().1))
+        let (b, _) = self.ring?;
+        let pose = self.world.bodies[b].position();
+        let twist = self.world.bodies[self.shaft].rotation().inverse() * pose.rotation;
+        Some((pose.translation.y, twist.to_axis_angle().1))
     }
 
     /// Absolute rig angles and speeds (θ1, θ̇1, θ2, θ̇2).
     pub fn angles(&self) -> (f64, f64, f64, f64) {
-        let (qb, vb) = self.base();
-        let (qs, vs) = self.dof(Dof::Shaft);
-        let (qp, vp) = self.dof(Dof::Plate);
-        (qb + qs + qp, vb + vs + vp, qb + qs, vb + vs)
+        let [_, s, p] = self.state;
+        (p.0, p.1, s.0, s.1)
     }
 
     /// Base angle and speed (θ0, θ̇0) [rad, rad/s]; (0, 0) on a fixed base.
     pub fn base(&self) -> (f64, f64) {
-        self.base_joint
-            .map_or((0.0, 0.0), |(h, _)| self.coordinate(h))
+        self.state[0]
     }
 
-    /// Places a driven base at θ0 with speed θ̇0 (the initial state). A no-op on a fixed base.
+    /// Places a driven base at θ0 with speed θ̇0 (the initial state), the DoFs' (q, q̇) kept. A
+    /// no-op on a fixed base.
     pub fn set_base(&mut self, theta0: f64, omega0: f64) {
-        if let Some((h, _)) = self.base_joint {
-            self.set_coordinate(h, theta0, omega0);
+        if self.base_inertia.is_some() {
+            let dofs = [self.dof(Dof::Shaft), self.dof(Dof::Plate)];
+            self.place((theta0, omega0), dofs);
         }
     }
 
     /// Drives the base through the coming step toward the speed `omega_next` [rad/s] at its
     /// end: the torque J_b (ω_next − θ̇0)/dt, constant over rapier's substeps, gives the base
     /// the step's mean acceleration of the prescribed motion, and the shaft and plate feel it
-    /// through the multibody. The speed is corrected every step; the angle is integrated by
+    /// through their rows. The speed is corrected every step; the angle is integrated by
     /// rapier like the shaft's and plate's (no reset, which would drag them without their
     /// inertia), within dt/(2 n_substeps) · |θ̇0| of θ0(t). A no-op on a fixed base.
     pub fn drive_base(&mut self, omega_next: f64) {
-        let Some((_, jb)) = self.base_joint else {
+        let Some(jb) = self.base_inertia else {
             return;
         };
         let dt = self.world.integration_parameters.dt;
@@ -387,9 +408,8 @@ impl RigWorld {
         let torque = jb * self.base_acceleration;
         let rb = &mut self.world.bodies[self.base];
         rb.reset_torques(false);
-        rb.add_torque(Vector::Y * torque, true);
+        rb.add_torque(Vector::Y * torque, false);
     }
-
     /// Lead τ [s] at which a state-dependent torque held over the step is evaluated, at
     /// q + τ q̇: rapier's n substeps (one per solver iteration, times the step's `parts`)
     /// move q by dt q̇ + dt² a (n + 1)/(2n) under a held acceleration a, so τ = dt (n − 1)/(2n)
@@ -428,7 +448,7 @@ impl RigWorld {
     fn friction_accelerations(&self, bound: [f64; 2], offset: BodyLoads) -> [f64; 2] {
         let m = self.mass_matrix();
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
-        let damping = self.with_multibody(|mb, i| mb.damping()[i]);
+        let damping = self.damping;
         let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
         let offset = offset.generalized();
         let q = [0, 1].map(|i| {
@@ -494,17 +514,16 @@ impl RigWorld {
 
     /// Generalized impulse [N·m·s] the dry-friction rows (bearings and clamps) gave the shaft
     /// and plate DoFs over the step just taken, from their momentum balance: M Δq̇ less the
-    /// held torques, the viscous damping (at the step's mean speed) and the base's drive,
-    /// over dt; `qd0` the DoFs' speeds at the step's start [rad/s].
+    /// held torques (the external and the viscous ones) and the base's drive, over dt; `qd0`
+    /// the DoFs' speeds at the step's start [rad/s].
     pub fn dry_friction_impulse(&self, qd0: [f64; 2]) -> [f64; 2] {
         let m = self.mass_matrix();
         let dt = self.world.integration_parameters.dt;
-        let damping = self.with_multibody(|mb, i| mb.damping()[i]);
         let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
         [0, 1].map(|i| {
             let momentum = m[i][0] * (v[0] - qd0[0]) + m[i][1] * (v[1] - qd0[1]);
-            let mean = 0.5 * (v[i] + qd0[i]);
-            momentum - dt * (self.torques[i] - damping[i] * mean - m[i][0] * self.base_acceleration)
+            momentum
+                - dt * (self.torques[i] + self.viscous[i] - m[i][0] * self.base_acceleration)
         })
     }
 
@@ -558,25 +577,43 @@ impl RigWorld {
             self.friction_accelerations(bound, BodyLoads::default()),
         );
         let half = 0.5 * self.substep();
-        for (i, d) in [Dof::Shaft, Dof::Plate].into_iter().enumerate() {
-            // The poses stay: only the generalized velocity changes, which the step reads.
-            let dv = half * (a_last[i] - a[i]);
-            self.with_dof(d, |mb, j| mb.generalized_velocity_mut()[j] += dv);
+        let dv = [0, 1].map(|i| half * (a_last[i] - a[i]));
+        // The poses stay: only the speeds change, the plate's with the shaft's.
+        for (h, dv) in [(self.shaft, dv[0]), (self.plate, dv[0] + dv[1])] {
+            let rb = &mut self.world.bodies[h];
+            let omega = rb.angvel().y + dv;
+            rb.set_angvel(Vector::Y * omega, false);
         }
+        self.read_bodies();
     }
 
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].
     pub fn set_torques(&mut self, plate: f64, shaft: f64) {
-        self.torques = BodyLoads { plate, shaft }.generalized();
-        for (h, m) in [(self.plate, plate), (self.shaft, shaft)] {
-            let rb = &mut self.world.bodies[h];
-            rb.reset_torques(false);
-            rb.add_torque(Vector::Y * m, true);
-        }
+        self.loads = BodyLoads { plate, shaft };
+        self.torques = self.loads.generalized();
     }
 
+    /// One rapier step under the external torques and the viscous ones, −d q̇ on each DoF at
+    /// the step's start, held over the step like the springs' (explicit: the config keeps
+    /// d dt / J ≤ 1 with J the DoF's inertia with the other DoF free, [`max_viscous_step`], so
+    /// that a damper never reverses its DoF's speed within a step). The plate DoF's acts +Q on
+    /// the plate and −Q on the shaft; the shaft DoF's on the shaft (its reaction on a driven
+    /// base, like spring 2's, is left out: the base's inertia is 1e6 (J1 + J2)).
     pub fn step(&mut self) {
+        let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
+        self.viscous = [0, 1].map(|i| -self.damping[i] * v[i]);
+        let [qs, qp] = self.viscous;
+        for (h, m) in [
+            (self.plate, self.loads.plate + qp),
+            (self.shaft, self.loads.shaft + qs - qp),
+        ] {
+            let rb = &mut self.world.bodies[h];
+            rb.reset_torques(false);
+            rb.add_torque(Vector::Y * m, false);
+        }
         self.world.step();
+        self.read_bodies();
+        self.place_ring();
     }
 }
 

@@ -154,7 +154,9 @@ fn a_run_shorter_than_one_sampling_period_is_refused() {
 }
 
 /// The rig stops at its first non-finite sample and says so (exit 1), as the exact engine
-/// does; before, `plant.k2=1e300` wrote NaN rows from the second on and exited 0.
+/// does; before, `plant.k2=1e300` wrote NaN rows from the second on and exited 0. (Spring 2's
+/// damping ratio is set to 0: its d2 = 2 D √(k2 J2) would be refused before the run, as too
+/// stiff for the step.)
 #[test]
 fn a_diverging_rig_run_stops_and_says_where() {
     let dir = tempfile::tempdir().unwrap();
@@ -166,6 +168,8 @@ fn a_diverging_rig_run_stops_and_says_where() {
         "run.t_end=10",
         "--set",
         "plant.k2=1e300",
+        "--set",
+        "plant.damping_ratio2=0",
         "--csv",
         csv.to_str().unwrap(),
     ]);
@@ -177,6 +181,42 @@ fn a_diverging_rig_run_stops_and_says_where() {
         .skip(1)
         .all(|l| !l.contains("NaN") && !l.contains("inf"));
     assert!(finite, "the CSV holds the finite samples only:\n{rows}");
+}
+
+/// Bearing damping too stiff for the rig's explicit step is refused before the run, with the
+/// longest step it allows and the steps per sample that reach it: with J2 = J1/10⁴ = 1.21e-5
+/// kg·m² and the d2 the scene resolves from its damping ratio (printed), dt ≤ J2/d2.
+#[test]
+fn a_damping_too_stiff_for_the_rigs_step_is_refused_with_the_steps_it_needs() {
+    let o = fours(&[
+        "run",
+        "scenes/rig/fig-4.20-harmonic.toml",
+        "--no-record",
+        "--set",
+        "plant.damping_ratio2=5",
+        "--set",
+        "plant.m2=0",
+        "--set",
+        "rig.inertia_ratio=1e4",
+        "--set",
+        "rig.ring_body=false",
+    ]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("scenes/rig/fig-4.20-harmonic.toml"), "{out}");
+    let d2: f64 = out
+        .split("d2 = ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .expect(&out);
+    let longest = 1.21e-5 / d2;
+    let ts = 5.643219252712202e-2;
+    assert!(out.contains(&format!("needs dt <= {longest:.4e} s")), "{out}");
+    assert!(
+        out.contains(&format!("take steps_per_sample >= {}", (ts / longest).ceil())),
+        "{out}"
+    );
 }
 
 /// Ctrl-C on `fours run`: the summary of what ran, exit 130, and no metric is inf (the late
