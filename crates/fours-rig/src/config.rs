@@ -102,6 +102,16 @@ impl Default for RingGeometry {
     }
 }
 
+/// The phase ω dt [rad] per physics step of the rig's fastest frequency that the automatic step
+/// keeps to (`steps_per_sample = "auto"`): over the design map's J1/J2 = 2 … 50 and air gaps
+/// 0.2 … 1.5 mm, the Fig. 4.20 scene's measures are then within 1 % of a 4× finer step (worst
+/// 0.91 % at J1/J2 = 11.96; BENCHMARKS.md), and at J1/J2 = 50 0.0227 rad is 1.54 % off.
+pub const AUTO_STEP_PHASE: f64 = 0.016;
+
+/// The fewest steps per sample of the automatic step: T_s/20, the coarsest step measured within
+/// 1 % on the design map (at J1/J2 ≤ 11.96, where the phase alone would allow fewer).
+pub const AUTO_MIN_STEPS: u32 = 20;
+
 /// A rig scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RigConfig {
@@ -255,6 +265,28 @@ impl RigConfig {
     /// Physics step dt = T_s / steps_per_sample [s].
     pub fn dt(&self) -> f64 {
         self.ts / self.steps_per_sample as f64
+    }
+
+    /// The fastest natural frequency of the two rotors on their springs [rad/s], both clutches
+    /// open: the larger root ω² of det(K − ω² M) = 0 with M = diag(J1, J2) and
+    /// K = [[k1, −k1], [−k1, k1 + k2]] (the springs' base stiffness, the housing left out). A
+    /// light shaft sets it: ω² → (k1 + k2)/J2 as J2/J1 → 0.
+    pub fn fastest_frequency(&self) -> f64 {
+        let (k1, k2) = (self.springs[0].k, self.springs[1].k);
+        let (a, b) = (k1 / self.j1, (k1 + k2) / self.j2);
+        let det = k1 * k2 / (self.j1 * self.j2);
+        (0.5 * ((a + b) + ((a + b) * (a + b) - 4.0 * det).max(0.0).sqrt())).sqrt()
+    }
+
+    /// Steps per sample that resolve the fastest frequency ω ([`Self::fastest_frequency`]) with
+    /// ω dt ≤ [`AUTO_STEP_PHASE`], at least [`AUTO_MIN_STEPS`], and at least those that the
+    /// explicit viscous damping needs ([`crate::physics::max_viscous_step`]).
+    pub fn auto_steps_per_sample(&self) -> u32 {
+        let d = [self.bearings[0].viscous, self.bearings[1].viscous];
+        let longest = crate::physics::max_viscous_step(self.j1, self.j2, d);
+        let by_phase = (self.fastest_frequency() * self.ts / AUTO_STEP_PHASE).ceil();
+        let by_damping = (self.ts / longest).ceil();
+        by_phase.max(by_damping).clamp(AUTO_MIN_STEPS as f64, u32::MAX as f64) as u32
     }
 
     /// The lumped plant this scene reduces to (for the model crate's engines).

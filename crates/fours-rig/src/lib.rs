@@ -32,7 +32,7 @@ pub use app::{
 };
 pub use config::{
     ts_eta, BearingConfig, ClutchModel, EncoderConfig, HousingContact, MotorModel, RigConfig,
-    RingGeometry, SpiralSpringConfig,
+    RingGeometry, SpiralSpringConfig, AUTO_MIN_STEPS, AUTO_STEP_PHASE,
 };
 pub use elements::clutch::{
     CapacityParts, ClutchPair, EmClutchConfig, TriangleSpring, MAX_TRANSIT_SPLITS,

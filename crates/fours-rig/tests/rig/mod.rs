@@ -6,6 +6,7 @@ mod decay;
 mod energy;
 mod ideal;
 mod identification;
+mod step;
 
 use fours_model::SwitchingLaw;
 use fours_rig::{run_rig, RigBooks, RigConfig, RigEvent, RigSample};

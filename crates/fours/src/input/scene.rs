@@ -228,9 +228,12 @@ pub struct RigSection {
     /// angles and θ̇1, a speed below the rig's stick speed of 1e-6 rad/s read as 0.
     #[serde(default = "yes")]
     pub encoders: bool,
-    /// Physics steps per sampling period, 1 ≤ n ≤ 10000 (default 56: dt ≈ 1 ms at η_s = 100).
+    /// Physics steps per sampling period, 1 ≤ n ≤ 10000 (default 56: dt ≈ 1 ms at η_s = 100),
+    /// or "auto": the rig's own step rule (`RigConfig::auto_steps_per_sample`: its fastest
+    /// frequency ω resolved with ω dt ≤ 0.016, at least 20), for a study whose points change J2
+    /// or the springs.
     #[serde(default = "default_steps")]
-    pub steps_per_sample: u32,
+    pub steps_per_sample: StepsPerSample,
     /// Equal parts a physics step comes in while an electromagnetic clutch is in transit, each
     /// with its own mean clamping capacity and rapier step, 1 ≤ n ≤ 16 (default 2: at J1/J2 =
     /// 50 and 56 steps a sample, 0.50 % off a finer run, 1.69 % with 1; BENCHMARKS.md).
@@ -340,8 +343,45 @@ fn default_ring_inner() -> f64 {
 fn default_ring_outer() -> f64 {
     fours_rig::RingGeometry::default().outer_radius
 }
-fn default_steps() -> u32 {
-    56
+fn default_steps() -> StepsPerSample {
+    StepsPerSample::Fixed(56)
+}
+
+/// `rig.steps_per_sample`: a number of physics steps per sampling period, or "auto".
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum StepsPerSample {
+    Fixed(u32),
+    /// The rig's step rule, resolved with the rig's parameters.
+    Auto,
+}
+
+impl<'de> Deserialize<'de> for StepsPerSample {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Steps;
+        impl serde::de::Visitor<'_> for Steps {
+            type Value = StepsPerSample;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a whole number of steps, 1 <= steps_per_sample <= 10000, or \"auto\"")
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Self::Value, E> {
+                u32::try_from(v)
+                    .map(StepsPerSample::Fixed)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Signed(v), &self))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Self::Value, E> {
+                u32::try_from(v)
+                    .map(StepsPerSample::Fixed)
+                    .map_err(|_| E::invalid_value(serde::de::Unexpected::Unsigned(v), &self))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                match v {
+                    "auto" => Ok(StepsPerSample::Auto),
+                    _ => Err(E::invalid_value(serde::de::Unexpected::Str(v), &self)),
+                }
+            }
+        }
+        d.deserialize_any(Steps)
+    }
 }
 fn default_iterations() -> u32 {
     2
@@ -1236,13 +1276,15 @@ impl Scene {
                         "0 < motor_constant <= 10 N·m/A",
                     );
                 }
-                let s = r.steps_per_sample as f64;
-                c.check(
-                    "rig.steps_per_sample",
-                    s,
-                    (1.0..=1e4).contains(&s),
-                    "1 <= steps_per_sample <= 10000",
-                );
+                if let StepsPerSample::Fixed(n) = r.steps_per_sample {
+                    let s = n as f64;
+                    c.check(
+                        "rig.steps_per_sample",
+                        s,
+                        (1.0..=1e4).contains(&s),
+                        "1 <= steps_per_sample <= 10000, or \"auto\"",
+                    );
+                }
                 let i = r.solver_iterations as f64;
                 c.check(
                     "rig.solver_iterations",

@@ -2,7 +2,7 @@
 //! `[rig]`; the law, sampler and disturbance are the lumped model's.
 
 use super::Lumped;
-use crate::input::{RigClutch, RigMotor, Scene};
+use crate::input::{RigClutch, RigMotor, Scene, StepsPerSample};
 use fours_model::thesis::table_4_1;
 use fours_rig::{
     ClutchModel, DcMotorConfig, EmClutchConfig, EncoderConfig, HousingContact, MotorModel,
@@ -53,12 +53,16 @@ pub(super) fn config(scene: &Scene, model: &Lumped) -> RigConfig {
     };
     c.encoders = r.encoders.then(EncoderConfig::default);
     c.ts = model.sampler.ts;
-    c.steps_per_sample = r.steps_per_sample;
+
     c.solver_iterations = r.solver_iterations as usize;
     c.duration = model.sampler.instant(model.samples);
     c.disturbance = model.disturbance.clone();
     c.base = model.base.clone();
     c.initial = model.initial;
+    c.steps_per_sample = match r.steps_per_sample {
+        StepsPerSample::Fixed(n) => n,
+        StepsPerSample::Auto => c.auto_steps_per_sample(),
+    };
     c
 }
 

@@ -255,6 +255,36 @@ fn transit_splits_reach_the_electromagnetic_clutch() {
 }
 
 #[test]
+fn auto_steps_are_the_rigs_rule_for_the_points_parameters() {
+    let text = shipped("rig/fig-4.20-harmonic.toml");
+    let config = |set: &[&str]| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let s = crate::setup::parse(Path::new("s.toml"), &text, &set, &Plugins::builtin()).unwrap();
+        let crate::setup::PlantSetup::Rig(c) = &s.plant else {
+            panic!("a rig scene")
+        };
+        (**c).clone()
+    };
+    assert_eq!(config(&[]).steps_per_sample, 20, "the scene's own");
+    for ratio in ["2", "50"] {
+        let c = config(&[
+            "plant.m2=0",
+            &format!("rig.inertia_ratio={ratio}"),
+            "rig.steps_per_sample=\"auto\"",
+        ]);
+        assert_eq!(c.steps_per_sample, c.auto_steps_per_sample(), "J1/J2 = {ratio}");
+    }
+    // From --set the word needs no quotes.
+    let c = config(&["plant.m2=0", "rig.inertia_ratio=50", "rig.steps_per_sample=auto"]);
+    assert_eq!(c.steps_per_sample, 40);
+    rejects(
+        &text,
+        &["rig.steps_per_sample=fast"],
+        &["rig.steps_per_sample", "1 <= steps_per_sample <= 10000, or \"auto\""],
+    );
+}
+
+#[test]
 fn base_keys_follow_eq_6_7() {
     let text = shipped("thesis/fig-6.5-eta4-4s-sis.toml");
     rejects(&text, &["base.amplitude=0"], &["base.amplitude", "> 0"]);
