@@ -236,16 +236,21 @@ fn rig_keys_name_the_key_and_the_range() {
     );
 }
 
+/// The rig config the shipped Fig. 4.20 rig scene sets up with the overrides `set`.
+fn fig_4_20_rig(set: &[&str]) -> fours_rig::RigConfig {
+    let text = shipped("rig/fig-4.20-harmonic.toml");
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    let s = crate::setup::parse(Path::new("s.toml"), &text, &set, &Plugins::builtin()).unwrap();
+    let crate::setup::PlantSetup::Rig(c) = &s.plant else {
+        panic!("a rig scene")
+    };
+    (**c).clone()
+}
+
 #[test]
 fn transit_splits_reach_the_electromagnetic_clutch() {
-    let text = shipped("rig/fig-4.20-harmonic.toml");
     let splits = |set: &[&str]| {
-        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-        let s = crate::setup::parse(Path::new("s.toml"), &text, &set, &Plugins::builtin()).unwrap();
-        let crate::setup::PlantSetup::Rig(c) = &s.plant else {
-            panic!("a rig scene")
-        };
-        let fours_rig::ClutchModel::Electromagnetic(e) = &c.clutch else {
+        let fours_rig::ClutchModel::Electromagnetic(e) = fig_4_20_rig(set).clutch else {
             panic!("electromagnetic clutches")
         };
         e.transit_splits
@@ -256,15 +261,7 @@ fn transit_splits_reach_the_electromagnetic_clutch() {
 
 #[test]
 fn auto_steps_are_the_rigs_rule_for_the_points_parameters() {
-    let text = shipped("rig/fig-4.20-harmonic.toml");
-    let config = |set: &[&str]| {
-        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-        let s = crate::setup::parse(Path::new("s.toml"), &text, &set, &Plugins::builtin()).unwrap();
-        let crate::setup::PlantSetup::Rig(c) = &s.plant else {
-            panic!("a rig scene")
-        };
-        (**c).clone()
-    };
+    let config = fig_4_20_rig;
     assert_eq!(config(&[]).steps_per_sample, 20, "the scene's own");
     for ratio in ["2", "50"] {
         let c = config(&[
@@ -278,7 +275,7 @@ fn auto_steps_are_the_rigs_rule_for_the_points_parameters() {
     let c = config(&["plant.m2=0", "rig.inertia_ratio=50", "rig.steps_per_sample=auto"]);
     assert_eq!(c.steps_per_sample, 40);
     rejects(
-        &text,
+        &shipped("rig/fig-4.20-harmonic.toml"),
         &["rig.steps_per_sample=fast"],
         &["rig.steps_per_sample", "1 <= steps_per_sample <= 10000, or \"auto\""],
     );
