@@ -286,7 +286,9 @@ impl RigConfig {
         let longest = crate::physics::max_viscous_step(self.j1, self.j2, d);
         let by_phase = (self.fastest_frequency() * self.ts / AUTO_STEP_PHASE).ceil();
         let by_damping = (self.ts / longest).ceil();
-        by_phase.max(by_damping).clamp(AUTO_MIN_STEPS as f64, u32::MAX as f64) as u32
+        by_phase
+            .max(by_damping)
+            .clamp(AUTO_MIN_STEPS as f64, u32::MAX as f64) as u32
     }
 
     /// The lumped plant this scene reduces to (for the model crate's engines).

@@ -184,9 +184,7 @@ pub fn rotor_inertia(rho: f64, r_in: f64, r_out: f64, h: f64) -> f64 {
 /// shaft) [kg·m²].
 pub fn max_viscous_step(j1: f64, j2: f64, d: [f64; 2]) -> f64 {
     let j = [j1 * j2 / (j1 + j2), j2];
-    (0..2)
-        .map(|i| j[i] / d[i])
-        .fold(f64::INFINITY, f64::min)
+    (0..2).map(|i| j[i] / d[i]).fold(f64::INFINITY, f64::min)
 }
 
 /// `a` [rad] moved by whole turns to within half a turn of `near` [rad] (exactly `a` when it
@@ -315,7 +313,8 @@ impl RigWorld {
     fn place_ring(&mut self) {
         if let Some((h, x)) = self.ring {
             let rotation = *self.world.bodies[self.shaft].rotation();
-            self.world.bodies[h].set_position(Pose::from_parts(Vector::new(0.0, x, 0.0), rotation), false);
+            self.world.bodies[h]
+                .set_position(Pose::from_parts(Vector::new(0.0, x, 0.0), rotation), false);
         }
     }
 
@@ -341,7 +340,11 @@ impl RigWorld {
         let i = at(d);
         if self.friction[i] != m {
             self.friction[i] = m;
-            let row = self.world.impulse_joints.get_mut(self.rows[i], false).expect("row");
+            let row = self
+                .world
+                .impulse_joints
+                .get_mut(self.rows[i], false)
+                .expect("row");
             row.data.set_motor_max_force(JointAxis::AngY, m);
         }
     }
@@ -522,8 +525,7 @@ impl RigWorld {
         let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
         [0, 1].map(|i| {
             let momentum = m[i][0] * (v[0] - qd0[0]) + m[i][1] * (v[1] - qd0[1]);
-            momentum
-                - dt * (self.torques[i] + self.viscous[i] - m[i][0] * self.base_acceleration)
+            momentum - dt * (self.torques[i] + self.viscous[i] - m[i][0] * self.base_acceleration)
         })
     }
 

@@ -36,7 +36,8 @@ fn main() {
                     panic!("a rig scene")
                 };
                 let n = c.steps_per_sample;
-                let cmp = against_finer((**c).clone(), setup.switching_law(), 4, 20.0).expect("runs");
+                let cmp =
+                    against_finer((**c).clone(), setup.switching_law(), 4, 20.0).expect("runs");
                 let (measure, worst) = cmp.worst();
                 println!(
                     "J1/J2 {ratio} gap {gap} m, T_s/{n}: worst {measure} {:.2} %",

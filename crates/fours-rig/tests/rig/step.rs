@@ -13,7 +13,11 @@ fn fastest_frequency_is_the_chains_larger_root() {
     c.springs[0].k = 0.2;
     c.springs[1].k = 0.2;
     let exact = ((3.0 + 5f64.sqrt()) / 2.0 * 0.2 / 0.1).sqrt();
-    assert!((c.fastest_frequency() / exact - 1.0).abs() < 1e-14, "{}", c.fastest_frequency());
+    assert!(
+        (c.fastest_frequency() / exact - 1.0).abs() < 1e-14,
+        "{}",
+        c.fastest_frequency()
+    );
     // J1/J2 = 1e6: within J2/J1 of the shaft alone between its springs.
     let mut light = RigConfig::fig_4_20();
     light.j2 = light.j1 * 1e-6;
@@ -42,11 +46,16 @@ fn auto_steps_follow_the_phase_the_floor_and_the_damping() {
     assert!(need > 40);
     assert_eq!(stiff.auto_steps_per_sample(), need);
     stiff.steps_per_sample = need;
-    assert!(fours_rig::build_app(stiff.clone(), Box::new(fours_model::VelocityZeroCrossing)).is_ok());
+    assert!(
+        fours_rig::build_app(stiff.clone(), Box::new(fours_model::VelocityZeroCrossing)).is_ok()
+    );
     stiff.steps_per_sample = need - 1;
-    let err = fours_rig::build_app(stiff, Box::new(fours_model::VelocityZeroCrossing))
-        .err()
-        .expect("refused")
-        .to_string();
-    assert!(err.contains(&format!("take steps_per_sample >= {need}")), "{err}");
+    let Err(err) = fours_rig::build_app(stiff, Box::new(fours_model::VelocityZeroCrossing)) else {
+        panic!("a step the damping does not allow is refused")
+    };
+    let err = err.to_string();
+    assert!(
+        err.contains(&format!("take steps_per_sample >= {need}")),
+        "{err}"
+    );
 }

@@ -269,15 +269,26 @@ fn auto_steps_are_the_rigs_rule_for_the_points_parameters() {
             &format!("rig.inertia_ratio={ratio}"),
             "rig.steps_per_sample=\"auto\"",
         ]);
-        assert_eq!(c.steps_per_sample, c.auto_steps_per_sample(), "J1/J2 = {ratio}");
+        assert_eq!(
+            c.steps_per_sample,
+            c.auto_steps_per_sample(),
+            "J1/J2 = {ratio}"
+        );
     }
     // From --set the word needs no quotes.
-    let c = config(&["plant.m2=0", "rig.inertia_ratio=50", "rig.steps_per_sample=auto"]);
+    let c = config(&[
+        "plant.m2=0",
+        "rig.inertia_ratio=50",
+        "rig.steps_per_sample=auto",
+    ]);
     assert_eq!(c.steps_per_sample, 40);
     rejects(
         &shipped("rig/fig-4.20-harmonic.toml"),
         &["rig.steps_per_sample=fast"],
-        &["rig.steps_per_sample", "1 <= steps_per_sample <= 10000, or \"auto\""],
+        &[
+            "rig.steps_per_sample",
+            "1 <= steps_per_sample <= 10000, or \"auto\"",
+        ],
     );
 }
 

@@ -212,9 +212,15 @@ fn a_damping_too_stiff_for_the_rigs_step_is_refused_with_the_steps_it_needs() {
         .expect(&out);
     let longest = 1.21e-5 / d2;
     let ts = 5.643219252712202e-2;
-    assert!(out.contains(&format!("needs dt <= {longest:.4e} s")), "{out}");
     assert!(
-        out.contains(&format!("take steps_per_sample >= {}", (ts / longest).ceil())),
+        out.contains(&format!("needs dt <= {longest:.4e} s")),
+        "{out}"
+    );
+    assert!(
+        out.contains(&format!(
+            "take steps_per_sample >= {}",
+            (ts / longest).ceil()
+        )),
         "{out}"
     );
 }
