@@ -527,13 +527,6 @@ pub(crate) struct Applied {
     pub(crate) theta2_0: f64,
 }
 
-fn idx(d: Dof) -> usize {
-    match d {
-        Dof::Shaft => 0,
-        Dof::Plate => 1,
-    }
-}
-
 // a bevy system: one parameter per resource it reads
 #[allow(clippy::too_many_arguments)]
 fn apply_loads(
@@ -586,11 +579,11 @@ fn apply_loads(
     applied.coulomb = [0.0; 2];
     applied.damping = [0.0; 2];
     for b in &bearings {
-        applied.coulomb[idx(b.dof)] += b.coulomb;
-        applied.damping[idx(b.dof)] += b.viscous;
+        applied.coulomb[b.dof.index()] += b.coulomb;
+        applied.damping[b.dof.index()] += b.viscous;
     }
     for d in [Dof::Shaft, Dof::Plate] {
-        w.set_damping(d, applied.damping[idx(d)]);
+        w.set_damping(d, applied.damping[d.index()]);
     }
     // The step's first part is rapier's next step ([`step_physics`]); the clamps' and the
     // motor's jumps since the last step act from its start.
@@ -630,13 +623,13 @@ impl Applied {
         self.bound = [0, 1].map(|i| self.clutch[i] + self.coulomb[i]);
         self.rose = [0, 1].map(|i| self.bound[i] > last[i]);
         for d in [Dof::Shaft, Dof::Plate] {
-            w.set_friction(d, self.bound[idx(d)]);
+            w.set_friction(d, self.bound[d.index()]);
         }
         if let Some(jump) = jump {
             w.restart_at_jump(last, self.bound, jump);
         }
         for d in [Dof::Shaft, Dof::Plate] {
-            (self.q0[idx(d)], self.qd0[idx(d)]) = w.dof(d);
+            (self.q0[d.index()], self.qd0[d.index()]) = w.dof(d);
         }
         w.set_both_may_stick(self.both_may_stick());
     }
@@ -671,10 +664,10 @@ fn step_physics(
 /// row transmitted.
 fn book_dry_friction(w: &RigWorld, applied: &Applied, h: f64, b: &mut RigBooks) -> [f64; 2] {
     let stuck = |i: usize, qd: f64| qd.abs() < STICK_SPEED && applied.qd0[i].abs() < STICK_SPEED;
-    let held = [Dof::Shaft, Dof::Plate].map(|d| stuck(idx(d), w.dof(d).1));
+    let held = [Dof::Shaft, Dof::Plate].map(|d| stuck(d.index(), w.dof(d).1));
     let impulse = w.dry_friction_impulse(applied.qd0);
     for d in [Dof::Shaft, Dof::Plate] {
-        let i = idx(d);
+        let i = d.index();
         let (q, qd) = w.dof(d);
         let bound = applied.bound[i];
         if !(bound > 0.0 && bound.is_finite()) || held[i] {
@@ -745,7 +738,7 @@ fn account(
     b.kinetic = 0.5 * s.j1 * w1 * w1 + 0.5 * s.j2 * w2 * w2;
     let mut rel = [0.0; 2];
     for d in [Dof::Shaft, Dof::Plate] {
-        let i = idx(d);
+        let i = d.index();
         let qd = w.dof(d).1;
         rel[i] = qd;
         b.viscous += applied.damping[i] * qd * qd * h;
@@ -1076,12 +1069,11 @@ fn validate(c: &RigConfig) -> Result<(), RigError> {
             )));
         }
     }
-    let d = [c.bearings[0].viscous, c.bearings[1].viscous];
-    let longest = crate::physics::max_viscous_step(c.j1, c.j2, d);
+    let longest = c.longest_viscous_step();
     if c.dt() > longest {
         return Err(RigError::Config(format!(
             "the bearings' viscous damping (d1 = {:e}, d2 = {:e} N·m·s/rad, taken explicitly over a step) needs dt <= {:.4e} s with J1 = {:e}, J2 = {:e} kg·m²: steps_per_sample {} gives dt = {:.4e} s; take steps_per_sample >= {}",
-            d[0], d[1], longest, c.j1, c.j2, c.steps_per_sample, c.dt(), (c.ts / longest).ceil()
+            c.bearings[0].viscous, c.bearings[1].viscous, longest, c.j1, c.j2, c.steps_per_sample, c.dt(), (c.ts / longest).ceil()
         )));
     }
     if let ClutchModel::Electromagnetic(e) = &c.clutch {

@@ -278,12 +278,18 @@ impl RigConfig {
         (0.5 * ((a + b) + ((a + b) * (a + b) - 4.0 * det).max(0.0).sqrt())).sqrt()
     }
 
+    /// The longest step [s] the bearings' explicit viscous damping allows
+    /// ([`crate::physics::max_viscous_step`]).
+    pub fn longest_viscous_step(&self) -> f64 {
+        let d = [self.bearings[0].viscous, self.bearings[1].viscous];
+        crate::physics::max_viscous_step(self.j1, self.j2, d)
+    }
+
     /// Steps per sample that resolve the fastest frequency ω ([`Self::fastest_frequency`]) with
     /// ω dt ≤ [`AUTO_STEP_PHASE`], at least [`AUTO_MIN_STEPS`], and at least those that the
-    /// explicit viscous damping needs ([`crate::physics::max_viscous_step`]).
+    /// explicit viscous damping needs ([`Self::longest_viscous_step`]).
     pub fn auto_steps_per_sample(&self) -> u32 {
-        let d = [self.bearings[0].viscous, self.bearings[1].viscous];
-        let longest = crate::physics::max_viscous_step(self.j1, self.j2, d);
+        let longest = self.longest_viscous_step();
         let by_phase = (self.fastest_frequency() * self.ts / AUTO_STEP_PHASE).ceil();
         let by_damping = (self.ts / longest).ceil();
         by_phase

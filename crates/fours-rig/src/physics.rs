@@ -59,6 +59,16 @@ pub enum Dof {
     Plate,
 }
 
+impl Dof {
+    /// Its index in (shaft, plate) arrays.
+    pub(crate) fn index(self) -> usize {
+        match self {
+            Dof::Shaft => 0,
+            Dof::Plate => 1,
+        }
+    }
+}
+
 /// The rapier world and the rig's handles.
 pub struct RigWorld {
     pub world: PhysicsWorld,
@@ -82,11 +92,9 @@ pub struct RigWorld {
     /// Per-DoF viscous coefficient [N·m·s/rad] and dry-friction bound [N·m] (shaft, plate).
     damping: [f64; 2],
     friction: [f64; 2],
-    /// The external torques of the last [`RigWorld::set_torques`] on the bodies [N·m], the same
-    /// as generalized torques on the shaft and plate DoFs, and the viscous torques held over
-    /// the last step on the DoFs [N·m].
+    /// The external torques of the last [`RigWorld::set_torques`] on the bodies, and the viscous
+    /// torques held over the last step on the DoFs [N·m].
     loads: BodyLoads,
-    torques: [f64; 2],
     viscous: [f64; 2],
     /// The driven base's acceleration of the coming step [rad/s²].
     base_acceleration: f64,
@@ -194,14 +202,6 @@ fn unwind(a: f64, near: f64) -> f64 {
     a - TAU * ((a - near) / TAU).round()
 }
 
-/// The index of a DoF in (shaft, plate) arrays.
-fn at(d: Dof) -> usize {
-    match d {
-        Dof::Shaft => 0,
-        Dof::Plate => 1,
-    }
-}
-
 impl RigWorld {
     /// The rig: plate J1 and shaft J2 [kg·m²], J2 including the `ring`'s inertia if it is
     /// given; on a fixed base, or with `driven_base` on a base driven by
@@ -232,14 +232,9 @@ impl RigWorld {
             world.insert_impulse_joint(base, shaft, friction_row()),
             world.insert_impulse_joint(shaft, plate, friction_row()),
         ];
-        let ring = ring.map(|r| {
-            let body = RigidBodyBuilder::kinematic_position_based().additional_mass_properties(
-                MassProperties::new(
-                    Vector::ZERO,
-                    r.mass,
-                    Vector::new(0.5 * r.inertia, r.inertia, 0.5 * r.inertia),
-                ),
-            );
+        // Kinematic: its pose follows the shaft; its inertia is in the shaft's J2.
+        let ring = ring.map(|_| {
+            let body = RigidBodyBuilder::kinematic_position_based();
             (world.insert_body(body), 0.0)
         });
         let mut rig = RigWorld {
@@ -256,7 +251,6 @@ impl RigWorld {
             damping: [0.0; 2],
             friction: [0.0; 2],
             loads: BodyLoads::default(),
-            torques: [0.0; 2],
             viscous: [0.0; 2],
             base_acceleration: 0.0,
         };
@@ -320,7 +314,7 @@ impl RigWorld {
 
     /// Per-DoF viscous coefficient [N·m·s/rad].
     pub fn set_damping(&mut self, d: Dof, c: f64) {
-        self.damping[at(d)] = c;
+        self.damping[d.index()] = c;
     }
 
     /// Solves the dry-friction rows with [`PGS_PASSES_STUCK`] passes per substep when both DoFs
@@ -337,7 +331,7 @@ impl RigWorld {
 
     /// Per-DoF dry-friction bound [N·m].
     pub fn set_friction(&mut self, d: Dof, m: f64) {
-        let i = at(d);
+        let i = d.index();
         if self.friction[i] != m {
             self.friction[i] = m;
             let row = self
@@ -352,7 +346,7 @@ impl RigWorld {
     /// Sets q and q̇ of one DoF; the other DoF's (q, q̇) stay.
     pub fn set_state(&mut self, d: Dof, q: f64, qd: f64) {
         let mut dofs = [self.dof(Dof::Shaft), self.dof(Dof::Plate)];
-        dofs[at(d)] = (q, qd);
+        dofs[d.index()] = (q, qd);
         self.place(self.base(), dofs);
     }
 
@@ -453,10 +447,9 @@ impl RigWorld {
         let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
         let damping = self.damping;
         let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
-        let offset = offset.generalized();
-        let q = [0, 1].map(|i| {
-            self.torques[i] + offset[i] - damping[i] * v[i] - m[i][0] * self.base_acceleration
-        });
+        let (torques, offset) = (self.loads.generalized(), offset.generalized());
+        let q = [0, 1]
+            .map(|i| torques[i] + offset[i] - damping[i] * v[i] - m[i][0] * self.base_acceleration);
         let solve = |free: [bool; 2], f: [f64; 2]| {
             let r = [q[0] + f[0], q[1] + f[1]];
             match free {
@@ -523,9 +516,10 @@ impl RigWorld {
         let m = self.mass_matrix();
         let dt = self.world.integration_parameters.dt;
         let v = [self.dof(Dof::Shaft).1, self.dof(Dof::Plate).1];
+        let torques = self.loads.generalized();
         [0, 1].map(|i| {
             let momentum = m[i][0] * (v[0] - qd0[0]) + m[i][1] * (v[1] - qd0[1]);
-            momentum - dt * (self.torques[i] + self.viscous[i] - m[i][0] * self.base_acceleration)
+            momentum - dt * (torques[i] + self.viscous[i] - m[i][0] * self.base_acceleration)
         })
     }
 
@@ -581,18 +575,16 @@ impl RigWorld {
         let half = 0.5 * self.substep();
         let dv = [0, 1].map(|i| half * (a_last[i] - a[i]));
         // The poses stay: only the speeds change, the plate's with the shaft's.
-        for (h, dv) in [(self.shaft, dv[0]), (self.plate, dv[0] + dv[1])] {
-            let rb = &mut self.world.bodies[h];
-            let omega = rb.angvel().y + dv;
-            rb.set_angvel(Vector::Y * omega, false);
+        for (k, h, dv) in [(1, self.shaft, dv[0]), (2, self.plate, dv[0] + dv[1])] {
+            let omega = self.state[k].1 + dv;
+            self.world.bodies[h].set_angvel(Vector::Y * omega, false);
+            self.state[k].1 = omega;
         }
-        self.read_bodies();
     }
 
     /// Replaces the external torques about y: `plate` and `shaft` [N·m].
     pub fn set_torques(&mut self, plate: f64, shaft: f64) {
         self.loads = BodyLoads { plate, shaft };
-        self.torques = self.loads.generalized();
     }
 
     /// One rapier step under the external torques and the viscous ones, −d q̇ on each DoF at

@@ -53,7 +53,6 @@ pub(super) fn config(scene: &Scene, model: &Lumped) -> RigConfig {
     };
     c.encoders = r.encoders.then(EncoderConfig::default);
     c.ts = model.sampler.ts;
-
     c.solver_iterations = r.solver_iterations as usize;
     c.duration = model.sampler.instant(model.samples);
     c.disturbance = model.disturbance.clone();
